@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.22)
+project(formpursuit VERSION 0.1.0 LANGUAGES C CXX)
+
+# formpursuit: design, simulation and certification of a robust cooperative
+# formation-pursuit protocol for drone swarms (Gao et al., Drones 2024, 8, 455).
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FORMPURSUIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FORMPURSUIT_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(SUNDIALS REQUIRED)
+find_library(LAPACKE_LIBRARY NAMES lapacke REQUIRED)
+find_library(LAPACK_LIBRARY NAMES lapack REQUIRED)
+
+# Warnings and sanitizers apply to our own targets only (no global flags).
+add_library(formpursuit_options INTERFACE)
+target_compile_options(formpursuit_options INTERFACE -Wall -Wextra -Werror)
+if(FORMPURSUIT_SANITIZE)
+  target_compile_options(formpursuit_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(formpursuit_options INTERFACE -fsanitize=address,undefined)
+endif()
+
+# The paper scenario is embedded so that the tool runs without data files.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/scenarios/paper-sec4.json FORMPURSUIT_PAPER_SCENARIO)
+configure_file(src/embedded_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_scenario.cpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/scenarios/paper-sec4.json)
+
+file(GLOB FORMPURSUIT_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(formpursuit_lib STATIC ${FORMPURSUIT_LIB_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/embedded_scenario.cpp)
+target_include_directories(formpursuit_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(formpursuit_lib
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE formpursuit_options
+          SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixsparse_shared
+          SUNDIALS::sunlinsolklu_shared ${LAPACKE_LIBRARY} ${LAPACK_LIBRARY})
+target_link_libraries(formpursuit_lib PUBLIC formpursuit_options)
+
+file(GLOB FORMPURSUIT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)
+add_executable(formpursuit ${FORMPURSUIT_CLI_SOURCES})
+target_link_libraries(formpursuit PRIVATE formpursuit_lib CLI11::CLI11 formpursuit_options)
+
+if(FORMPURSUIT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,25 @@
+#pragma once
+// Registration of the CLI's subcommands: each command file adds its subcommand to the
+// app and returns the action to run when it is selected. The CLI only parses and calls
+// the library; errors propagate as exceptions, mapped to exit codes in main.cpp.
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+
+#include "formpursuit/scenario.hpp"
+
+namespace formpursuit::cli {
+
+using Action = std::function<int()>;
+
+/// Adds the optional positional SCENARIO (default: the embedded paper scenario).
+void add_scenario_option(CLI::App& command, std::string& path);
+
+/// Loads `path`, or the embedded paper scenario when it is empty.
+Scenario load_scenario_or_default(const std::string& path);
+
+Action register_analyze(CLI::App& app);
+Action register_simulate(CLI::App& app);
+
+}  // namespace formpursuit::cli

@@ -1,0 +1,10 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB FORMPURSUIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(formpursuit_tests ${FORMPURSUIT_TEST_SOURCES})
+target_link_libraries(formpursuit_tests PRIVATE formpursuit_lib GTest::gtest_main formpursuit_options)
+target_compile_definitions(formpursuit_tests PRIVATE
+  FORMPURSUIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FORMPURSUIT_BINARY="$<TARGET_FILE:formpursuit>")
+add_dependencies(formpursuit_tests formpursuit)
+gtest_discover_tests(formpursuit_tests DISCOVERY_TIMEOUT 60)
