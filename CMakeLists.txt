@@ -24,6 +24,10 @@ find_library(LAPACK_LIBRARY NAMES lapack REQUIRED)
 # Warnings and sanitizers apply to our own targets only (no global flags).
 add_library(formpursuit_options INTERFACE)
 target_compile_options(formpursuit_options INTERFACE -Wall -Wextra -Werror)
+# GCC 12 reports a false -Wrestrict on `"literal" + std::string` at -O2 (GCC bug 105329).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(formpursuit_options INTERFACE -Wno-restrict)
+endif()
 if(FORMPURSUIT_SANITIZE)
   target_compile_options(formpursuit_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(formpursuit_options INTERFACE -fsanitize=address,undefined)

@@ -1,6 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 file(GLOB FORMPURSUIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+list(APPEND FORMPURSUIT_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_util.cpp)
 add_executable(formpursuit_tests ${FORMPURSUIT_TEST_SOURCES})
 target_link_libraries(formpursuit_tests PRIVATE formpursuit_lib GTest::gtest_main formpursuit_options)
 target_compile_definitions(formpursuit_tests PRIVATE

@@ -24,6 +24,13 @@ Eigen::MatrixXd solve_care(const Eigen::Ref<const Eigen::MatrixXd>& A,
                            const Eigen::Ref<const Eigen::MatrixXd>& B,
                            const Eigen::Ref<const Eigen::MatrixXd>& Q);
 
+/// The CARE residual ||A^T X + X A - X B B^T X + Q||_F (no normalisation), used to
+/// verify a solution of solve_care.
+double care_residual(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                     const Eigen::Ref<const Eigen::MatrixXd>& B,
+                     const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                     const Eigen::Ref<const Eigen::MatrixXd>& X);
+
 /// The target estimator's ARE for order n: solved per axis ((n+1) square) and
 /// expanded by kron I3, then verified (residual, positive definiteness).
 /// @throws DesignError if the solution fails verification.

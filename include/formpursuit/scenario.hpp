@@ -78,7 +78,9 @@ struct Gains {
 struct InitialValues {
   double fill{0.0};
   std::vector<Eigen::VectorXd> per_drone;  ///< empty means "use fill"
+  std::vector<std::string> entry_paths;    ///< JSON path of each per_drone entry, for messages
   /// The initial vector of drone `index` with `size` entries.
+  /// @throws ScenarioError naming the entry's JSON path if a per-drone vector has another size.
   Eigen::VectorXd value(std::size_t index, Eigen::Index size) const;
 };
 

@@ -1,0 +1,97 @@
+#pragma once
+/// @file
+/// Integrate: time integration of a constant linear ODE x' = A x (A sparse, CSR) to a list
+/// of output times, behind one interface with two back-ends:
+///   - CVODE (SUNDIALS 6.4) with BDF or Adams, Newton iterations and KLU on the fixed
+///     pattern of M = I - gamma A (our own linear-system function; the symbolic analysis is
+///     done once and every later setup is a numeric refactorisation);
+///   - the exact propagator x_{k+1} = expm(A h) x_k (dense, scaling and squaring), for
+///     verification and for systems of up to a few thousand states.
+
+#include <Eigen/Dense>
+#include <Eigen/SparseCore>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace formpursuit {
+
+using SparseMatrixCSR = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
+
+/// The linear multistep family CVODE uses.
+enum class IntegrationMethod {
+  bdf,    ///< BDF orders 1-5 (stiffly stable; orders 3-5 are not A-stable near the imaginary axis)
+  adams,  ///< Adams-Moulton orders 1-12 (accurate for the oscillatory target/formation modes)
+};
+
+/// "bdf" / "adams".
+const char* to_string(IntegrationMethod method);
+
+/// CVODE configuration. Defaults are those of the contract's `simulate`.
+struct CvodeOptions {
+  IntegrationMethod method{IntegrationMethod::bdf};
+  double rtol{1e-10};
+  double atol{1e-10};
+  long max_steps{200000};   ///< per output interval (CVodeSetMaxNumSteps)
+  /// Steps between forced linear-system setups (CVodeSetLSetupFrequency). A is constant,
+  /// so M = I - gamma A only changes with gamma, and CVODE already re-forms M when gamma
+  /// moved by more than 30 %; forcing it more often would only cost factorisations.
+  long lsetup_frequency{1000};
+  int max_order{0};         ///< 0: the method's maximum (5 for BDF, 12 for Adams)
+};
+
+/// Counters of one integration (CVODE's, or the exact propagator's few).
+struct IntegratorStatistics {
+  long steps{0};                 ///< internal steps (exact propagator: output steps)
+  long rhs_evals{0};             ///< f = A x evaluations
+  long linear_setups{0};         ///< M = I - gamma A formed and refactorised (KLU)
+  long linsys_evals{0};          ///< calls of our linear-system function
+  long nonlinear_iterations{0};  ///< Newton iterations
+  long nonlinear_failures{0};    ///< Newton convergence failures
+  long error_test_failures{0};
+  long expm_evaluations{0};      ///< exact propagator: distinct expm(A h) computed
+  int last_order{0};
+  double last_step{0.0};
+};
+
+/// Called at every output time with its index k, the time and the state there.
+/// Return false to stop the integration early (e.g. on interrupt or divergence).
+using Observer = std::function<bool(std::size_t k, double t, const Eigen::Ref<const Eigen::VectorXd>& x)>;
+
+struct IntegrationResult {
+  IntegratorStatistics stats;
+  std::size_t outputs{0};  ///< number of output times delivered to the observer
+  bool stopped_early{false};
+};
+
+/// One integrator of x' = A x. The matrix is fixed at construction.
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  /// Integrates from times[0] (where x = x0) through times (strictly increasing), calling
+  /// `observer` at each, times[0] included.
+  /// @throws std::invalid_argument for a size mismatch or non-increasing times.
+  /// @throws NumericalError if the integrator fails (CVODE's function and flag named).
+  virtual IntegrationResult integrate(const Eigen::Ref<const Eigen::VectorXd>& x0,
+                                      const std::vector<double>& times, const Observer& observer) = 0;
+  /// "cvode-bdf", "cvode-adams" or "expm".
+  virtual std::string name() const = 0;
+};
+
+/// CVODE with Newton + KLU. `A` is copied (its pattern plus an explicit diagonal).
+/// @throws std::invalid_argument unless A is square.
+std::unique_ptr<Integrator> make_cvode_integrator(const SparseMatrixCSR& A, const CvodeOptions& options = {});
+
+/// The exact propagator: E = expm(A h) by scaling and squaring (Eigen's MatrixFunctions,
+/// Pade 13), computed once per distinct output step h and applied densely, x_{k+1} = E x_k.
+/// Memory O(n^2), setup O(n^3): meant for n up to a few thousand.
+/// @throws std::invalid_argument unless A is square.
+std::unique_ptr<Integrator> make_exact_integrator(const SparseMatrixCSR& A);
+
+/// Output times 0, dt, 2 dt, ..., computed as k * dt (no accumulated drift), through t_end;
+/// when t_end is not a multiple of dt (to 1e-9 dt) t_end itself is appended.
+/// @throws std::invalid_argument unless dt > 0 and t_end >= 0 are finite.
+std::vector<double> output_times(double t_end, double dt);
+
+}  // namespace formpursuit

@@ -1,0 +1,122 @@
+#pragma once
+/// @file
+/// Simulation: one run of a scenario's closed loop (design -> ClosedLoopSystem -> integrate),
+/// its CSV trajectory and the summary of the `simulate` command (docs/interface.md).
+///
+/// Definitions (the contract's): max|e|(t) = max_i ||e_i(t)||_inf; settling time = the first
+/// output time after which max|e| stays <= 1 % of max|e|(0); relative error of a trajectory
+/// x against a reference = max_k ||x_k - xref_k||_inf / max_k ||xref_k||_inf, in physical
+/// coordinates.
+
+#include <Eigen/Dense>
+#include <functional>
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "formpursuit/closed_loop_system.hpp"
+#include "formpursuit/integrate.hpp"
+#include "formpursuit/scenario.hpp"
+
+namespace formpursuit {
+
+/// `--method`: auto (= bdf until a structured exact propagator exists), expm (the dense
+/// exact propagator), bdf, adams (CVODE).
+enum class SimulationMethod { automatic, expm, bdf, adams };
+
+/// "auto", "expm", "bdf", "adams".
+std::string_view to_string(SimulationMethod method);
+/// The inverse of to_string; nullopt for anything else.
+std::optional<SimulationMethod> parse_simulation_method(std::string_view name);
+
+/// Everything one run needs besides the scenario. Defaults are the contract's.
+struct SimulationOptions {
+  double t_end{60.0};  ///< s, >= 0
+  double dt{0.05};     ///< output interval, s, > 0
+  double rtol{1e-10};  ///< CVODE relative tolerance, > 0
+  double atol{1e-10};  ///< CVODE absolute tolerance, > 0
+  SimulationMethod method{SimulationMethod::automatic};
+  Coordinates coords{Coordinates::physical};
+  /// Compare with the exact solution expm(A t) x0 (physical coordinates) at every output.
+  bool verify{false};
+  /// Largest physical state dimension --verify and --method expm accept (dense n x n).
+  Eigen::Index dense_limit{3000};
+  /// Drone ids written to the CSV (ascending order is restored); nullopt = all, {} = none.
+  std::optional<std::vector<int>> drones_out;
+  /// CSV destination; empty = none. Written to a temporary file beside it, then renamed.
+  std::string csv_path;
+  /// The run stops (and reports `diverged`) once ||x||_inf exceeds this: values beyond it
+  /// are meaningless and would soon overflow.
+  double divergence_limit{1e100};
+  /// Called at every output time (t, t_end); for a progress display.
+  std::function<void(double, double)> progress;
+  /// Polled at every output time; true stops the run (no CSV is left behind).
+  std::function<bool()> cancelled;
+
+  /// The scenario's `simulation` block as options (everything else at its default).
+  static SimulationOptions from_settings(const SimulationSettings& settings);
+};
+
+/// --verify's findings.
+struct VerificationResult {
+  double relative_error{0.0};        ///< the contract's relative error vs expm (physical)
+  double reference_max_norm{0.0};    ///< max_k ||xref_k||_inf
+  double max_abs_e_vs_exact{0.0};    ///< max over times and drones of ||e_i - e_i,exact||_inf (m)
+  /// --coords error only: the same run in physical coordinates (same integrator settings),
+  /// compared with the error-coordinate run mapped back to physical quantities.
+  std::optional<double> max_abs_e_vs_physical_run;   ///< m
+  std::optional<double> relative_error_vs_physical_run;
+};
+
+struct SimulationSummary {
+  std::string scenario;
+  std::size_t drones{0};
+  std::size_t seers{0};
+  Eigen::Index state_dim{0};
+  Coordinates coords{Coordinates::physical};
+  std::string integrator;  ///< "cvode-bdf", "cvode-adams", "expm"
+  double rtol{0.0}, atol{0.0}, dt{0.0}, t_end{0.0};
+  std::size_t outputs{0};     ///< rows computed (and written)
+  double t_reached{0.0};      ///< last output time computed
+  double initial_max_error{0.0};
+  double final_max_error{0.0};
+  double peak_max_error{0.0};
+  double peak_time{0.0};
+  std::optional<double> settling_time;  ///< none: max|e| is above 1 % at the last output
+  double peak_input{0.0};               ///< max over time and drones of ||u_i||_inf
+  std::vector<int> ids;                 ///< drone ids (ascending), for bias_found
+  std::vector<Eigen::Vector3d> bias_found;  ///< eta_i - p_i at the last output
+  Eigen::Vector3d bias_predicted{Eigen::Vector3d::Zero()};  ///< eta_c*
+  double bias_deviation{0.0};           ///< max_i ||bias_found_i - eta_c*||_inf
+  double network_abscissa{0.0};
+  bool unstable{false};                 ///< network_abscissa >= 0
+  bool diverged{false};                 ///< stopped at divergence_limit
+  bool interrupted{false};              ///< stopped by `cancelled`
+  IntegratorStatistics stats;
+  double wall_seconds{0.0};
+  double integration_seconds{0.0};
+  std::optional<VerificationResult> verification;
+  std::string csv_path;                 ///< written file, empty if none
+  std::size_t csv_drones{0};
+};
+
+/// Runs the scenario: certify_network (design, graph, network abscissa), the closed loop in
+/// `options.coords`, integration over output_times(t_end, dt), outputs, CSV and summary.
+/// A trajectory that diverges (w_i outside its robustness set) is a finding, not an error.
+/// @throws ScenarioError / DesignError from the design (invalid poles, failed assumptions).
+/// @throws UsageError for invalid options (dt <= 0, unknown --drones-out id, --verify or
+///         expm on a system larger than dense_limit).
+/// @throws NumericalError if the integrator fails.
+/// @throws std::runtime_error if the CSV cannot be written (no partial file is left).
+SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& options);
+
+/// The summary in the `key: value` lines of docs/simulation.md.
+void print_summary(std::ostream& out, const SimulationSummary& summary);
+
+/// The CSV header for the drones at `indices` (into Scenario::drones): `t`, per drone
+/// p v u e eta rhat (x, y, z each), then r0_x r0_y r0_z.
+std::string csv_header(const Scenario& scenario, const std::vector<std::size_t>& indices);
+
+}  // namespace formpursuit

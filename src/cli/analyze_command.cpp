@@ -1,0 +1,51 @@
+// `formpursuit analyze`: synthesise and certify the controller, print the report and/or
+// write its JSON.
+
+#include <iostream>
+#include <memory>
+
+#include "commands.hpp"
+#include "formpursuit/certification.hpp"
+#include "formpursuit/report.hpp"
+
+namespace formpursuit::cli {
+namespace {
+
+struct AnalyzeOptions {
+  std::string scenario;
+  std::string json;
+};
+
+int run_analyze(const AnalyzeOptions& options) {
+  const Scenario scenario = load_scenario_or_default(options.scenario);
+  const NetworkCertificate certificate = certify_network(scenario);
+  if (options.json == "-") {
+    std::cout << report_json(scenario, certificate).dump(2) << '\n';
+    return 0;
+  }
+  write_report_text(std::cout, scenario, certificate);
+  if (!options.json.empty()) {
+    write_file_atomically(options.json, report_json(scenario, certificate).dump(2) + "\n");
+    std::cout << "JSON report written to " << options.json << '\n';
+  }
+  return 0;
+}
+
+}  // namespace
+
+Action register_analyze(CLI::App& app) {
+  auto options = std::make_shared<AnalyzeOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "analyze",
+      "Synthesise the controller and certify it: Riccati solution Theta and gain F, graph assumptions,\n"
+      "L1's spectrum and the exact mu_theta threshold, each drone's internal model, gains K_i and L_i,\n"
+      "closed-loop eigenvalues at w = 0 and at the scenario's w_i, regulator-equation residuals and the\n"
+      "predicted consensus bias. A w_i outside its robustness set is a FAIL line, not an error (exit 0).\n"
+      "See docs/report.md for every line of the report.");
+  add_scenario_option(*cmd, options->scenario);
+  cmd->add_option("--json", options->json, "also write the report as JSON to FILE; '-' prints only the JSON on stdout")
+      ->type_name("FILE|-");
+  return [options] { return run_analyze(*options); };
+}
+
+}  // namespace formpursuit::cli

@@ -1,0 +1,60 @@
+// formpursuit: command-line entry point. Parses the subcommand, runs it, and maps every
+// exception to the exit codes of the contract (docs/interface.md).
+
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+
+#include "commands.hpp"
+#include "formpursuit/errors.hpp"
+
+namespace {
+
+int fail(int code, const std::string& message) {
+  std::cerr << "error: " << message << '\n';
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "formpursuit: design, certify and simulate a robust cooperative formation-pursuit protocol for drone\n"
+      "swarms without GPS (Gao, Zhang, Li, Cai, Drones 2024, 8, 455).\n\n"
+      "Every command takes an optional SCENARIO file (JSON, comments allowed); without one it uses the\n"
+      "embedded paper scenario (data/scenarios/paper-sec4.json). Exit codes: 0 success, 2 usage,\n"
+      "3 invalid scenario, 4 infeasible design, 5 numerical failure, 130 interrupted, 1 other.",
+      "formpursuit"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "formpursuit 0.1.0");
+  formpursuit::cli::Action selected;
+  const formpursuit::cli::Action analyze = formpursuit::cli::register_analyze(app);
+  const formpursuit::cli::Action simulate = formpursuit::cli::register_simulate(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // CLI11's own exit codes are mapped to the contract's usage code 2.
+    return fail(2, std::string(e.what()) + " (run with --help for usage)");
+  }
+  try {
+    if (app.got_subcommand("analyze")) return analyze();
+    if (app.got_subcommand("simulate")) return simulate();
+    return fail(2, "no command given (run with --help for usage)");
+  } catch (const formpursuit::UsageError& e) {
+    return fail(2, e.what());
+  } catch (const formpursuit::ScenarioError& e) {
+    return fail(3, e.what());
+  } catch (const formpursuit::DesignError& e) {
+    return fail(4, std::string("design infeasible: ") + e.what());
+  } catch (const formpursuit::NumericalError& e) {
+    return fail(5, std::string("numerical failure: ") + e.what());
+  } catch (const std::exception& e) {
+    return fail(1, e.what());
+  }
+}

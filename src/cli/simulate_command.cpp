@@ -1,0 +1,198 @@
+// `formpursuit simulate`: integrate the networked closed loop, write the CSV trajectory and
+// print the summary (docs/simulation.md).
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "commands.hpp"
+#include "formpursuit/errors.hpp"
+#include "formpursuit/simulation.hpp"
+
+namespace formpursuit::cli {
+namespace {
+
+struct SimulateArguments {
+  std::string scenario;
+  double t_end{0.0}, dt{0.0}, rtol{0.0}, atol{0.0};
+  std::string method{"auto"};
+  std::string controller{"robust"};
+  double sample_period{0.0};
+  std::string coords{"physical"};
+  bool verify{false};
+  std::string drones_out;
+  std::string out;
+  // Which of the scenario's `simulation` settings the command line overrides.
+  CLI::Option *t_end_opt{nullptr}, *dt_opt{nullptr}, *rtol_opt{nullptr}, *atol_opt{nullptr},
+      *sample_opt{nullptr}, *drones_opt{nullptr};
+};
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void on_interrupt(int) { g_interrupted.store(true); }
+
+/// SIGINT sets a flag that the run polls at every output time, so an interrupted run
+/// removes its temporary CSV instead of dying with it on disk. The previous handler is
+/// restored when the run ends.
+class InterruptGuard {
+ public:
+  InterruptGuard() {
+    g_interrupted.store(false);
+    previous_ = std::signal(SIGINT, on_interrupt);
+  }
+  ~InterruptGuard() { std::signal(SIGINT, previous_ == SIG_ERR ? SIG_DFL : previous_); }
+  InterruptGuard(const InterruptGuard&) = delete;
+  InterruptGuard& operator=(const InterruptGuard&) = delete;
+
+ private:
+  void (*previous_)(int){SIG_DFL};
+};
+
+/// "1,5,9" -> {1, 5, 9}; "none" -> {}.
+std::vector<int> parse_drone_ids(const std::string& text) {
+  std::vector<int> ids;
+  if (text == "none") return ids;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    std::size_t used = 0;
+    int id = 0;
+    try {
+      id = std::stoi(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (item.empty() || used != item.size() || id <= 0)
+      throw UsageError("--drones-out: expected comma-separated positive drone ids or 'none', got '" + text + "'");
+    ids.push_back(id);
+  }
+  if (ids.empty()) throw UsageError("--drones-out: expected comma-separated positive drone ids or 'none', got ''");
+  return ids;
+}
+
+SimulationOptions make_options(const SimulateArguments& a, const Scenario& scenario) {
+  if (a.controller != "robust")
+    throw UsageError("--controller " + a.controller +
+                     " is not yet implemented (the feedforward baseline of model.md section 8 belongs to a later "
+                     "issue); use --controller robust");
+  if (a.sample_opt->count() > 0)
+    throw UsageError("--sample-period is not yet implemented (the sampled-data law of model.md section 9 belongs to "
+                     "a later issue); omit it for the continuous-time protocol");
+  // Command-line values override the scenario's `simulation` block.
+  SimulationOptions o = SimulationOptions::from_settings(scenario.simulation);
+  if (a.t_end_opt->count()) o.t_end = a.t_end;
+  if (a.dt_opt->count()) o.dt = a.dt;
+  if (a.rtol_opt->count()) o.rtol = a.rtol;
+  if (a.atol_opt->count()) o.atol = a.atol;
+  o.method = parse_simulation_method(a.method).value_or(SimulationMethod::automatic);
+  o.coords = a.coords == "error" ? Coordinates::error : Coordinates::physical;
+  o.verify = a.verify;
+  if (a.drones_opt->count()) o.drones_out = parse_drone_ids(a.drones_out);
+  o.csv_path = a.out;
+  return o;
+}
+
+/// A one-line progress display, only on a terminal and at most ten times a second.
+std::function<void(double, double)> terminal_progress() {
+  if (!::isatty(STDERR_FILENO)) return {};
+  auto last = std::make_shared<std::chrono::steady_clock::time_point>();
+  return [last](double t, double t_end) {
+    const auto now = std::chrono::steady_clock::now();
+    if (t < t_end && now - *last < std::chrono::milliseconds(100)) return;
+    *last = now;
+    std::fprintf(stderr, "\rsimulating: t = %8.3f / %g s", t, t_end);
+    if (t >= t_end) std::fprintf(stderr, "\r%*s\r", 40, "");
+    std::fflush(stderr);
+  };
+}
+
+int run_simulate(const SimulateArguments& args) {
+  const Scenario scenario = load_scenario_or_default(args.scenario);
+  SimulationOptions options = make_options(args, scenario);
+  options.progress = terminal_progress();
+  InterruptGuard guard;
+  options.cancelled = [] { return g_interrupted.load(); };
+  const SimulationSummary summary = simulate(scenario, options);
+  if (summary.interrupted) {
+    std::cerr << "\nerror: interrupted at t = " << summary.t_reached << " s; no CSV written\n";
+    return 130;
+  }
+  print_summary(std::cout, summary);
+  return 0;
+}
+
+constexpr const char* kDescription =
+    "Simulate the networked closed loop x' = A x of model.md section 5 (drones with the TRUE damping\n"
+    "k_i* + w_i, pseudo position estimators eta_i, target estimators theta_i of the blind drones,\n"
+    "IMC controllers z_i, and the exosystem that moves the target and the formation) from t = 0 to\n"
+    "t_end, with outputs at t = 0, dt, 2 dt, ..., t_end.\n\n"
+    "The summary (stdout) gives max|e| = max_i ||e_i||_inf at t = 0, its peak and final value, the\n"
+    "settling time (first output after which max|e| stays <= 1 % of its t = 0 value), peak |u|, the\n"
+    "consensus bias eta_i - p_i found at t_end against the predicted eta_c*, the network abscissa\n"
+    "(the word 'unstable' when >= 0: some w_i lies outside its robustness set; the run still\n"
+    "completes with exit 0 and shows the divergence), the integrator statistics and the wall time.\n\n"
+    "Examples:\n"
+    "  formpursuit simulate --out run.csv                  paper scenario, CSV of every drone\n"
+    "  formpursuit simulate --verify                       compare CVODE with expm(A t) x0\n"
+    "  formpursuit simulate --coords error --verify        integrate the error system (section 6)\n"
+    "  formpursuit simulate big.json --drones-out 1,7 --out run.csv   only drones 1 and 7 in the CSV\n\n"
+    "Options override the scenario file's \"simulation\" block. See docs/simulation.md.";
+
+}  // namespace
+
+Action register_simulate(CLI::App& app) {
+  auto a = std::make_shared<SimulateArguments>();
+  CLI::App* cmd = app.add_subcommand("simulate", kDescription);
+  add_scenario_option(*cmd, a->scenario);
+  a->t_end_opt = cmd->add_option("--t-end", a->t_end, "final time in s (default: the scenario's, 60 for the paper)")
+                     ->type_name("S")
+                     ->check(CLI::NonNegativeNumber);
+  a->dt_opt = cmd->add_option("--dt", a->dt, "output interval in s; rows at k * dt (default: the scenario's, 0.05)")
+                  ->type_name("S")
+                  ->check(CLI::PositiveNumber);
+  a->rtol_opt = cmd->add_option("--rtol", a->rtol, "CVODE relative tolerance (default: the scenario's, 1e-10)")
+                    ->type_name("R")
+                    ->check(CLI::PositiveNumber);
+  a->atol_opt = cmd->add_option("--atol", a->atol, "CVODE absolute tolerance (default: the scenario's, 1e-10)")
+                    ->type_name("A")
+                    ->check(CLI::PositiveNumber);
+  cmd->add_option("--method", a->method,
+                  "integrator: bdf (CVODE BDF + Newton + KLU), adams (CVODE Adams-Moulton + Newton + KLU),\n"
+                  "expm (exact dense propagator expm(A dt), up to 3000 states), auto (= bdf for now)")
+      ->type_name("auto|expm|bdf|adams")
+      ->check(CLI::IsMember({"auto", "expm", "bdf", "adams"}))
+      ->capture_default_str();
+  cmd->add_option("--controller", a->controller,
+                  "robust: the IMC protocol of the paper; feedforward: the baseline (not yet implemented)")
+      ->type_name("robust|feedforward")
+      ->check(CLI::IsMember({"robust", "feedforward"}))
+      ->capture_default_str();
+  a->sample_opt = cmd->add_option("--sample-period", a->sample_period,
+                                  "sampled-data law with period T (model.md section 9; not yet implemented)")
+                      ->type_name("T")
+                      ->check(CLI::PositiveNumber);
+  cmd->add_option("--coords", a->coords,
+                  "state coordinates integrated: physical (x, eta, theta, z, v0, h) or error (eta_tilde,\n"
+                  "theta_tilde, delta_bar: model.md section 6); the CSV holds physical quantities either way")
+      ->type_name("physical|error")
+      ->check(CLI::IsMember({"physical", "error"}))
+      ->capture_default_str();
+  cmd->add_flag("--verify", a->verify,
+                "also propagate exactly (x_{k+1} = expm(A dt) x_k, dense) and print the relative error\n"
+                "max_k ||x_k - x_ref,k||_inf / max_k ||x_ref,k||_inf; with --coords error also compare with\n"
+                "a run in physical coordinates");
+  a->drones_opt = cmd->add_option("--drones-out", a->drones_out, "drones written to the CSV: ids like 1,5,9, or none")
+                      ->type_name("IDS|none");
+  cmd->add_option("--out", a->out,
+                  "write the trajectory CSV here (t, then per drone p v u e eta rhat, then r0; %.17g);\n"
+                  "without it only the summary is printed")
+      ->type_name("FILE.csv");
+  return [a] { return run_simulate(*a); };
+}
+
+}  // namespace formpursuit::cli

@@ -1,0 +1,385 @@
+#include "formpursuit/simulation.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <iomanip>
+#include <ostream>
+#include <sstream>
+
+#include "formpursuit/certification.hpp"
+#include "formpursuit/errors.hpp"
+
+namespace formpursuit {
+namespace {
+
+using Eigen::Index;
+using Eigen::VectorXd;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string g(double v, int precision = 6) {
+  std::ostringstream s;
+  s << std::setprecision(precision) << v;
+  return s.str();
+}
+
+std::string vec3(const Eigen::Vector3d& v, int precision = 6) {
+  return "(" + g(v.x(), precision) + ", " + g(v.y(), precision) + ", " + g(v.z(), precision) + ")";
+}
+
+void validate(const Scenario& scenario, const SimulationOptions& o) {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!(std::isfinite(o.t_end) && o.t_end >= 0.0)) throw UsageError("--t-end must be a finite number >= 0, got " + g(o.t_end));
+  if (!positive(o.dt)) throw UsageError("--dt must be a positive number, got " + g(o.dt));
+  if (!positive(o.rtol)) throw UsageError("--rtol must be a positive number, got " + g(o.rtol));
+  if (!positive(o.atol)) throw UsageError("--atol must be a positive number, got " + g(o.atol));
+  if (o.rtol < 1e-15) throw UsageError("--rtol below 1e-15 asks for more than double precision can give");
+  if (o.drones_out)
+    for (int id : *o.drones_out)
+      if (scenario.index_of(id) < 0) throw UsageError("--drones-out: no drone with id " + std::to_string(id) + " in the scenario");
+}
+
+/// The drones written to the CSV, as indices into Scenario::drones (ascending id).
+std::vector<std::size_t> csv_drone_indices(const Scenario& scenario, const SimulationOptions& o) {
+  std::vector<std::size_t> out;
+  if (!o.drones_out) {
+    for (std::size_t i = 0; i < scenario.drones.size(); ++i) out.push_back(i);
+    return out;
+  }
+  for (int id : *o.drones_out) out.push_back(static_cast<std::size_t>(scenario.index_of(id)));
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+/// The CSV goes to a temporary file beside the destination and is renamed over it only when
+/// complete, so a failed or interrupted run never leaves a half-written file.
+class AtomicCsvFile {
+ public:
+  explicit AtomicCsvFile(std::string path) : path_(std::move(path)) {
+    const std::filesystem::path dest(path_);
+    const std::string base = dest.filename().string();
+    temp_ = (dest.parent_path() / ("." + base + ".tmp-" + std::to_string(::getpid()))).string();
+    file_ = std::fopen(temp_.c_str(), "wx");  // exclusive: never clobber another file
+    if (!file_) throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+    buffer_.reserve(1 << 16);
+  }
+  ~AtomicCsvFile() {
+    if (file_) std::fclose(file_);
+    if (!committed_) std::remove(temp_.c_str());
+  }
+  AtomicCsvFile(const AtomicCsvFile&) = delete;
+  AtomicCsvFile& operator=(const AtomicCsvFile&) = delete;
+
+  void text(std::string_view s) { buffer_.append(s); flush_if_full(); }
+  /// One number, round-trip exact (%.17g), preceded by a comma unless first in its row.
+  void number(double v, bool first) {
+    char buf[32];
+    const int len = std::snprintf(buf, sizeof buf, first ? "%.17g" : ",%.17g", v);
+    buffer_.append(buf, static_cast<std::size_t>(len));
+  }
+  void end_row() { buffer_.push_back('\n'); flush_if_full(); }
+
+  void commit() {
+    write_out();
+    if (std::fflush(file_) != 0 || std::ferror(file_)) fail();
+    if (std::fclose(file_) != 0) { file_ = nullptr; fail(); }
+    file_ = nullptr;
+    if (std::rename(temp_.c_str(), path_.c_str()) != 0) fail();
+    committed_ = true;
+  }
+
+ private:
+  void flush_if_full() { if (buffer_.size() > (1 << 16) - 4096) write_out(); }
+  void write_out() {
+    if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) fail();
+    buffer_.clear();
+  }
+  [[noreturn]] void fail() { throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno)); }
+
+  std::string path_, temp_;
+  std::FILE* file_{nullptr};
+  std::string buffer_;
+  bool committed_{false};
+};
+
+void write_csv_row(AtomicCsvFile& csv, double t, const Outputs& out, const std::vector<std::size_t>& indices) {
+  csv.number(t, true);
+  for (std::size_t i : indices) {
+    const Index r = static_cast<Index>(3 * i);
+    for (const VectorXd* q : {&out.p, &out.v, &out.u, &out.e, &out.eta, &out.rhat})
+      for (Index a = 0; a < 3; ++a) csv.number((*q)(r + a), false);
+  }
+  for (Index a = 0; a < 3; ++a) csv.number(out.r0(a), false);
+  csv.end_row();
+}
+
+std::unique_ptr<Integrator> make_integrator(const SparseMatrixRM& A, const SimulationOptions& o, IntegrationMethod m) {
+  CvodeOptions c;
+  c.method = m;
+  c.rtol = o.rtol;
+  c.atol = o.atol;
+  return make_cvode_integrator(A, c);
+}
+
+std::unique_ptr<Integrator> make_main_integrator(const ClosedLoopSystem& system, const SimulationOptions& o) {
+  switch (o.method) {
+    case SimulationMethod::expm:
+      if (system.dim() > o.dense_limit)
+        throw UsageError("--method expm propagates densely; this system has " + std::to_string(system.dim()) +
+                         " states (limit " + std::to_string(o.dense_limit) + "): use --method bdf");
+      return make_exact_integrator(system.A());
+    case SimulationMethod::adams:
+      return make_integrator(system.A(), o, IntegrationMethod::adams);
+    case SimulationMethod::automatic:  // the contract: bdf until a structured exact propagator exists
+    case SimulationMethod::bdf:
+      break;
+  }
+  return make_integrator(system.A(), o, IntegrationMethod::bdf);
+}
+
+/// The per-output bookkeeping of the summary (max|e|, settling, peak u).
+struct ErrorTracker {
+  double e0{0.0}, final_e{0.0}, peak_e{-1.0}, peak_t{0.0}, peak_u{0.0};
+  std::optional<std::size_t> last_violation;  ///< last output index with max|e| > 1 % of e0
+  std::size_t count{0};
+
+  void add(std::size_t k, double t, const Outputs& out) {
+    const double e = out.max_error();
+    if (k == 0) e0 = e;
+    if (e > peak_e) { peak_e = e; peak_t = t; }
+    if (e > 0.01 * e0 || !std::isfinite(e)) last_violation = k;
+    final_e = e;
+    peak_u = std::max(peak_u, out.max_input());
+    count = k + 1;
+  }
+  std::optional<double> settling(const std::vector<double>& times) const {
+    if (!last_violation) return times.front();  // never above 1 % (e0 = 0)
+    const std::size_t next = *last_violation + 1;
+    if (next >= count) return std::nullopt;
+    return times[next];
+  }
+};
+
+/// The exact reference (physical coordinates) at every output time, dim x n_times.
+Eigen::MatrixXd exact_reference(const ClosedLoopSystem& system, const std::vector<double>& times) {
+  Eigen::MatrixXd ref(system.physical_layout().dim, static_cast<Index>(times.size()));
+  auto exact = make_exact_integrator(system.physical_A());
+  exact->integrate(system.initial_physical_state(), times, [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
+    ref.col(static_cast<Index>(k)) = x;
+    return true;
+  });
+  return ref;
+}
+
+}  // namespace
+
+std::string_view to_string(SimulationMethod method) {
+  switch (method) {
+    case SimulationMethod::automatic: return "auto";
+    case SimulationMethod::expm: return "expm";
+    case SimulationMethod::bdf: return "bdf";
+    case SimulationMethod::adams: return "adams";
+  }
+  return "?";
+}
+
+std::optional<SimulationMethod> parse_simulation_method(std::string_view name) {
+  for (auto m : {SimulationMethod::automatic, SimulationMethod::expm, SimulationMethod::bdf, SimulationMethod::adams})
+    if (name == to_string(m)) return m;
+  return std::nullopt;
+}
+
+SimulationOptions SimulationOptions::from_settings(const SimulationSettings& s) {
+  SimulationOptions o;
+  o.t_end = s.t_end;
+  o.dt = s.dt;
+  o.rtol = s.rtol;
+  o.atol = s.atol;
+  return o;
+}
+
+std::string csv_header(const Scenario& scenario, const std::vector<std::size_t>& indices) {
+  std::string h = "t";
+  for (std::size_t i : indices) {
+    const std::string id = std::to_string(scenario.drones[i].id);
+    for (const char* q : {"p", "v", "u", "e", "eta", "rhat"})
+      for (const char* axis : {"_x", "_y", "_z"}) h += "," + std::string(q) + id + axis;
+  }
+  h += ",r0_x,r0_y,r0_z";
+  return h;
+}
+
+SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o) {
+  const auto start = Clock::now();
+  validate(scenario, o);
+  const NetworkCertificate cert = certify_network(scenario);
+  const ClosedLoopSystem system(scenario, cert.graph, cert.design, o.coords);
+  const std::vector<double> times = output_times(o.t_end, o.dt);
+  const std::vector<std::size_t> csv_indices = csv_drone_indices(scenario, o);
+
+  SimulationSummary s;
+  s.scenario = scenario.name;
+  s.drones = scenario.drones.size();
+  s.seers = cert.graph.seers.size();
+  s.state_dim = system.dim();
+  s.coords = o.coords;
+  s.rtol = o.rtol;
+  s.atol = o.atol;
+  s.dt = o.dt;
+  s.t_end = o.t_end;
+  s.network_abscissa = cert.network_abscissa;
+  s.unstable = !(cert.network_abscissa < 0.0);
+  s.bias_predicted = cert.consensus_bias;
+  for (const Drone& d : scenario.drones) s.ids.push_back(d.id);
+
+  // --verify: the references are computed first and compared on the fly.
+  std::optional<Eigen::MatrixXd> reference;
+  std::optional<Eigen::MatrixXd> physical_run;  // --coords error: the physical run's states
+  if (o.verify) {
+    if (system.physical_layout().dim > o.dense_limit)
+      throw UsageError("--verify needs the dense exponential of the " + std::to_string(system.physical_layout().dim) +
+                       "-state system (limit " + std::to_string(o.dense_limit) + ")");
+    reference = exact_reference(system, times);
+    if (o.coords == Coordinates::error) {
+      const ClosedLoopSystem physical(scenario, cert.graph, cert.design, Coordinates::physical);
+      physical_run.emplace(physical.dim(), static_cast<Index>(times.size()));
+      const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
+      auto integ = o.method == SimulationMethod::expm ? make_exact_integrator(physical.A()) : make_integrator(physical.A(), o, m);
+      integ->integrate(physical.initial_state(), times, [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
+        physical_run->col(static_cast<Index>(k)) = x;
+        return true;
+      });
+    }
+  }
+
+  std::optional<AtomicCsvFile> csv;
+  if (!o.csv_path.empty()) {
+    csv.emplace(o.csv_path);
+    csv->text(csv_header(scenario, csv_indices));
+    csv->end_row();
+  }
+
+  ErrorTracker track;
+  VerificationResult ver;
+  double diff_max = 0.0, ref_max = 0.0, phys_diff_max = 0.0, phys_ref_max = 0.0, e_phys_max = 0.0;
+  Outputs last;
+  auto integrator = make_main_integrator(system, o);
+  s.integrator = integrator->name();
+  const auto t_integrate = Clock::now();
+  const IntegrationResult run = integrator->integrate(
+      system.initial_state(), times, [&](std::size_t k, double t, const Eigen::Ref<const VectorXd>& state) {
+        Outputs out = system.outputs(state, t);
+        track.add(k, t, out);
+        s.t_reached = t;
+        if (csv) write_csv_row(*csv, t, out, csv_indices);
+        if (reference) {
+          const VectorXd x = system.to_physical(state, t);
+          const auto ref = reference->col(static_cast<Index>(k));
+          diff_max = std::max(diff_max, (x - ref).lpNorm<Eigen::Infinity>());
+          ref_max = std::max(ref_max, ref.lpNorm<Eigen::Infinity>());
+          const VectorXd e_ref = system.physical_outputs().e * ref;
+          ver.max_abs_e_vs_exact = std::max(ver.max_abs_e_vs_exact, (out.e - e_ref).lpNorm<Eigen::Infinity>());
+          if (physical_run) {
+            const auto xp = physical_run->col(static_cast<Index>(k));
+            phys_diff_max = std::max(phys_diff_max, (x - xp).lpNorm<Eigen::Infinity>());
+            phys_ref_max = std::max(phys_ref_max, xp.lpNorm<Eigen::Infinity>());
+            const VectorXd e_p = system.physical_outputs().e * xp;
+            e_phys_max = std::max(e_phys_max, (out.e - e_p).lpNorm<Eigen::Infinity>());
+          }
+        }
+        last = std::move(out);
+        if (o.progress) o.progress(t, times.back());
+        if (o.cancelled && o.cancelled()) { s.interrupted = true; return false; }
+        const double norm = state.lpNorm<Eigen::Infinity>();
+        if (!(norm <= o.divergence_limit)) { s.diverged = true; return false; }
+        return true;
+      });
+  s.integration_seconds = seconds_since(t_integrate);
+  s.stats = run.stats;
+  s.outputs = run.outputs;
+
+  s.initial_max_error = track.e0;
+  s.final_max_error = track.final_e;
+  s.peak_max_error = track.peak_e;
+  s.peak_time = track.peak_t;
+  s.peak_input = track.peak_u;
+  s.settling_time = track.settling(times);
+  if (s.diverged || s.interrupted) s.settling_time.reset();
+  for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
+    const Index r = static_cast<Index>(3 * i);
+    s.bias_found.push_back(last.eta.segment<3>(r) - last.p.segment<3>(r));
+    s.bias_deviation = std::max(s.bias_deviation, (s.bias_found.back() - s.bias_predicted).lpNorm<Eigen::Infinity>());
+  }
+  if (reference) {
+    ver.relative_error = ref_max > 0.0 ? diff_max / ref_max : diff_max;
+    ver.reference_max_norm = ref_max;
+    if (physical_run) {
+      ver.max_abs_e_vs_physical_run = e_phys_max;
+      ver.relative_error_vs_physical_run = phys_ref_max > 0.0 ? phys_diff_max / phys_ref_max : phys_diff_max;
+    }
+    s.verification = ver;
+  }
+  if (csv && !s.interrupted) {
+    csv->commit();
+    s.csv_path = o.csv_path;
+    s.csv_drones = csv_indices.size();
+  }
+  s.wall_seconds = seconds_since(start);
+  return s;
+}
+
+void print_summary(std::ostream& out, const SimulationSummary& s) {
+  out << "scenario: " << s.scenario << " (" << s.drones << " drones, " << s.seers << " seeing the target)\n";
+  out << "coordinates: " << to_string(s.coords) << " (" << s.state_dim << " states)\n";
+  out << "integrator: " << s.integrator << ", rtol " << g(s.rtol) << ", atol " << g(s.atol) << ", dt " << g(s.dt)
+      << " s, t_end " << g(s.t_end) << " s (" << s.outputs << " outputs, last at t = " << g(s.t_reached) << " s)\n";
+  out << "max|e| initial: " << g(s.initial_max_error) << " m\n";
+  out << "max|e| peak: " << g(s.peak_max_error) << " m at t = " << g(s.peak_time) << " s\n";
+  out << "max|e| final: " << g(s.final_max_error) << " m at t = " << g(s.t_reached) << " s\n";
+  out << "settling time (1 % of initial max|e|): "
+      << (s.settling_time ? g(*s.settling_time) + " s" : std::string("not settled")) << "\n";
+  out << "peak |u|: " << g(s.peak_input) << " m/s^2\n";
+  out << "consensus bias predicted eta_c*: " << vec3(s.bias_predicted, 10) << " m\n";
+  if (s.bias_found.size() <= 10)
+    for (std::size_t i = 0; i < s.bias_found.size(); ++i)
+      out << "consensus bias found, drone " << s.ids[i] << " (eta - p at t = " << g(s.t_reached) << "): "
+          << vec3(s.bias_found[i], 10) << " m\n";
+  out << "consensus bias max deviation: " << g(s.bias_deviation) << " m\n";
+  out << "network abscissa: " << g(s.network_abscissa, 10) << (s.unstable ? " unstable" : " stable") << "\n";
+  if (s.diverged) out << "diverged: ||x||_inf passed the divergence limit at t = " << g(s.t_reached) << " s; integration stopped\n";
+  if (s.interrupted) out << "interrupted at t = " << g(s.t_reached) << " s\n";
+  const auto& st = s.stats;
+  if (s.integrator == "expm") {
+    out << "integrator statistics: steps " << st.steps << ", expm evaluations " << st.expm_evaluations << "\n";
+  } else {
+    out << "integrator statistics: steps " << st.steps << ", rhs evals " << st.rhs_evals << ", linear setups (KLU refactorisations) "
+        << st.linear_setups << ", newton iterations " << st.nonlinear_iterations << ", newton failures "
+        << st.nonlinear_failures << ", error test failures " << st.error_test_failures << ", last order "
+        << st.last_order << ", last step " << g(st.last_step) << " s\n";
+  }
+  if (s.verification) {
+    const auto& v = *s.verification;
+    out << "verify relative error vs expm: " << g(v.relative_error, 3) << " (max ||x_ref||_inf " << g(v.reference_max_norm)
+        << ")\n";
+    out << "verify max |e - e_exact|: " << g(v.max_abs_e_vs_exact, 3) << " m\n";
+    if (v.max_abs_e_vs_physical_run)
+      out << "verify error vs physical coordinates: max |e_error - e_physical| " << g(*v.max_abs_e_vs_physical_run, 3)
+          << " m, relative state difference " << g(*v.relative_error_vs_physical_run, 3) << "\n";
+  }
+  out << "wall time: " << g(s.wall_seconds, 3) << " s (integration " << g(s.integration_seconds, 3) << " s)\n";
+  if (!s.csv_path.empty())
+    out << "csv: " << s.csv_path << " (" << s.outputs << " rows, " << s.csv_drones << " drones)\n";
+}
+
+}  // namespace formpursuit

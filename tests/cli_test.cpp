@@ -1,0 +1,139 @@
+// The CLI contract: exit codes, the `error:` line, the report and its JSON.
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+
+#include "test_util.hpp"
+
+namespace formpursuit {
+namespace {
+
+using test::run_cli;
+
+std::string paper_text() {
+  std::ifstream f(test::source_path("data/scenarios/paper-sec4.json"));
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// Writes a variant of the paper scenario with `from` replaced by `to` (which must occur).
+std::string write_variant(const std::string& name, const std::string& from, const std::string& to) {
+  std::string text = paper_text();
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  const std::string path = "/tmp/formpursuit-cli-" + name + ".json";
+  std::ofstream(path) << text;
+  return path;
+}
+
+void expect_error(const test::CommandResult& r, int code, const std::string& phrase) {
+  EXPECT_EQ(r.exit_code, code) << r.err;
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find(phrase), std::string::npos) << r.err;
+  // One line only.
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+TEST(Cli, AnalyzeDefaultPrintsPassingPaperReport) {
+  const auto r = run_cli("analyze");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("All checks PASS"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("l^4 + 0.25 l^2"), std::string::npos);
+  EXPECT_NE(r.out.find("(0, 0, -350)"), std::string::npos);
+  EXPECT_EQ(r.out.find("FAIL"), std::string::npos);
+}
+
+TEST(Cli, AnalyzeJsonToStdoutIsTheContractsJsonAlone) {
+  const auto r = run_cli("analyze --json -");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"scenario", "target_order", "Theta", "F", "are_residual", "assumptions", "laplacian",
+                          "L1_eigenvalues", "delta_L1", "mu_theta_bound", "mu_theta_threshold", "mu_eta", "mu_theta",
+                          "theta_error_abscissa", "network_abscissa", "consensus_bias", "drones"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["consensus_bias"], nlohmann::json::parse("[0, 0, -350]"));
+  EXPECT_EQ(j["drones"][0]["min_poly"], nlohmann::json::parse("[1, 0, 0.25, 0, 0]"));
+  EXPECT_EQ(j["laplacian"].size(), 7u);  // 4 edges and the degrees of drones 2, 3, 4 (drone 1 has none)
+  EXPECT_EQ(j["drones"][3]["eigenvalues_nominal"].size(), 24u);
+  for (const auto& key : {"spanning_tree", "blind_reachable", "source_components", "unreachable"})
+    EXPECT_TRUE(j["assumptions"].contains(key)) << key;
+}
+
+TEST(Cli, AnalyzeJsonFileIsWrittenWithTheReport) {
+  const std::string path = "/tmp/formpursuit-cli-report.json";
+  std::remove(path.c_str());
+  const auto r = run_cli("analyze --json " + path);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("All checks PASS"), std::string::npos);
+  std::ifstream f(path);
+  ASSERT_TRUE(f.good());
+  EXPECT_EQ(nlohmann::json::parse(f)["scenario"], "paper-sec4");
+}
+
+TEST(Cli, SecondScenarioPassesEveryCheck) {
+  const auto r = run_cli("analyze " + test::source_path("data/scenarios/swarm-6.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("All checks PASS"), std::string::npos) << r.out;
+}
+
+TEST(Cli, WOutsideRobustnessSetIsAFailLineWithExitZero) {
+  const auto path = write_variant("unrobust", "\"k_nominal\": 1, \"w\": 0.5", "\"k_nominal\": 1, \"w\": -5");
+  const auto r = run_cli("analyze " + path);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("outside the robustness set"), std::string::npos);
+  EXPECT_NE(r.out.find("FAIL"), std::string::npos);
+}
+
+TEST(Cli, UsageErrorsExitTwo) {
+  expect_error(run_cli("analyze --no-such-option"), 2, "no-such-option");
+  expect_error(run_cli("frobnicate"), 2, "frobnicate");
+  expect_error(run_cli(""), 2, "subcommand");
+  expect_error(run_cli("analyze a.json b.json"), 2, "b.json");
+}
+
+TEST(Cli, HelpExitsZeroAndTeaches) {
+  const auto r = run_cli("analyze --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("--json"), std::string::npos);
+  EXPECT_NE(r.out.find("SCENARIO"), std::string::npos);
+  EXPECT_EQ(run_cli("--help").exit_code, 0);
+}
+
+TEST(Cli, InvalidScenariosExitThree) {
+  expect_error(run_cli("analyze /nonexistent/scenario.json"), 3, "/nonexistent/scenario.json");
+  expect_error(run_cli("analyze " + write_variant("badkey", "\"gains\": {", "\"gainz\": 1, \"gains\": {")), 3, "gainz");
+  expect_error(run_cli("analyze " + write_variant("badphi", "[[0, 0, -0.5], [0, 0, 0], [0.5, 0, 0]]", "[[0, 0, -0.5], [0, 0, 0]]")),
+               3, "drones[0] (id 1).formation.Phi");
+  expect_error(run_cli("analyze " + write_variant("poles", "-2.1, -2.2]", "-2.1]")), 3, "expected 18 poles");
+}
+
+TEST(Cli, InfeasibleDesignsExitFour) {
+  // Without 1 -> 3, drone 3 has no in-neighbour: {1} and {3} are both source components.
+  expect_error(run_cli("analyze " + write_variant("nospan", "{ \"from\": 1, \"to\": 3, \"weight\": 1 },", "")), 4,
+               "Assumption 1");
+  // Drone 1 blind and drone 4 the seer: the root 1 (and 3 behind it) is reached by no seer.
+  const std::string text = paper_text();
+  std::string swapped = text;
+  swapped.replace(swapped.find("\"sees_target\": true"), 19, "\"sees_target\": false");
+  swapped.replace(swapped.rfind("\"sees_target\": false"), 20, "\"sees_target\": true");
+  std::ofstream("/tmp/formpursuit-cli-unreach.json") << swapped;
+  expect_error(run_cli("analyze /tmp/formpursuit-cli-unreach.json"), 4, "Assumption 2");
+  // An order-2 target with mu_theta far below the exact threshold: theta-error matrix not Hurwitz.
+  std::ifstream f(test::source_path("data/scenarios/swarm-6.json"));
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::string order2 = ss.str();
+  const std::regex mu_theta("\"mu_theta\"\\s*:\\s*[0-9.eE+-]+");
+  order2 = std::regex_replace(order2, mu_theta, "\"mu_theta\": 0.001");
+  std::ofstream("/tmp/formpursuit-cli-mutheta.json") << order2;
+  expect_error(run_cli("analyze /tmp/formpursuit-cli-mutheta.json"), 4, "exact threshold");
+}
+
+}  // namespace
+}  // namespace formpursuit
