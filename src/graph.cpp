@@ -222,6 +222,7 @@ GraphAnalysis analyze_graph(const Scenario& scenario) {
   const auto sccs = tarjan(g.n, succ);
   const auto sources = source_components(sccs, arcs, g.n);
   for (const auto& c : sources) g.source_components.push_back(to_ids(scenario, c));
+  std::sort(g.source_components.begin(), g.source_components.end());  // by smallest id: stable output
   g.spanning_tree = sources.size() == 1;
   g.unreachable = to_ids(scenario, unreachable_blind(g.n, succ, g.seers, g.blind));
   g.blind_reachable = g.unreachable.empty();

@@ -202,7 +202,10 @@ IntegrationResult CvodeIntegrator::integrate(const Eigen::Ref<const VectorXd>& x
     if (flag < 0) {
       std::string detail = "integrating to t = " + format_time(times[k]) + " (reached " + format_time(tret) + ")";
       if (!last_error_.empty()) detail += "; " + last_error_;
-      check_cvode(flag, "CVode", detail);
+      if (options_.throw_on_failure) check_cvode(flag, "CVode", detail);
+      result.failure = "CVode failed: " + cvode_flag_name(flag) + ": " + detail;
+      result.stopped_early = true;
+      break;
     }
     ++result.outputs;
     // CV_NORMAL interpolates to times[k] exactly; report the requested time, not tret, so

@@ -181,8 +181,9 @@ Eigen::RowVectorXd place_single_input(const Eigen::Ref<const Eigen::MatrixXd>& A
         << "(reciprocal condition number " << rcond << " < " << kControllabilityRcond << ")";
     throw DesignError(msg.str());
   }
-  // C^T y = e_n  <=>  Cs^T y = col_norms(n-1) e_n; then k = -y^T p(A) (Ackermann).
-  const Eigen::VectorXd rhs = Eigen::VectorXd::Unit(n, n - 1) * col_norms(n - 1);
+  // Cs = C D^{-1} with D = diag(col_norms): C^T y = e_n  <=>  Cs^T y = e_n / col_norms(n-1);
+  // then k = -y^T p(A) (Ackermann).
+  const Eigen::VectorXd rhs = Eigen::VectorXd::Unit(n, n - 1) / col_norms(n - 1);
   const Eigen::VectorXd y = svd.solve(rhs);
   const Eigen::VectorXd p = real_polynomial(poles);
   Eigen::MatrixXd pA = Eigen::MatrixXd::Zero(n, n);

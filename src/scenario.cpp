@@ -380,12 +380,15 @@ DesignSpec read_design(const Field& f) {
 }
 
 Drone read_drone(const Field& f, int file_index) {
-  const Object raw = read_object(f, {"id", "k_nominal", "w", "sees_target", "p0", "v0", "formation", "design"});
+  const Keys keys = {"id", "k_nominal", "w", "sees_target", "p0", "v0", "formation", "design"};
+  if (!f.value.is_object()) f.fail("expected a drone object, got " + describe(f.value));
+  // The id goes into every later path ("drones[2] (id 3).formation.Phi"), so it is read
+  // first; without one, an unknown key (perhaps a misspelt "id") is the better report.
+  if (!f.value.contains("id")) (void)read_object(f, keys);
   Drone d;
   d.file_index = file_index;
-  d.id = read_int(raw.required("id", "a positive integer"), 1, "a positive integer id");
-  // From here on the path names the id too: "drones[2] (id 3).formation.Phi".
-  const Object o{Field{f.value, d.json_path()}};
+  d.id = read_int(Object{f}.required("id", "a positive integer"), 1, "a positive integer id");
+  const Object o = read_object(Field{f.value, d.json_path()}, keys);
   d.k_nominal = read_positive(o.required("k_nominal", "the nominal damping k_i* > 0"),
                               "the nominal damping k_i* must be > 0 (put a deviation into \"w\")");
   if (const auto w = o.get("w")) d.w = read_number(*w);

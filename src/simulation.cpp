@@ -124,15 +124,19 @@ void write_csv_row(AtomicCsvFile& csv, double t, const Outputs& out, const std::
   csv.end_row();
 }
 
-std::unique_ptr<Integrator> make_integrator(const SparseMatrixRM& A, const SimulationOptions& o, IntegrationMethod m) {
+std::unique_ptr<Integrator> make_integrator(const SparseMatrixRM& A, const SimulationOptions& o, IntegrationMethod m,
+                                            bool throw_on_failure = true) {
   CvodeOptions c;
   c.method = m;
   c.rtol = o.rtol;
   c.atol = o.atol;
+  c.throw_on_failure = throw_on_failure;
   return make_cvode_integrator(A, c);
 }
 
-std::unique_ptr<Integrator> make_main_integrator(const ClosedLoopSystem& system, const SimulationOptions& o) {
+/// On an unstable network a CVODE failure is the divergence showing, not a numerical fault.
+std::unique_ptr<Integrator> make_main_integrator(const ClosedLoopSystem& system, const SimulationOptions& o,
+                                                 bool unstable) {
   switch (o.method) {
     case SimulationMethod::expm:
       if (system.dim() > o.dense_limit)
@@ -140,12 +144,12 @@ std::unique_ptr<Integrator> make_main_integrator(const ClosedLoopSystem& system,
                          " states (limit " + std::to_string(o.dense_limit) + "): use --method bdf");
       return make_exact_integrator(system.A());
     case SimulationMethod::adams:
-      return make_integrator(system.A(), o, IntegrationMethod::adams);
+      return make_integrator(system.A(), o, IntegrationMethod::adams, !unstable);
     case SimulationMethod::automatic:  // the contract: bdf until a structured exact propagator exists
     case SimulationMethod::bdf:
       break;
   }
-  return make_integrator(system.A(), o, IntegrationMethod::bdf);
+  return make_integrator(system.A(), o, IntegrationMethod::bdf, !unstable);
 }
 
 /// The per-output bookkeeping of the summary (max|e|, settling, peak u).
@@ -246,6 +250,7 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
   // --verify: the references are computed first and compared on the fly.
   std::optional<Eigen::MatrixXd> reference;
   std::optional<Eigen::MatrixXd> physical_run;  // --coords error: the physical run's states
+  std::size_t physical_outputs = 0;
   if (o.verify) {
     if (system.physical_layout().dim > o.dense_limit)
       throw UsageError("--verify needs the dense exponential of the " + std::to_string(system.physical_layout().dim) +
@@ -255,11 +260,13 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
       const ClosedLoopSystem physical(scenario, cert.graph, cert.design, Coordinates::physical);
       physical_run.emplace(physical.dim(), static_cast<Index>(times.size()));
       const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
-      auto integ = o.method == SimulationMethod::expm ? make_exact_integrator(physical.A()) : make_integrator(physical.A(), o, m);
-      integ->integrate(physical.initial_state(), times, [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
-        physical_run->col(static_cast<Index>(k)) = x;
-        return true;
-      });
+      auto integ = o.method == SimulationMethod::expm ? make_exact_integrator(physical.A())
+                                                       : make_integrator(physical.A(), o, m, !s.unstable);
+      physical_outputs = integ->integrate(physical.initial_state(), times,
+                                          [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
+                                            physical_run->col(static_cast<Index>(k)) = x;
+                                            return true;
+                                          }).outputs;
     }
   }
 
@@ -274,11 +281,13 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
   VerificationResult ver;
   double diff_max = 0.0, ref_max = 0.0, phys_diff_max = 0.0, phys_ref_max = 0.0, e_phys_max = 0.0;
   Outputs last;
-  auto integrator = make_main_integrator(system, o);
+  auto integrator = make_main_integrator(system, o, s.unstable);
+  const VectorXd xi0 = system.initial_state();
+  const double divergence_limit = o.divergence_growth * std::max(1.0, xi0.lpNorm<Eigen::Infinity>());
   s.integrator = integrator->name();
   const auto t_integrate = Clock::now();
   const IntegrationResult run = integrator->integrate(
-      system.initial_state(), times, [&](std::size_t k, double t, const Eigen::Ref<const VectorXd>& state) {
+      xi0, times, [&](std::size_t k, double t, const Eigen::Ref<const VectorXd>& state) {
         Outputs out = system.outputs(state, t);
         track.add(k, t, out);
         s.t_reached = t;
@@ -290,7 +299,7 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
           ref_max = std::max(ref_max, ref.lpNorm<Eigen::Infinity>());
           const VectorXd e_ref = system.physical_outputs().e * ref;
           ver.max_abs_e_vs_exact = std::max(ver.max_abs_e_vs_exact, (out.e - e_ref).lpNorm<Eigen::Infinity>());
-          if (physical_run) {
+          if (physical_run && k < physical_outputs) {
             const auto xp = physical_run->col(static_cast<Index>(k));
             phys_diff_max = std::max(phys_diff_max, (x - xp).lpNorm<Eigen::Infinity>());
             phys_ref_max = std::max(phys_ref_max, xp.lpNorm<Eigen::Infinity>());
@@ -302,12 +311,16 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
         if (o.progress) o.progress(t, times.back());
         if (o.cancelled && o.cancelled()) { s.interrupted = true; return false; }
         const double norm = state.lpNorm<Eigen::Infinity>();
-        if (!(norm <= o.divergence_limit)) { s.diverged = true; return false; }
+        if (!(norm <= divergence_limit)) { s.diverged = true; return false; }
         return true;
       });
   s.integration_seconds = seconds_since(t_integrate);
   s.stats = run.stats;
   s.outputs = run.outputs;
+  if (!run.failure.empty()) {
+    s.diverged = true;
+    s.integrator_failure = run.failure;
+  }
 
   s.initial_max_error = track.e0;
   s.final_max_error = track.final_e;
@@ -357,7 +370,11 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
           << vec3(s.bias_found[i], 10) << " m\n";
   out << "consensus bias max deviation: " << g(s.bias_deviation) << " m\n";
   out << "network abscissa: " << g(s.network_abscissa, 10) << (s.unstable ? " unstable" : " stable") << "\n";
-  if (s.diverged) out << "diverged: ||x||_inf passed the divergence limit at t = " << g(s.t_reached) << " s; integration stopped\n";
+  if (s.diverged && s.integrator_failure.empty())
+    out << "diverged: ||x||_inf grew a million-fold by t = " << g(s.t_reached) << " s; integration stopped there\n";
+  if (s.diverged && !s.integrator_failure.empty())
+    out << "diverged: the integrator gave up after t = " << g(s.t_reached) << " s on the unstable network ("
+        << s.integrator_failure << ")\n";
   if (s.interrupted) out << "interrupted at t = " << g(s.t_reached) << " s\n";
   const auto& st = s.stats;
   if (s.integrator == "expm") {

@@ -160,10 +160,10 @@ TEST(RealPolynomial, MultipliesConjugatePairsExactly) {
   EXPECT_THROW(real_polynomial({{-1, 2}}), std::invalid_argument);
 }
 
-// The x-axis design of the paper. The closed-loop eigenvalues are simple and well separated
-// (gaps >= 0.3 on |pole| <= 2), with eigenvalue condition numbers below ~1e4 for this companion-
-// like matrix; with cond(C) ~ 1e2 the gain carries ~1e2 eps relative error, so the eigenvalues
-// are accurate to ~1e-11 relative. 1e-8 relative leaves a wide margin.
+// The x-axis design of the paper. cond(C) ~ 9, so the gain (entries up to ~170) is accurate to a
+// few eps relative; the closed-loop eigenvalues are simple with condition numbers kappa <= 6.4e3,
+// so their first-order error is <= kappa eps ||A + b k|| ~ 6.4e3 * 2.2e-16 * 250 ~ 4e-10
+// (observed: 4e-12). 1e-8 relative is ~25x that pessimistic bound.
 TEST(PlaceSingleInput, PlacesThePaperAugmentedAxisExactly) {
   const Augmented sys = paper_augmented(1.0);
   const PoleList poles = reals({-0.5, -0.8, -1.1, -1.4, -1.7, -2.0});

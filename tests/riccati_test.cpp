@@ -47,9 +47,9 @@ TEST(TargetRiccati, OrderTwoMatchesTheClosedForm) {
   EXPECT_NEAR((per_axis(solve_target_riccati(2).Theta) - expected).norm(), 0.0, 1e-12);
 }
 
-// ||Theta||_F grows to ~1e2 by n = 5, so the ARE's terms are ~1e4 and rounding leaves a residual
-// of ~1e4 * 1e2 eps ~ 1e-10 at worst; observed values are far smaller. 1e-10 absolute is the
-// brief's bound and holds with margin for these orders.
+// ||Theta||_F grows like 3^n (315 at n = 5), so the quadratic term is ~1e5 and merely evaluating
+// the residual has a rounding floor of eps ||Theta||_F^2 ~ 2e-11 at n = 5 (observed: 2.3e-11 there,
+// <= 6e-13 for n <= 4). 1e-10 absolute is ~4x that floor at the largest order tested.
 TEST(TargetRiccati, SolutionsForOrdersZeroToFiveHaveTinyResidualAndArePositiveDefinite) {
   for (int n = 0; n <= 5; ++n) {
     const RiccatiSolution sol = solve_target_riccati(n);
@@ -85,7 +85,7 @@ TEST(TargetRiccati, FullThetaIsThetaKronI3AndSolvesTheFullAre) {
 }
 
 // The stabilising property: J - f pi (per axis) and Ups - F Pi (full) are Hurwitz. Their
-// eigenvalues sit at Re <= -0.38 for these orders, so the strict test is not near a boundary.
+// spectral abscissa is -sin(pi / (n + 2)) (observed), -0.43 at n = 5: -0.1 is far from the boundary.
 TEST(TargetRiccati, EstimatorErrorMatrixIsHurwitz) {
   for (int n = 0; n <= 5; ++n) {
     const RiccatiSolution sol = solve_target_riccati(n);

@@ -197,13 +197,17 @@ TEST(ScenarioSwarm6, HasTheAdvertisedStructure) {
   EXPECT_EQ(s.drones[1].formation.order(), 3);
 }
 
+// Distinct across controller and observer too: a pole in both lists would be a repeated
+// eigenvalue of Abar_ci(0), which eigen-solvers recover far less accurately.
 TEST(ScenarioSwarm6, PolesAreRealDistinctAndWithinTheAdvertisedRange) {
   const Scenario s = load_scenario((kScenarioDir / "swarm-6.json").string());
   for (std::size_t i = 0; i < s.drones.size(); ++i) {
     const DesignSpec& design = s.design_for(i);
+    std::vector<double> all = real_parts(design.controller_poles);
+    const std::vector<double> observer = real_parts(design.observer_poles);
+    all.insert(all.end(), observer.begin(), observer.end());
+    EXPECT_EQ(std::set<double>(all.begin(), all.end()).size(), all.size()) << "drone index " << i;
     for (const PoleSpec* spec : {&design.controller_poles, &design.observer_poles}) {
-      const std::vector<double> re = real_parts(*spec);
-      EXPECT_EQ(std::set<double>(re.begin(), re.end()).size(), re.size());
       for (const auto& p : spec->flat) {
         EXPECT_EQ(p.imag(), 0.0);
         EXPECT_GE(p.real(), -3.0);
@@ -305,6 +309,31 @@ TEST(ScenarioParse, PoleCountsAreLeftToTheDesignStage) {
   EXPECT_EQ(parse_scenario(kMinimal).design.controller_poles.size(), 3u);
 }
 
+TEST(ScenarioParse, TargetOrderAboveTheLimitIsRefused) {
+  std::string text = kMinimal;
+  text.replace(text.find("\"order\": 1"), 10, "\"order\": 21");
+  const ScenarioError e = error_of([&] { (void)parse_scenario(text); });
+  EXPECT_EQ(e.path(), "target.order");
+  EXPECT_NE(std::string(e.what()).find("expected an order <= 20, got 21"), std::string::npos) << e.what();
+}
+
+TEST(ScenarioParse, TEndBelowTheDefaultDtBlamesTEnd) {
+  const ScenarioError e = error_of([] { (void)parse_scenario(minimal_with(R"("simulation": { "t_end": 0.01 })")); });
+  EXPECT_EQ(e.path(), "simulation.t_end");
+  EXPECT_NE(std::string(e.what()).find("expected t_end >= dt (0.05, the default), got 0.01"), std::string::npos)
+      << e.what();
+}
+
+TEST(ScenarioParse, EmptyFormationStateIsRefusedWithTheFix) {
+  std::string text = kMinimal;
+  const std::string formation = R"("formation": { "Phi": [[0, -1], [1, 0]], "phi": [[5, 0], [0, 5], [0, 0]], "h0": [1, 0] })";
+  text.replace(text.find(formation), formation.size(), R"("formation": { "Phi": [], "phi": [], "h0": [] })");
+  const ScenarioError e = error_of([&] { (void)parse_scenario(text); });
+  EXPECT_EQ(e.path(), "drones[1] (id 2).formation.h0");
+  EXPECT_NE(std::string(e.what()).find("omit \"formation\" for a drone without formation"), std::string::npos)
+      << e.what();
+}
+
 // ------------------------------------------------------------------ file-level errors
 
 TEST(ScenarioFileErrors, UnreadableFileNamesThePathAndTheReason) {
@@ -394,6 +423,8 @@ const InvalidCase kInvalidCases[] = {
   {"duplicate-key", "drones[0].k_nominal", "duplicate key; JSON keeps only the last value"},
 };
 // clang-format on
+
+void PrintTo(const InvalidCase& c, std::ostream* os) { *os << c.file << ".json"; }
 
 class ScenarioInvalidFile : public testing::TestWithParam<InvalidCase> {};
 

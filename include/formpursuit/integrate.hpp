@@ -39,6 +39,9 @@ struct CvodeOptions {
   /// moved by more than 30 %; forcing it more often would only cost factorisations.
   long lsetup_frequency{1000};
   int max_order{0};         ///< 0: the method's maximum (5 for BDF, 12 for Adams)
+  /// false: a CVODE failure ends the integration with IntegrationResult::failure set (and the
+  /// statistics so far) instead of throwing; for runs expected to diverge.
+  bool throw_on_failure{true};
 };
 
 /// Counters of one integration (CVODE's, or the exact propagator's few).
@@ -63,6 +66,7 @@ struct IntegrationResult {
   IntegratorStatistics stats;
   std::size_t outputs{0};  ///< number of output times delivered to the observer
   bool stopped_early{false};
+  std::string failure;     ///< the integrator's error (only with throw_on_failure = false)
 };
 
 /// One integrator of x' = A x. The matrix is fixed at construction.
@@ -72,7 +76,8 @@ class Integrator {
   /// Integrates from times[0] (where x = x0) through times (strictly increasing), calling
   /// `observer` at each, times[0] included.
   /// @throws std::invalid_argument for a size mismatch or non-increasing times.
-  /// @throws NumericalError if the integrator fails (CVODE's function and flag named).
+  /// @throws NumericalError if the integrator fails (CVODE's function and flag named),
+  ///         unless CvodeOptions::throw_on_failure is false.
   virtual IntegrationResult integrate(const Eigen::Ref<const Eigen::VectorXd>& x0,
                                       const std::vector<double>& times, const Observer& observer) = 0;
   /// "cvode-bdf", "cvode-adams" or "expm".

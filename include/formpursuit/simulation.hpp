@@ -47,9 +47,12 @@ struct SimulationOptions {
   std::optional<std::vector<int>> drones_out;
   /// CSV destination; empty = none. Written to a temporary file beside it, then renamed.
   std::string csv_path;
-  /// The run stops (and reports `diverged`) once ||x||_inf exceeds this: values beyond it
-  /// are meaningless and would soon overflow.
-  double divergence_limit{1e100};
+  /// The run stops (and reports `diverged`) once ||x(t)||_inf exceeds divergence_growth *
+  /// max(1, ||x(0)||_inf). Why stop: the estimators form differences of the diverging
+  /// positions (eta_j - p_j), whose rounding (eps ||x||) soon exceeds what rtol asks of the
+  /// bounded states (rtol |r0|), and CVODE would then shrink its step without end. A
+  /// million-fold growth is an unambiguous divergence and keeps eps ||x|| below 1e-10 |x(0)|.
+  double divergence_growth{1e6};
   /// Called at every output time (t, t_end); for a progress display.
   std::function<void(double, double)> progress;
   /// Polled at every output time; true stops the run (no CSV is left behind).
@@ -92,7 +95,8 @@ struct SimulationSummary {
   double bias_deviation{0.0};           ///< max_i ||bias_found_i - eta_c*||_inf
   double network_abscissa{0.0};
   bool unstable{false};                 ///< network_abscissa >= 0
-  bool diverged{false};                 ///< stopped at divergence_limit
+  bool diverged{false};                 ///< stopped at divergence_growth, or the integrator gave up on an unstable network
+  std::string integrator_failure;       ///< CVODE's message when it gave up on an unstable network
   bool interrupted{false};              ///< stopped by `cancelled`
   IntegratorStatistics stats;
   double wall_seconds{0.0};
@@ -104,11 +108,13 @@ struct SimulationSummary {
 
 /// Runs the scenario: certify_network (design, graph, network abscissa), the closed loop in
 /// `options.coords`, integration over output_times(t_end, dt), outputs, CSV and summary.
-/// A trajectory that diverges (w_i outside its robustness set) is a finding, not an error.
+/// A trajectory that diverges (w_i outside its robustness set) is a finding, not an error:
+/// the run stops at divergence_growth, or where CVODE gives up on a network whose abscissa
+/// is >= 0, and the summary says so.
 /// @throws ScenarioError / DesignError from the design (invalid poles, failed assumptions).
 /// @throws UsageError for invalid options (dt <= 0, unknown --drones-out id, --verify or
 ///         expm on a system larger than dense_limit).
-/// @throws NumericalError if the integrator fails.
+/// @throws NumericalError if the integrator fails on a stable network.
 /// @throws std::runtime_error if the CSV cannot be written (no partial file is left).
 SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& options);
 

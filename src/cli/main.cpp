@@ -15,6 +15,15 @@ int fail(int code, const std::string& message) {
   return code;
 }
 
+bool has_subcommand(const CLI::App& app, const std::string& name) {
+  try {
+    app.get_subcommand(name);
+    return true;
+  } catch (const CLI::OptionNotFound&) {
+    return false;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -30,6 +39,16 @@ int main(int argc, char** argv) {
   formpursuit::cli::Action selected;
   const formpursuit::cli::Action analyze = formpursuit::cli::register_analyze(app);
   const formpursuit::cli::Action simulate = formpursuit::cli::register_simulate(app);
+  const formpursuit::cli::Action robust = formpursuit::cli::register_robust(app);
+  if (argc > 1 && argv[1][0] != '-' && !has_subcommand(app, argv[1])) {
+    std::string names;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+      if (!names.empty()) names += ", ";
+      names += sub->get_name();
+    }
+    return fail(2, "unknown command '" + std::string(argv[1]) + "'; the commands are " + names +
+                       " (run with --help for usage)");
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -45,6 +64,7 @@ int main(int argc, char** argv) {
   try {
     if (app.got_subcommand("analyze")) return analyze();
     if (app.got_subcommand("simulate")) return simulate();
+    if (app.got_subcommand("robust")) return robust();
     return fail(2, "no command given (run with --help for usage)");
   } catch (const formpursuit::UsageError& e) {
     return fail(2, e.what());

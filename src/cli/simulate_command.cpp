@@ -150,17 +150,13 @@ Action register_simulate(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("simulate", kDescription);
   add_scenario_option(*cmd, a->scenario);
   a->t_end_opt = cmd->add_option("--t-end", a->t_end, "final time in s (default: the scenario's, 60 for the paper)")
-                     ->type_name("S")
-                     ->check(CLI::NonNegativeNumber);
+                     ->type_name("S");
   a->dt_opt = cmd->add_option("--dt", a->dt, "output interval in s; rows at k * dt (default: the scenario's, 0.05)")
-                  ->type_name("S")
-                  ->check(CLI::PositiveNumber);
+                  ->type_name("S");
   a->rtol_opt = cmd->add_option("--rtol", a->rtol, "CVODE relative tolerance (default: the scenario's, 1e-10)")
-                    ->type_name("R")
-                    ->check(CLI::PositiveNumber);
+                    ->type_name("R");
   a->atol_opt = cmd->add_option("--atol", a->atol, "CVODE absolute tolerance (default: the scenario's, 1e-10)")
-                    ->type_name("A")
-                    ->check(CLI::PositiveNumber);
+                    ->type_name("A");
   cmd->add_option("--method", a->method,
                   "integrator: bdf (CVODE BDF + Newton + KLU), adams (CVODE Adams-Moulton + Newton + KLU),\n"
                   "expm (exact dense propagator expm(A dt), up to 3000 states), auto (= bdf for now)")
@@ -174,8 +170,7 @@ Action register_simulate(CLI::App& app) {
       ->capture_default_str();
   a->sample_opt = cmd->add_option("--sample-period", a->sample_period,
                                   "sampled-data law with period T (model.md section 9; not yet implemented)")
-                      ->type_name("T")
-                      ->check(CLI::PositiveNumber);
+                      ->type_name("T");
   cmd->add_option("--coords", a->coords,
                   "state coordinates integrated: physical (x, eta, theta, z, v0, h) or error (eta_tilde,\n"
                   "theta_tilde, delta_bar: model.md section 6); the CSV holds physical quantities either way")
