@@ -51,6 +51,13 @@ target_link_libraries(formpursuit_lib PUBLIC formpursuit_options)
 file(GLOB FORMPURSUIT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(formpursuit ${FORMPURSUIT_CLI_SOURCES})
 target_link_libraries(formpursuit PRIVATE formpursuit_lib CLI11::CLI11 formpursuit_options)
+# Optional MPI: `mpirun -n P formpursuit montecarlo ...` splits the samples across ranks
+# (src/cli/montecarlo_command.cpp); only the executable links it.
+find_package(MPI COMPONENTS CXX)
+if(MPI_CXX_FOUND)
+  target_link_libraries(formpursuit PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(formpursuit PRIVATE FORMPURSUIT_WITH_MPI=1)
+endif()
 
 if(FORMPURSUIT_BUILD_TESTS)
   enable_testing()

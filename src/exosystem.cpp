@@ -27,15 +27,15 @@ Eigen::MatrixXd kron_I3(const Eigen::MatrixXd& M) {
 }  // namespace
 
 Eigen::MatrixXd shift_matrix(int n) {
-  if (n < 0) throw std::invalid_argument("shift_matrix: size must be >= 0, got " + std::to_string(n));
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n, n);
-  if (n > 1) J.diagonal(1).setOnes();
+  if (n < 0) throw std::invalid_argument("shift_matrix: order must be >= 0, got " + std::to_string(n));
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  if (n > 0) J.diagonal(1).setOnes();
   return J;
 }
 
 Eigen::MatrixXd target_Ups(int order) {
   require_order(order, "target_Ups");
-  return kron_I3(shift_matrix(order + 1));
+  return kron_I3(shift_matrix(order));
 }
 
 Eigen::MatrixXd target_Pi(int order) {

@@ -144,7 +144,7 @@ Eigen::MatrixXd solve_care(const Eigen::Ref<const Eigen::MatrixXd>& A,
 RiccatiSolution solve_target_riccati(int order) {
   if (order < 0) throw std::invalid_argument("solve_target_riccati: order must be >= 0, got " + std::to_string(order));
   // Per axis: ups = J_{n+1}, pi = e1^T; the filter ARE is the CARE with A = ups^T, B = pi^T, Q = I.
-  const Eigen::MatrixXd ups = shift_matrix(order + 1);
+  const Eigen::MatrixXd ups = shift_matrix(order);
   const Eigen::MatrixXd pi = Eigen::MatrixXd::Identity(1, order + 1);
   const Eigen::MatrixXd theta =
       solve_care(ups.transpose(), pi.transpose(), Eigen::MatrixXd::Identity(order + 1, order + 1));

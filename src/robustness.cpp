@@ -4,6 +4,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -13,6 +14,7 @@
 #include "formpursuit/certification.hpp"
 #include "formpursuit/closed_loop.hpp"
 #include "formpursuit/errors.hpp"
+#include "formpursuit/simulation.hpp"
 
 namespace formpursuit {
 namespace {
@@ -48,6 +50,126 @@ void visit_schur_eigenvalues(const MatrixXd& T, Visit visit) {
       i += 1;
     }
   }
+}
+
+// Eigenvalues of an upper Hessenberg matrix (column-major h, leading dimension ld, order n),
+// overwritten: the double-shift QR iteration of EISPACK hqr (Numerical Recipes' form, 1-based
+// below), eigenvalues only, so each step updates just the active window [l, nn] and not the
+// whole Schur form (Eigen's RealSchur does: twice the work). Returns false if some eigenvalue
+// takes more than 30 iterations; the caller then falls back to Eigen.
+bool hqr_eigenvalues(double* h, int n, int ld, double* wr, double* wi) {
+  auto a = [h, ld](int i, int j) -> double& { return h[(i - 1) + static_cast<std::ptrdiff_t>(j - 1) * ld]; };
+  auto sign = [](double x, double y) { return y >= 0.0 ? std::abs(x) : -std::abs(x); };
+  double anorm = 0.0;
+  for (int i = 1; i <= n; ++i)
+    for (int j = std::max(i - 1, 1); j <= n; ++j) anorm += std::abs(a(i, j));
+  int nn = n;
+  double t = 0.0;
+  while (nn >= 1) {
+    int its = 0, l = 0;
+    do {
+      for (l = nn; l >= 2; --l) {  // look for a negligible subdiagonal entry
+        double s = std::abs(a(l - 1, l - 1)) + std::abs(a(l, l));
+        if (s == 0.0) s = anorm;
+        if (std::abs(a(l, l - 1)) <= kEps * s) {
+          a(l, l - 1) = 0.0;
+          break;
+        }
+      }
+      double x = a(nn, nn);
+      if (l == nn) {  // one root found
+        wr[nn - 1] = x + t;
+        wi[nn - 1] = 0.0;
+        --nn;
+      } else {
+        double y = a(nn - 1, nn - 1), w = a(nn, nn - 1) * a(nn - 1, nn);
+        if (l == nn - 1) {  // two roots found
+          const double p = 0.5 * (y - x), q = p * p + w;
+          double z = std::sqrt(std::abs(q));
+          x += t;
+          if (q >= 0.0) {
+            z = p + sign(z, p);
+            wr[nn - 2] = wr[nn - 1] = x + z;
+            if (z != 0.0) wr[nn - 1] = x - w / z;
+            wi[nn - 2] = wi[nn - 1] = 0.0;
+          } else {
+            wr[nn - 2] = wr[nn - 1] = x + p;
+            wi[nn - 2] = z;
+            wi[nn - 1] = -z;
+          }
+          nn -= 2;
+        } else {
+          if (its == 30) return false;
+          if (its == 10 || its == 20) {  // exceptional shift
+            t += x;
+            for (int i = 1; i <= nn; ++i) a(i, i) -= x;
+            const double s = std::abs(a(nn, nn - 1)) + std::abs(a(nn - 1, nn - 2));
+            y = x = 0.75 * s;
+            w = -0.4375 * s * s;
+          }
+          ++its;
+          int m = nn - 2;
+          double p = 0.0, q = 0.0, r = 0.0, z = 0.0;
+          for (; m >= l; --m) {  // form the shift and look for two small subdiagonal entries
+            z = a(m, m);
+            r = x - z;
+            double s = y - z;
+            p = (r * s - w) / a(m + 1, m) + a(m, m + 1);
+            q = a(m + 1, m + 1) - z - r - s;
+            r = a(m + 2, m + 1);
+            s = std::abs(p) + std::abs(q) + std::abs(r);
+            p /= s, q /= s, r /= s;
+            if (m == l) break;
+            const double u = std::abs(a(m, m - 1)) * (std::abs(q) + std::abs(r));
+            const double v = std::abs(p) * (std::abs(a(m - 1, m - 1)) + std::abs(z) + std::abs(a(m + 1, m + 1)));
+            if (u <= kEps * v) break;
+          }
+          for (int i = m + 2; i <= nn; ++i) {
+            a(i, i - 2) = 0.0;
+            if (i != m + 2) a(i, i - 3) = 0.0;
+          }
+          for (int k = m; k <= nn - 1; ++k) {  // the double-shift QR step on rows l..nn
+            if (k != m) {
+              p = a(k, k - 1);
+              q = a(k + 1, k - 1);
+              r = k != nn - 1 ? a(k + 2, k - 1) : 0.0;
+              if ((x = std::abs(p) + std::abs(q) + std::abs(r)) != 0.0) p /= x, q /= x, r /= x;
+            }
+            const double s = sign(std::sqrt(p * p + q * q + r * r), p);
+            if (s == 0.0) continue;
+            if (k == m) {
+              if (l != m) a(k, k - 1) = -a(k, k - 1);
+            } else {
+              a(k, k - 1) = -s * x;
+            }
+            p += s;
+            x = p / s, y = q / s, z = r / s;
+            q /= p, r /= p;
+            for (int j = k; j <= nn; ++j) {
+              p = a(k, j) + q * a(k + 1, j);
+              if (k != nn - 1) {
+                p += r * a(k + 2, j);
+                a(k + 2, j) -= p * z;
+              }
+              a(k + 1, j) -= p * y;
+              a(k, j) -= p * x;
+            }
+            const int mmin = std::min(nn, k + 3);
+            for (int i = l; i <= mmin; ++i) {
+              p = x * a(i, k) + y * a(i, k + 1);
+              if (k != nn - 1) {
+                p += z * a(i, k + 2);
+                a(i, k + 2) -= p * r;
+              }
+              a(i, k + 1) -= p * q;
+              a(i, k) -= p;
+            }
+          }
+        }
+      }
+    } while (nn >= 1 && l < nn - 1);
+  }
+  return true;
 }
 
 // Real Schur factor of an upper Hessenberg H (no Hessenberg reduction needed).
@@ -246,14 +368,46 @@ Index AbscissaEvaluator::size() const {
   return n;
 }
 
+namespace {
+
+// Eigenvalues of H0 + w e1 r^T (upper Hessenberg): the lean QR iteration on a stack copy
+// for the usual small blocks, Eigen's RealSchur if that does not converge.
+template <typename Visit>
+void rank_one_eigenvalues(const MatrixXd& H0, const Eigen::RowVectorXd& r, double w, Visit visit) {
+  constexpr int kStack = 32;
+  const auto n = static_cast<int>(H0.rows());
+  std::array<double, kStack * kStack> stack_h;
+  std::array<double, kStack> stack_wr, stack_wi;
+  std::vector<double> heap_h, heap_wr, heap_wi;
+  double *h = stack_h.data(), *wr = stack_wr.data(), *wi = stack_wi.data();
+  if (n > kStack) {
+    heap_h.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(n));
+    heap_wr.resize(static_cast<std::size_t>(n));
+    heap_wi.resize(static_cast<std::size_t>(n));
+    h = heap_h.data(), wr = heap_wr.data(), wi = heap_wi.data();
+  }
+  Eigen::Map<MatrixXd> H(h, n, n);
+  H = H0;
+  H.row(0) += w * r;
+  bool finite = hqr_eigenvalues(h, n, n, wr, wi);
+  for (int k = 0; finite && k < n; ++k) finite = std::isfinite(wr[k]) && std::isfinite(wi[k]);
+  if (finite) {
+    for (int k = 0; k < n; ++k) visit(Complex(wr[k], wi[k]));
+    return;
+  }
+  MatrixXd again = H0;
+  again.row(0) += w * r;
+  visit_schur_eigenvalues(hessenberg_schur(again), visit);
+}
+
+}  // namespace
+
 double AbscissaEvaluator::abscissa(double w) const {
   double a = -kInf;
   for (std::size_t k = 0; k < blocks_.size(); ++k) {
     const Prepared& p = prepared_[k];
     if (p.rank_one) {
-      MatrixXd H = p.H0;
-      H.row(0) += w * p.r;
-      visit_schur_eigenvalues(hessenberg_schur(H), [&](Complex l) { a = std::max(a, l.real()); });
+      rank_one_eigenvalues(p.H0, p.r, w, [&](Complex l) { a = std::max(a, l.real()); });
     } else {
       for (const Complex& l : general_eigenvalues(blocks_[k].at(w))) a = std::max(a, l.real());
     }
@@ -266,9 +420,7 @@ std::vector<Complex> AbscissaEvaluator::eigenvalues(double w) const {
   for (std::size_t k = 0; k < blocks_.size(); ++k) {
     const Prepared& p = prepared_[k];
     if (p.rank_one) {
-      MatrixXd H = p.H0;
-      H.row(0) += w * p.r;
-      visit_schur_eigenvalues(hessenberg_schur(H), [&](Complex l) { out.push_back(l); });
+      rank_one_eigenvalues(p.H0, p.r, w, [&](Complex l) { out.push_back(l); });
     } else {
       const auto e = general_eigenvalues(blocks_[k].at(w));
       out.insert(out.end(), e.begin(), e.end());
@@ -413,6 +565,33 @@ NetworkAbscissa network_abscissa(const NetworkModel& model, std::span<const doub
   for (std::size_t i = 0; i < w.size(); ++i) drones[i] = model.drones[i].abscissa(w[i]);
   return combine_network_abscissa(std::move(drones), model_theta_error_abscissa(model, mu_theta),
                                   model_consensus_abscissa(model, mu_eta));
+}
+
+Scenario with_parameters(const Scenario& scenario, std::span<const double> w, double mu_eta, double mu_theta) {
+  if (w.size() != scenario.drones.size())
+    throw std::invalid_argument("with_parameters: expected " + std::to_string(scenario.drones.size()) + " values of w");
+  Scenario s = scenario;
+  for (std::size_t i = 0; i < w.size(); ++i) s.drones[i].w = w[i];
+  s.gains.mu_eta = mu_eta;
+  s.gains.mu_theta = mu_theta;
+  return s;
+}
+
+SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled) {
+  SimulationOptions options = SimulationOptions::from_settings(scenario.simulation);
+  options.cancelled = cancelled;
+  SimulationMetrics m;
+  try {
+    const SimulationSummary s = simulate(scenario, options);
+    m.final_error = s.final_max_error;
+    m.settling_time = s.settling_time.value_or(kInf);
+    m.peak_u = s.peak_input;
+    m.interrupted = s.interrupted;
+  } catch (const DesignError&) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    m.final_error = m.settling_time = m.peak_u = nan;
+  }
+  return m;
 }
 
 }  // namespace formpursuit

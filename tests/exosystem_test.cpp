@@ -17,13 +17,13 @@ Formation paper_formation() {
   return f;
 }
 
-TEST(ShiftMatrix, HasOnesExactlyOnTheFirstSuperdiagonal) {
+TEST(ShiftMatrix, IsJnPlus1WithOnesExactlyOnTheFirstSuperdiagonal) {
   for (int n = 0; n <= 5; ++n) {
     const Eigen::MatrixXd J = shift_matrix(n);
-    ASSERT_EQ(J.rows(), n);
-    ASSERT_EQ(J.cols(), n);
-    for (int i = 0; i < n; ++i) {
-      for (int j = 0; j < n; ++j) EXPECT_EQ(J(i, j), j == i + 1 ? 1.0 : 0.0) << n << ": " << i << "," << j;
+    ASSERT_EQ(J.rows(), n + 1);
+    ASSERT_EQ(J.cols(), n + 1);
+    for (int i = 0; i <= n; ++i) {
+      for (int j = 0; j <= n; ++j) EXPECT_EQ(J(i, j), j == i + 1 ? 1.0 : 0.0) << n << ": " << i << "," << j;
     }
   }
 }

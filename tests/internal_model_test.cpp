@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <stdexcept>
 
 #include "formpursuit/errors.hpp"
@@ -141,7 +142,7 @@ TEST(InternalModel, NonDiagonalisableComplexPairGivesTheSquaredQuadratic) {
 // The computed eigenvalues of a similarity-transformed 3 x 3 Jordan block scatter by ~eps^{1/3}
 // ~ 1e-5; clustering plus ranks still finds one eigenvalue of index 3.
 TEST(InternalModel, ScatteredEigenvaluesOfATransformedJordanBlockAreOneEigenvalue) {
-  const Eigen::MatrixXd J3 = shift_matrix(3);
+  const Eigen::MatrixXd J3 = shift_matrix(2);  // J_3
   const std::vector<EigenvalueIndex> idx = eigenvalue_indices(similar(J3));
   ASSERT_EQ(idx.size(), 1u);
   EXPECT_EQ(idx[0].index, 3);
@@ -165,6 +166,49 @@ TEST(EigenvalueIndices, CloseDistinctEigenvaluesStaySeparate) {
   ASSERT_EQ(nonnormal.size(), 2u);
   EXPECT_EQ(nonnormal[0].index, 1);
   EXPECT_EQ(nonnormal[1].index, 1);
+}
+
+// Random Phi = T blockdiag(...) T^{-1} built from zero Jordan blocks (sizes 1-3), rotations and
+// defective rotation pairs (2 x 2 Jordan blocks of a complex pair), with T = I + uniform noise
+// in [-0.5, 0.5) (cond(T) up to 2.5e3 over these cases). The degree m of q is known from the blocks; every decision must
+// match it. (mt19937's raw output is fixed by the standard, so the cases are portable.)
+TEST(InternalModel, DecidesTheDegreeUnderRandomSimilarities) {
+  std::mt19937 rng(20240455);
+  auto uniform = [&rng]() { return static_cast<double>(rng()) / 4294967296.0 - 0.5; };
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<Eigen::MatrixXd> blocks;
+    int zero_index = 0;
+    int rotation_index[2] = {0, 0};
+    for (int b = 0; b < 1 + trial % 3; ++b) {
+      const int kind = static_cast<int>(rng() % 5);
+      if (kind <= 2) {  // zero Jordan block of size kind + 1
+        blocks.push_back(shift_matrix(kind));  // J_{kind+1}
+        zero_index = std::max(zero_index, kind + 1);
+      } else {
+        const int r = kind - 3;  // frequency 0.4 or 0.8
+        const Eigen::Matrix2d R = rotation_generator(0.4 * (r + 1));
+        if (trial % 2 == 0) {
+          blocks.push_back(R);
+          rotation_index[r] = std::max(rotation_index[r], 1);
+        } else {
+          Eigen::MatrixXd B = block_diag(R, R);
+          B.topRightCorner(2, 2).setIdentity();
+          blocks.push_back(B);
+          rotation_index[r] = 2;
+        }
+      }
+    }
+    Eigen::MatrixXd M(0, 0);
+    for (const Eigen::MatrixXd& b : blocks) M = block_diag(M, b);
+    Eigen::MatrixXd T = Eigen::MatrixXd::Identity(M.rows(), M.cols());
+    for (Eigen::Index i = 0; i < T.rows(); ++i) {
+      for (Eigen::Index j = 0; j < T.cols(); ++j) T(i, j) += uniform();
+    }
+    const int order = trial % 3;
+    const int expected_m = 2 * (rotation_index[0] + rotation_index[1]) + std::max(zero_index, order + 1);
+    const InternalModel im = internal_model(T * M * T.inverse(), order);
+    EXPECT_EQ(im.m, expected_m) << "trial " << trial << ": q = " << im.min_poly.transpose();
+  }
 }
 
 TEST(InternalModel, CompanionRealisationHasTheRightShapesAndAnnihilatesItself) {

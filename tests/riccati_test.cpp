@@ -92,7 +92,7 @@ TEST(TargetRiccati, EstimatorErrorMatrixIsHurwitz) {
     const Eigen::MatrixXd theta = per_axis(sol.Theta);
     const Eigen::MatrixXd pi = Eigen::MatrixXd::Identity(1, n + 1);
     const Eigen::MatrixXd f = theta * pi.transpose();
-    EXPECT_LT(spectral_abscissa(shift_matrix(n + 1) - f * pi), -0.1) << "order " << n;
+    EXPECT_LT(spectral_abscissa(shift_matrix(n) - f * pi), -0.1) << "order " << n;
     EXPECT_LT(spectral_abscissa(target_Ups(n) - sol.F * target_Pi(n)), -0.1) << "order " << n;
   }
 }

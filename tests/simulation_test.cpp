@@ -112,13 +112,14 @@ TEST(Simulation, UnstableScenarioDivergesAndSaysSoWithExitZero) {
   const SimulationSummary s = simulate(parse_scenario(paper_with_w1(-5.0)), SimulationOptions{});
   EXPECT_GE(s.network_abscissa, 0.0);
   EXPECT_TRUE(s.unstable && s.diverged);
-  EXPECT_GT(s.peak_max_error, 1e6 * 146.0 / 1e3);  // grew far beyond the initial 146 m
+  EXPECT_GT(s.peak_max_error, 1e3 * 146.0);  // grew far beyond the initial 146 m
   std::filesystem::remove(scenario);
   std::filesystem::remove(csv);
 }
 
-// A w_1 that is large but inside nothing either: w_1 = 5 gives a small positive abscissa;
-// the trajectory grows slowly, no guard fires, and the summary still says unstable.
+// A large w_1 = 5 (true damping 6) is outside drone 1's robustness set too, but barely
+// (abscissa +0.07): the trajectory grows slowly, no guard fires, the run reaches t_end and
+// the summary still says unstable.
 TEST(Simulation, MildlyUnstableScenarioRunsToTheEnd) {
   const SimulationSummary s = simulate(parse_scenario(paper_with_w1(5.0)), SimulationOptions{});
   EXPECT_TRUE(s.unstable);

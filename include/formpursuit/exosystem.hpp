@@ -9,7 +9,7 @@
 
 namespace formpursuit {
 
-/// The n x n upper shift (ones on the first superdiagonal); J_{n+1} = shift_matrix(n + 1).
+/// J_{n+1}: the (n+1) x (n+1) upper shift (ones on the first superdiagonal), n = the target order.
 /// @throws std::invalid_argument if n < 0.
 Eigen::MatrixXd shift_matrix(int n);
 

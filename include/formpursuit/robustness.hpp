@@ -19,6 +19,7 @@
 #include <Eigen/Dense>
 #include <complex>
 #include <cstddef>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -176,5 +177,22 @@ NetworkAbscissa combine_network_abscissa(std::vector<double> drone_abscissas, do
 /// @throws std::invalid_argument if w has the wrong size.
 NetworkAbscissa network_abscissa(const NetworkModel& model, std::span<const double> w, double mu_eta,
                                  double mu_theta);
+
+/// The scenario with new parameter values (w one per drone, like Scenario::drones).
+Scenario with_parameters(const Scenario& scenario, std::span<const double> w, double mu_eta, double mu_theta);
+
+/// What `--simulate` adds to a sweep or Monte-Carlo row (the contract's definitions).
+struct SimulationMetrics {
+  double final_error{0.0};    ///< max|e| at t_end (m)
+  double settling_time{0.0};  ///< s; +inf if max|e| never stays below 1 % of its t = 0 value
+  double peak_u{0.0};         ///< max over time and drones of ||u_i||_inf
+  bool interrupted{false};    ///< `cancelled` stopped the run: the metrics are meaningless
+};
+
+/// Simulates `scenario` with its own `simulation` block (no CSV). A parameter value the
+/// simulator's design check rejects (e.g. mu_theta with an unstable theta-error matrix, a
+/// DesignError) gives nan metrics: it is a finding of the sweep, like `stable` = 0.
+/// @throws NumericalError if the integrator fails.
+SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled = {});
 
 }  // namespace formpursuit

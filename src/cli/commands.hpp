@@ -22,5 +22,7 @@ Scenario load_scenario_or_default(const std::string& path);
 Action register_analyze(CLI::App& app);
 Action register_simulate(CLI::App& app);
 Action register_robust(CLI::App& app);
+Action register_sweep(CLI::App& app);
+Action register_montecarlo(CLI::App& app);
 
 }  // namespace formpursuit::cli

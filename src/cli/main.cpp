@@ -40,6 +40,8 @@ int main(int argc, char** argv) {
   const formpursuit::cli::Action analyze = formpursuit::cli::register_analyze(app);
   const formpursuit::cli::Action simulate = formpursuit::cli::register_simulate(app);
   const formpursuit::cli::Action robust = formpursuit::cli::register_robust(app);
+  const formpursuit::cli::Action sweep = formpursuit::cli::register_sweep(app);
+  const formpursuit::cli::Action montecarlo = formpursuit::cli::register_montecarlo(app);
   if (argc > 1 && argv[1][0] != '-' && !has_subcommand(app, argv[1])) {
     std::string names;
     for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
@@ -65,6 +67,8 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("analyze")) return analyze();
     if (app.got_subcommand("simulate")) return simulate();
     if (app.got_subcommand("robust")) return robust();
+    if (app.got_subcommand("sweep")) return sweep();
+    if (app.got_subcommand("montecarlo")) return montecarlo();
     return fail(2, "no command given (run with --help for usage)");
   } catch (const formpursuit::UsageError& e) {
     return fail(2, e.what());

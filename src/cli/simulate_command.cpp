@@ -160,12 +160,12 @@ Action register_simulate(CLI::App& app) {
   cmd->add_option("--method", a->method,
                   "integrator: bdf (CVODE BDF + Newton + KLU), adams (CVODE Adams-Moulton + Newton + KLU),\n"
                   "expm (exact dense propagator expm(A dt), up to 3000 states), auto (= bdf for now)")
-      ->type_name("auto|expm|bdf|adams")
+      ->type_name("METHOD")
       ->check(CLI::IsMember({"auto", "expm", "bdf", "adams"}))
       ->capture_default_str();
   cmd->add_option("--controller", a->controller,
                   "robust: the IMC protocol of the paper; feedforward: the baseline (not yet implemented)")
-      ->type_name("robust|feedforward")
+      ->type_name("LAW")
       ->check(CLI::IsMember({"robust", "feedforward"}))
       ->capture_default_str();
   a->sample_opt = cmd->add_option("--sample-period", a->sample_period,
@@ -174,7 +174,7 @@ Action register_simulate(CLI::App& app) {
   cmd->add_option("--coords", a->coords,
                   "state coordinates integrated: physical (x, eta, theta, z, v0, h) or error (eta_tilde,\n"
                   "theta_tilde, delta_bar: model.md section 6); the CSV holds physical quantities either way")
-      ->type_name("physical|error")
+      ->type_name("COORDS")
       ->check(CLI::IsMember({"physical", "error"}))
       ->capture_default_str();
   cmd->add_flag("--verify", a->verify,
