@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -23,7 +24,25 @@ std::string slurp(const std::string& path) {
   return ss.str();
 }
 
-std::string tmp(const std::string& name) { return "/tmp/formpursuit-mc-test-" + name + ".csv"; }
+// Removes the files tmp() handed out once the whole suite has run.
+class TempFiles : public ::testing::Environment {
+ public:
+  static std::vector<std::string>& names() {
+    static std::vector<std::string> n;
+    return n;
+  }
+  void TearDown() override {
+    for (const auto& name : names()) std::remove(name.c_str()), std::remove((name + ".log").c_str());
+  }
+};
+const auto* const kTempFiles = ::testing::AddGlobalTestEnvironment(new TempFiles);
+
+// Per-process names: several build trees may run the suite at the same time.
+std::string tmp(const std::string& name) {
+  const std::string path = "/tmp/formpursuit-mc-test-" + std::to_string(::getpid()) + "-" + name + ".csv";
+  TempFiles::names().push_back(path);
+  return path;
+}
 
 const char* kArgs = "montecarlo --samples 3000 --w-dist uniform:-2:5 --mu-eta-dist normal:3:1 --mu-theta-dist uniform:0:2";
 
@@ -158,6 +177,19 @@ TEST(MonteCarloCli, InterruptKeepsEveryFinishedRowAndExits130) {
   ASSERT_EQ(test::run_cli("montecarlo --samples " + std::to_string(rows) + " --w-dist uniform:-2:5 --out " + ref).exit_code,
             0);
   EXPECT_EQ(text, slurp(ref));
+}
+
+TEST(MonteCarloMpi, TwoRanksWriteTheSameFileAsOneProcess) {
+  if (std::system("command -v mpirun >/dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not installed";
+  const std::string mpi = tmp("mpi"), serial = tmp("mpi-serial");
+  const std::string cmd = "mpirun --allow-run-as-root --oversubscribe -n 2 " + std::string(FORMPURSUIT_BINARY) + " " +
+                          kArgs + " --out " + mpi + " >" + mpi + ".log 2>&1";
+  const int status = std::system(cmd.c_str());
+  const std::string log = slurp(mpi + ".log");
+  if (log.find("MPI: 2 ranks") == std::string::npos) GTEST_SKIP() << "built without MPI: " << log;
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << log;
+  ASSERT_EQ(test::run_cli(std::string(kArgs) + " --threads 1 --out " + serial).exit_code, 0);
+  EXPECT_EQ(slurp(mpi), slurp(serial));
 }
 
 TEST(Statistics, WilsonIntervalMatchesAHandComputation) {

@@ -3,6 +3,7 @@
 // network abscissa of sweeps.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -240,7 +241,8 @@ std::string slurp(const std::string& path) {
 }
 
 TEST(RobustCli, WritesOneRowPerIntervalAndTheCurve) {
-  const std::string out = "/tmp/formpursuit-robust-test.csv", curve = "/tmp/formpursuit-robust-curve.csv";
+  const std::string base = "/tmp/formpursuit-robust-test-" + std::to_string(::getpid());
+  const std::string out = base + ".csv", curve = base + "-curve.csv";
   const auto r = test::run_cli("robust --w-min -10 --w-max 10 --out " + out + " --curve " + curve + " --curve-points 11");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("lies INSIDE W_i"), std::string::npos) << r.out;
@@ -250,11 +252,13 @@ TEST(RobustCli, WritesOneRowPerIntervalAndTheCurve) {
   const std::string c = slurp(curve);
   EXPECT_EQ(c.rfind("w,abscissa_1,abscissa_2,abscissa_3,abscissa_4\n-10,", 0), 0u) << c;
   EXPECT_EQ(std::count(c.begin(), c.end(), '\n'), 12);
+  std::remove(out.c_str());
+  std::remove(curve.c_str());
   EXPECT_EQ(test::run_cli("robust --w-min 3 --w-max 1").exit_code, 2);
 }
 
 TEST(SweepCli, MuThetaSweepPrintsThresholdAndWritesTheContractCsv) {
-  const std::string out = "/tmp/formpursuit-sweep-test.csv";
+  const std::string out = "/tmp/formpursuit-sweep-test-" + std::to_string(::getpid()) + ".csv";
   const auto r = test::run_cli("sweep --param mu_theta --from 0 --to 1 --count 3 --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("exact threshold mu_theta > 0 (sufficient bound 1/delta(L1) = 1)"), std::string::npos) << r.out;
@@ -263,6 +267,7 @@ TEST(SweepCli, MuThetaSweepPrintsThresholdAndWritesTheContractCsv) {
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4);
   // mu_theta = 0: J kron I3 alone is not Hurwitz (abscissa 0) -> not stable.
   EXPECT_NE(csv.find(",0,0\n0.5,"), std::string::npos) << csv;
+  std::remove(out.c_str());
 }
 
 TEST(SweepCli, RejectsUnknownAndLaterIssueParameters) {

@@ -154,8 +154,9 @@ struct EngineOptions {
   /// one MPI rank's share.
   std::uint64_t stride{1};
   std::uint64_t offset{0};
-  /// Polled before each sample; true stops the run: no new chunk starts, the chunks already
-  /// started are finished (so the delivered rows stay a gap-free prefix).
+  /// Polled before a chunk is started; true stops the run: no new chunk starts, the chunks
+  /// already started are finished (so the delivered rows stay a gap-free prefix). It is also
+  /// handed to each sample's simulation, which it interrupts (that chunk ends incomplete).
   std::function<bool()> cancelled;
   /// Called on the calling thread about ten times a second (progress display).
   std::function<void(std::uint64_t done)> tick;

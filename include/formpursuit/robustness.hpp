@@ -54,8 +54,10 @@ std::vector<AffineFamily> drone_axis_blocks(const DroneDesign& design, double k_
 /// Spectral abscissa of a block-diagonal affine family, max over its blocks, fast enough for
 /// Monte Carlo. A block whose E has rank <= 1 (every Abar_ci block: E = -e_v e_v^T) is stored
 /// once in Hessenberg form, Q^T A(w) Q = H0 + w e_1 r^T (Q e_1 spans the range of E), which is
-/// still upper Hessenberg, so an evaluation is only the Hessenberg QR iteration. Other blocks
-/// are evaluated directly. Immutable after construction: safe to share between threads.
+/// still upper Hessenberg, so an evaluation is only an eigenvalue-only double-shift QR
+/// iteration (EISPACK hqr; Eigen's RealSchur if it does not converge). Other blocks are
+/// evaluated with Eigen's EigenSolver. Immutable after construction: safe to share between
+/// threads.
 class AbscissaEvaluator {
  public:
   AbscissaEvaluator() = default;

@@ -4,8 +4,10 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cerrno>
 #include <csignal>
 #include <ctime>
 #include <cstdio>
@@ -123,11 +125,14 @@ ExistingRows prepare_resume(const MonteCarloEvaluator& ev, const MonteCarloArgum
   if (e.rows > a.samples)
     throw UsageError("--resume: " + a.out + " already has " + std::to_string(e.rows) + " rows, more than --samples " +
                      std::to_string(a.samples));
-  for (const auto& [k, text] : {std::pair{std::uint64_t{0}, e.first_row}, std::pair{e.rows - 1, e.last_row}}) {
-    if (e.rows == 0 || ev.spec().simulate) break;  // simulated rows are too slow to recompute here
+  auto check = [&](std::uint64_t k, const std::string& text) {
     if (ev.row(ev.evaluate(k)) != text)
       throw UsageError("--resume: row " + std::to_string(k) + " of " + a.out +
                        " differs from what this seed and these distributions give; rerun without --resume to start over");
+  };
+  if (e.rows > 0 && !ev.spec().simulate) {  // simulated rows are too slow to recompute here
+    check(0, e.first_row);
+    check(e.rows - 1, e.last_row);
   }
   if (e.exists) std::filesystem::resize_file(a.out, e.valid_bytes);
   return e;
@@ -141,8 +146,7 @@ std::string vector_text(const std::vector<double>& v) {
   return s.str();
 }
 
-void print_summary(const MonteCarloEvaluator& ev, const MonteCarloArguments& a, const MonteCarloSummary& s,
-                   std::uint64_t computed, double seconds, double cpu_seconds, unsigned threads, std::uint64_t resumed) {
+void print_statistics(const MonteCarloEvaluator& ev, const MonteCarloSummary& s) {
   const MonteCarloSpec& spec = ev.spec();
   const Scenario& sc = ev.model().scenario;
   auto kept = [](const Distribution& d, double value) {
@@ -167,8 +171,11 @@ void print_summary(const MonteCarloEvaluator& ev, const MonteCarloArguments& a, 
     std::cout << "worst sample: " << *s.worst << " (network abscissa " << s.worst_abscissa << "; w = " << vector_text(p.w)
               << ", mu_eta = " << p.mu_eta << ", mu_theta = " << p.mu_theta << ")\n";
   }
-  std::fflush(stdout);
-  // Wall rate and the rate per CPU-second: on a shared machine only the latter measures the code.
+}
+
+/// Wall rate and the rate per CPU-second: on a shared machine only the latter measures the code.
+void print_rate(const MonteCarloArguments& a, const MonteCarloSummary& s, std::uint64_t computed, double seconds,
+                double cpu_seconds, unsigned threads, std::uint64_t resumed) {
   const double rate = seconds > 0 ? static_cast<double>(computed) / seconds : 0.0;
   const double cpu_rate = cpu_seconds > 0 ? static_cast<double>(computed) / cpu_seconds : 0.0;
   std::printf("computed %llu samples in %.3f s on %u thread%s: %.0f samples/s", static_cast<unsigned long long>(computed),
@@ -210,7 +217,7 @@ EngineOptions engine_options(const MonteCarloArguments& a, std::uint64_t begin, 
 int run_serial(const MonteCarloEvaluator& ev, const MonteCarloArguments& a) {
   OutputFile out = open_output(ev, a);
   std::vector<SampleOutcome> outcomes = std::move(out.existing.outcomes);
-  outcomes.reserve(a.samples);
+  outcomes.reserve(std::min<std::uint64_t>(a.samples, 1u << 22));  // grows beyond that as needed
   EngineOptions o = engine_options(a, out.existing.rows, std::max(1u, std::thread::hardware_concurrency()));
   const InterruptGuard guard;
   o.cancelled = [] { return g_interrupted.load(); };
@@ -228,7 +235,9 @@ int run_serial(const MonteCarloEvaluator& ev, const MonteCarloArguments& a) {
               << (a.out.empty() ? "" : "; " + a.out + " holds every finished row: complete it with --resume") << '\n';
     return 130;
   }
-  print_summary(ev, a, summarize(outcomes), computed, seconds, cpu_seconds, o.threads, out.existing.rows);
+  const MonteCarloSummary summary = summarize(outcomes);
+  print_statistics(ev, summary);
+  print_rate(a, summary, computed, seconds, cpu_seconds, o.threads, out.existing.rows);
   return 0;
 }
 
@@ -368,8 +377,9 @@ int run_distributed(const MonteCarloEvaluator& ev, const MonteCarloArguments& a,
   }
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   std::printf("MPI: %d ranks x %u thread%s\n", mpi.size, o.threads, o.threads == 1 ? "" : "s");
-  print_summary(ev, a, summarize(outcomes), computed, seconds, 0.0, o.threads * static_cast<unsigned>(mpi.size),
-                out.existing.rows);
+  const MonteCarloSummary summary = summarize(outcomes);
+  print_statistics(ev, summary);
+  print_rate(a, summary, computed, seconds, 0.0, o.threads * static_cast<unsigned>(mpi.size), out.existing.rows);
   return 0;
 }
 
@@ -425,18 +435,36 @@ constexpr const char* kDescription =
     "samples numbered from 0), with --simulate also final_error,settling_time,peak_u.\n"
     "See docs/robustness.md.";
 
+/// Digits only, at least `minimum`: CLI11 would silently wrap "-5" into a huge unsigned value.
+CLI::Validator whole_number(unsigned minimum) {
+  return CLI::Validator(
+      [minimum](std::string& text) -> std::string {
+        bool ok = !text.empty() && text.size() <= 20 &&
+                  std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+        try {
+          ok = ok && std::stoull(text) >= minimum;
+        } catch (const std::out_of_range&) {
+          ok = false;  // beyond 2^64 - 1
+        }
+        if (!ok)
+          return "expected a whole number >= " + std::to_string(minimum) + ", got '" + text + "'";
+        return {};
+      },
+      "", "whole number");
+}
+
 }  // namespace
 
 Action register_montecarlo(CLI::App& app) {
   auto a = std::make_shared<MonteCarloArguments>();
   CLI::App* cmd = app.add_subcommand("montecarlo", kDescription);
   add_scenario_option(*cmd, a->scenario);
-  cmd->add_option("--samples", a->samples, "number of samples")->type_name("N")->required();
-  cmd->add_option("--seed", a->seed, "random seed (default 1)")->type_name("S");
+  cmd->add_option("--samples", a->samples, "number of samples")->type_name("N")->required()->check(whole_number(1));
+  cmd->add_option("--seed", a->seed, "random seed, 0 .. 2^64 - 1 (default 1)")->type_name("S")->check(whole_number(0));
   cmd->add_option("--w-dist", a->w_dist, "distribution of each drone's w_i (default: the scenario's values)")->type_name("DIST");
   cmd->add_option("--mu-eta-dist", a->mu_eta_dist, "distribution of mu_eta (default: the scenario's)")->type_name("DIST");
   cmd->add_option("--mu-theta-dist", a->mu_theta_dist, "distribution of mu_theta (default: the scenario's)")->type_name("DIST");
-  cmd->add_option("--threads", a->threads, "worker threads (default: the number of cores)")->type_name("K");
+  cmd->add_option("--threads", a->threads, "worker threads (default or 0: the number of cores; 1 per rank under MPI)")->type_name("K")->check(whole_number(0));
   cmd->add_flag("--simulate", a->simulate, "also simulate every sample: final_error, settling_time, peak_u (slow)");
   cmd->add_option("--out", a->out, "append the rows to this CSV as they finish")->type_name("FILE.csv");
   cmd->add_flag("--resume", a->resume, "complete an interrupted --out file instead of starting over");

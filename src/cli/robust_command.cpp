@@ -46,7 +46,9 @@ void print_drone(std::ostream& out, const Drone& drone, const AbscissaEvaluator&
   }
   if (set.intervals.empty()) out << "  W_i is empty in the search range\n";
   const double a = ev.abscissa(drone.w);
-  out << "  scenario w_i = " << drone.w << (set.contains(drone.w) ? " lies INSIDE W_i" : " lies OUTSIDE W_i")
+  const bool in_range = set.w_min <= drone.w && drone.w <= set.w_max;
+  out << "  scenario w_i = " << drone.w
+      << (set.contains(drone.w) ? " lies INSIDE W_i" : in_range ? " lies OUTSIDE W_i" : " lies outside the search range")
       << " (abscissa of Abar_ci(w_i) = " << fmt("%.6g", a) << ")\n\n";
 }
 
