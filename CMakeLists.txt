@@ -63,3 +63,10 @@ if(FORMPURSUIT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Google Benchmark target bench/formpursuit_bench (docs/performance.md), on when found.
+find_package(benchmark QUIET)
+option(FORMPURSUIT_BUILD_BENCH "Build the Google Benchmark target formpursuit_bench" ${benchmark_FOUND})
+if(FORMPURSUIT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -10,6 +10,7 @@
 #include "formpursuit/closed_loop.hpp"
 #include "formpursuit/errors.hpp"
 #include "formpursuit/exosystem.hpp"
+#include "formpursuit/feedforward.hpp"
 
 namespace formpursuit {
 namespace {
@@ -72,6 +73,10 @@ bool same_matrix(const MatrixXd& a, const MatrixXd& b) {
 }
 
 }  // namespace
+
+std::string_view to_string(Controller controller) {
+  return controller == Controller::robust ? "robust" : "feedforward";
+}
 
 std::string_view to_string(Coordinates coords) {
   return coords == Coordinates::physical ? "physical" : "error";
@@ -275,7 +280,7 @@ VectorXd initial_physical_state(const Scenario& scenario, const NetworkDesign& d
     x.segment<3>(o.x + 3) = d.v0;
     x.segment(o.eta, 3) = scenario.eta.value(i, 3);
     if (o.theta >= 0) x.segment(o.theta, s.v0_dim) = scenario.theta.value(i, s.v0_dim);
-    x.segment(o.z, o.z_dim) = scenario.z.value(i, design.drones[i].controller_dim());
+    if (o.z_dim > 0) x.segment(o.z, o.z_dim) = scenario.z.value(i, design.drones[i].controller_dim());
     if (o.h_dim > 0) x.segment(o.h, o.h_dim) = d.formation.h0;
   }
   x.segment(s.v0, s.v0_dim) = scenario.target.state0;
@@ -387,13 +392,25 @@ VectorXd ErrorCoordinateMap::to_physical(const Eigen::Ref<const VectorXd>& xi, d
 // ClosedLoopSystem
 
 ClosedLoopSystem::ClosedLoopSystem(const Scenario& scenario, const GraphAnalysis& graph,
-                                   const NetworkDesign& design, Coordinates coords)
+                                   const NetworkDesign& design, Coordinates coords, Controller controller)
     : scenario_(scenario),
       graph_(graph),
       design_(design),
-      physical_layout_(StateLayout::physical(scenario, graph, design)) {
+      physical_layout_(controller == Controller::robust ? StateLayout::physical(scenario, graph, design)
+                                                        : feedforward_layout(scenario, graph, design)),
+      controller_(controller) {
   if (design.drones.size() != scenario.drones.size() || graph.n != static_cast<int>(scenario.drones.size()))
     throw std::invalid_argument("ClosedLoopSystem: scenario, graph and design disagree on the number of drones");
+  if (controller == Controller::feedforward) {
+    if (coords != Coordinates::physical)
+      throw UsageError("--controller feedforward runs in physical coordinates only; use --coords physical");
+    layout_ = physical_layout_;
+    outputs_ = assemble_feedforward_outputs(scenario, graph, design, layout_);
+    A_ = assemble_feedforward(scenario, graph, design, layout_);
+    x0_physical_ = formpursuit::initial_physical_state(scenario, design, layout_);
+    bias_ = formpursuit::consensus_bias(graph, layout_, x0_physical_);
+    return;
+  }
   outputs_ = assemble_outputs(scenario, graph, design, physical_layout_);
   x0_physical_ = formpursuit::initial_physical_state(scenario, design, physical_layout_);
   bias_ = formpursuit::consensus_bias(graph, physical_layout_, x0_physical_);
@@ -414,6 +431,8 @@ const SparseMatrixRM& ClosedLoopSystem::physical_A() const {
 }
 
 const ErrorCoordinateMap& ClosedLoopSystem::error_map() const {
+  if (controller_ == Controller::feedforward)
+    throw UsageError("the feedforward baseline has no error coordinates (model.md section 6 is the IMC loop's)");
   if (!map_) map_.emplace(scenario_, graph_, design_, bias_);
   return *map_;
 }

@@ -164,6 +164,7 @@ IntegrationResult CvodeIntegrator::integrate(const Eigen::Ref<const VectorXd>& x
   // Declaration order = creation order; destruction runs in reverse (cvode memory first).
   Context ctx;
   Vector y = make_serial_vector(n, ctx);
+  if (options_.fast_vector_ops) install_fast_vector_ops(y.get());  // before CVodeInit clones y
   Eigen::Map<VectorXd> ymap(N_VGetArrayPointer(y.get()), n);
   ymap = x0;
   CvodeMemory mem = make_cvode(options_.method == IntegrationMethod::bdf ? CV_BDF : CV_ADAMS, ctx);

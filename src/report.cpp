@@ -254,7 +254,8 @@ json report_json(const Scenario& s, const NetworkCertificate& c) {
 void write_report_text(std::ostream& out, const Scenario& s, const NetworkCertificate& c) {
   int failures = 0;
   out << "formpursuit analyze: scenario \"" << s.name << "\", " << s.drones.size() << " drones ("
-      << c.graph.seers.size() << " seers, " << c.graph.blind.size() << " blind), target order " << s.target.order << '\n';
+      << c.graph.seers.size() << (c.graph.seers.size() == 1 ? " seer, " : " seers, ") << c.graph.blind.size()
+      << " blind), target order " << s.target.order << '\n';
   write_estimator(out, failures, s, c);
   write_graph(out, failures, s, c);
   for (std::size_t i = 0; i < s.drones.size(); ++i) write_drone(out, failures, s, c, i);

@@ -15,6 +15,8 @@
 
 #include "formpursuit/certification.hpp"
 #include "formpursuit/errors.hpp"
+#include "formpursuit/feedforward.hpp"
+#include "formpursuit/sampled_data.hpp"
 
 namespace formpursuit {
 namespace {
@@ -152,6 +154,28 @@ std::unique_ptr<Integrator> make_main_integrator(const ClosedLoopSystem& system,
   return make_integrator(system.A(), o, IntegrationMethod::bdf, !unstable);
 }
 
+/// true when v is a positive integer multiple of T (to 1e-9 in the ratio), or zero.
+bool multiple_of(double v, double T) {
+  const double r = v / T;
+  return std::abs(r - std::round(r)) <= 1e-9 * std::max(1.0, r);
+}
+
+/// --sample-period's preconditions (model.md section 9 is the robust law in physical coordinates).
+void validate_sampled(const SimulationOptions& o, Index dim) {
+  const double T = *o.sample_period;
+  if (!(std::isfinite(T) && T > 0.0)) throw UsageError("--sample-period must be a positive number, got " + g(T));
+  if (o.controller != Controller::robust)
+    throw UsageError("--sample-period discretises the robust IMC law; it cannot be combined with --controller feedforward");
+  if (o.coords != Coordinates::physical) throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
+  if (o.verify) throw UsageError("--verify compares with the continuous loop's expm and is not available with --sample-period");
+  if (!multiple_of(o.dt, T) || !multiple_of(o.t_end, T))
+    throw UsageError("--sample-period " + g(T) + ": --dt (" + g(o.dt) + ") and --t-end (" + g(o.t_end) +
+                     ") must be multiples of it, so that every output is a sampling instant");
+  if (dim > o.dense_limit)
+    throw UsageError("--sample-period propagates the sampled loop densely; this system has " + std::to_string(dim) +
+                     " states (limit " + std::to_string(o.dense_limit) + ")");
+}
+
 /// The per-output bookkeeping of the summary (max|e|, settling, peak u).
 struct ErrorTracker {
   double e0{0.0}, final_e{0.0}, peak_e{-1.0}, peak_t{0.0}, peak_u{0.0};
@@ -228,7 +252,10 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
   const auto start = Clock::now();
   validate(scenario, o);
   const NetworkCertificate cert = certify_network(scenario);
-  const ClosedLoopSystem system(scenario, cert.graph, cert.design, o.coords);
+  if (o.sample_period && o.coords == Coordinates::error)
+    throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
+  const ClosedLoopSystem system(scenario, cert.graph, cert.design, o.coords, o.controller);
+  if (o.sample_period) validate_sampled(o, system.dim());
   const std::vector<double> times = output_times(o.t_end, o.dt);
   const std::vector<std::size_t> csv_indices = csv_drone_indices(scenario, o);
 
@@ -242,8 +269,10 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
   s.atol = o.atol;
   s.dt = o.dt;
   s.t_end = o.t_end;
-  s.network_abscissa = cert.network_abscissa;
-  s.unstable = !(cert.network_abscissa < 0.0);
+  s.controller = o.controller;
+  s.network_abscissa =
+      o.controller == Controller::feedforward ? feedforward_abscissa(scenario, cert) : cert.network_abscissa;
+  s.unstable = !(s.network_abscissa < 0.0);
   s.bias_predicted = cert.consensus_bias;
   for (const Drone& d : scenario.drones) s.ids.push_back(d.id);
 
@@ -281,7 +310,17 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
   VerificationResult ver;
   double diff_max = 0.0, ref_max = 0.0, phys_diff_max = 0.0, phys_ref_max = 0.0, e_phys_max = 0.0;
   Outputs last;
-  auto integrator = make_main_integrator(system, o, s.unstable);
+  std::unique_ptr<Integrator> integrator;
+  if (o.sample_period) {
+    const SampledStability st = sampled_stability(scenario, cert, *o.sample_period);
+    s.sample_period = o.sample_period;
+    s.sampled_spectral_radius = st.spectral_radius;
+    s.unstable = !st.stable();
+    integrator = make_sampled_integrator(sampled_transition(scenario, cert.graph, cert.design, system, *o.sample_period),
+                                         *o.sample_period);
+  } else {
+    integrator = make_main_integrator(system, o, s.unstable);
+  }
   const VectorXd xi0 = system.initial_state();
   const double divergence_limit = o.divergence_growth * std::max(1.0, xi0.lpNorm<Eigen::Infinity>());
   s.integrator = integrator->name();
@@ -355,6 +394,8 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
 void print_summary(std::ostream& out, const SimulationSummary& s) {
   out << "scenario: " << s.scenario << " (" << s.drones << " drones, " << s.seers << " seeing the target)\n";
   out << "coordinates: " << to_string(s.coords) << " (" << s.state_dim << " states)\n";
+  if (s.controller == Controller::feedforward)
+    out << "controller: feedforward baseline (model.md section 8; not robust to w_i)\n";
   out << "integrator: " << s.integrator << ", rtol " << g(s.rtol) << ", atol " << g(s.atol) << ", dt " << g(s.dt)
       << " s, t_end " << g(s.t_end) << " s (" << s.outputs << " outputs, last at t = " << g(s.t_reached) << " s)\n";
   out << "max|e| initial: " << g(s.initial_max_error) << " m\n";
@@ -369,7 +410,11 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
       out << "consensus bias found, drone " << s.ids[i] << " (eta - p at t = " << g(s.t_reached) << "): "
           << vec3(s.bias_found[i], 10) << " m\n";
   out << "consensus bias max deviation: " << g(s.bias_deviation) << " m\n";
-  out << "network abscissa: " << g(s.network_abscissa, 10) << (s.unstable ? " unstable" : " stable") << "\n";
+  out << "network abscissa: " << g(s.network_abscissa, 10) << (s.network_abscissa < 0.0 ? " stable" : " unstable")
+      << "\n";
+  if (s.sample_period)
+    out << "sample period: " << g(*s.sample_period) << " s (sampled-data law, model.md section 9), spectral radius "
+        << g(*s.sampled_spectral_radius, 10) << (*s.sampled_spectral_radius < 1.0 ? " stable" : " unstable") << "\n";
   if (s.diverged && s.integrator_failure.empty())
     out << "diverged: ||x||_inf grew a million-fold by t = " << g(s.t_reached) << " s; integration stopped there\n";
   if (s.diverged && !s.integrator_failure.empty())
@@ -377,7 +422,9 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
         << s.integrator_failure << ")\n";
   if (s.interrupted) out << "interrupted at t = " << g(s.t_reached) << " s\n";
   const auto& st = s.stats;
-  if (s.integrator == "expm") {
+  if (s.integrator == "sampled-exact") {
+    out << "integrator statistics: sample steps " << st.steps << " (exact one-period transition, one expm)\n";
+  } else if (s.integrator == "expm") {
     out << "integrator statistics: steps " << st.steps << ", expm evaluations " << st.expm_evaluations << "\n";
   } else {
     out << "integrator statistics: steps " << st.steps << ", rhs evals " << st.rhs_evals << ", linear setups (KLU refactorisations) "

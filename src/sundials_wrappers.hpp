@@ -17,6 +17,7 @@
 #include <string>
 #include <type_traits>
 
+#include "fast_nvector.hpp"
 #include "formpursuit/errors.hpp"
 
 namespace formpursuit::sundials {

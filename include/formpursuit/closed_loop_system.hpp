@@ -42,6 +42,13 @@ using SparseMatrixRM = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
 
 enum class Coordinates { physical, error };
 
+/// The control law in the loop: the robust IMC protocol (model.md section 5) or the
+/// feedforward baseline (section 8, feedforward.hpp; physical coordinates only).
+enum class Controller { robust, feedforward };
+
+/// "robust" or "feedforward".
+std::string_view to_string(Controller controller);
+
 /// "physical" or "error".
 std::string_view to_string(Coordinates coords);
 
@@ -134,11 +141,16 @@ class ClosedLoopSystem {
  public:
   /// @param graph   analyze_graph(scenario) (L, blind, seers, nu).
   /// @param design  design_network(scenario).
+  /// @param controller  the law in the loop; the feedforward baseline exists in physical
+  ///                    coordinates only (its layout has theta for every drone and no z).
   /// @throws NumericalError (error coordinates only) if a regulator equation is singular.
+  /// @throws UsageError for the feedforward controller in error coordinates.
   ClosedLoopSystem(const Scenario& scenario, const GraphAnalysis& graph,
-                   const NetworkDesign& design, Coordinates coords);
+                   const NetworkDesign& design, Coordinates coords,
+                   Controller controller = Controller::robust);
 
   Coordinates coordinates() const { return layout_.coords; }
+  Controller controller() const { return controller_; }
   Eigen::Index dim() const { return layout_.dim; }
   /// dim x dim, compressed, CSR, exact zeros pruned.
   const SparseMatrixRM& A() const { return A_; }
@@ -174,6 +186,7 @@ class ClosedLoopSystem {
   Eigen::VectorXd x0_physical_;
   Eigen::Vector3d bias_;
   mutable std::optional<ErrorCoordinateMap> map_;
+  Controller controller_{Controller::robust};
 };
 
 /// The physical closed-loop matrix (model.md section 5), true dampings k_i* + w_i.

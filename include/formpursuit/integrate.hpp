@@ -42,6 +42,10 @@ struct CvodeOptions {
   /// false: a CVODE failure ends the integration with IntegrationResult::failure set (and the
   /// statistics so far) instead of throwing; for runs expected to diverge.
   bool throw_on_failure{true};
+  /// true: the serial N_Vector's hot loops run in formpursuit's -O3 kernels (Debian's
+  /// SUNDIALS is built without optimisation). The kernels reproduce SUNDIALS' arithmetic bit
+  /// for bit, so the steps and results are identical either way (docs/performance.md).
+  bool fast_vector_ops{true};
 };
 
 /// Counters of one integration (CVODE's, or the exact propagator's few).

@@ -39,6 +39,11 @@ struct SimulationOptions {
   double atol{1e-10};  ///< CVODE absolute tolerance, > 0
   SimulationMethod method{SimulationMethod::automatic};
   Coordinates coords{Coordinates::physical};
+  /// The law in the loop (`--controller`); feedforward = the baseline of model.md section 8.
+  Controller controller{Controller::robust};
+  /// `--sample-period T`: the sampled-data law of model.md section 9 (sampled_data.hpp),
+  /// propagated exactly period by period; dt and t_end must be multiples of T.
+  std::optional<double> sample_period;
   /// Compare with the exact solution expm(A t) x0 (physical coordinates) at every output.
   bool verify{false};
   /// Largest physical state dimension --verify and --method expm accept (dense n x n).
@@ -79,7 +84,10 @@ struct SimulationSummary {
   std::size_t seers{0};
   Eigen::Index state_dim{0};
   Coordinates coords{Coordinates::physical};
-  std::string integrator;  ///< "cvode-bdf", "cvode-adams", "expm"
+  Controller controller{Controller::robust};
+  std::optional<double> sample_period;           ///< s, the sampled-data law's T
+  std::optional<double> sampled_spectral_radius; ///< of the sampled loop (sampled_stability())
+  std::string integrator;  ///< "cvode-bdf", "cvode-adams", "expm", "sampled-exact"
   double rtol{0.0}, atol{0.0}, dt{0.0}, t_end{0.0};
   std::size_t outputs{0};     ///< rows computed (and written)
   double t_reached{0.0};      ///< last output time computed
@@ -93,8 +101,9 @@ struct SimulationSummary {
   std::vector<Eigen::Vector3d> bias_found;  ///< eta_i - p_i at the last output
   Eigen::Vector3d bias_predicted{Eigen::Vector3d::Zero()};  ///< eta_c*
   double bias_deviation{0.0};           ///< max_i ||bias_found_i - eta_c*||_inf
+  /// certify_network's; for the feedforward baseline feedforward_abscissa() instead.
   double network_abscissa{0.0};
-  bool unstable{false};                 ///< network_abscissa >= 0
+  bool unstable{false};                 ///< network_abscissa >= 0 (sampled: spectral radius >= 1)
   bool diverged{false};                 ///< stopped at divergence_growth, or the integrator gave up on an unstable network
   std::string integrator_failure;       ///< CVODE's message when it gave up on an unstable network
   bool interrupted{false};              ///< stopped by `cancelled`

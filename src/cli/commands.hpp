@@ -24,5 +24,6 @@ Action register_simulate(CLI::App& app);
 Action register_robust(CLI::App& app);
 Action register_sweep(CLI::App& app);
 Action register_montecarlo(CLI::App& app);
+Action register_generate(CLI::App& app);
 
 }  // namespace formpursuit::cli

@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
   const formpursuit::cli::Action robust = formpursuit::cli::register_robust(app);
   const formpursuit::cli::Action sweep = formpursuit::cli::register_sweep(app);
   const formpursuit::cli::Action montecarlo = formpursuit::cli::register_montecarlo(app);
+  const formpursuit::cli::Action generate = formpursuit::cli::register_generate(app);
   if (argc > 1 && argv[1][0] != '-' && !has_subcommand(app, argv[1])) {
     std::string names;
     for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
@@ -69,6 +70,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("robust")) return robust();
     if (app.got_subcommand("sweep")) return sweep();
     if (app.got_subcommand("montecarlo")) return montecarlo();
+    if (app.got_subcommand("generate")) return generate();
     return fail(2, "no command given (run with --help for usage)");
   } catch (const formpursuit::UsageError& e) {
     return fail(2, e.what());

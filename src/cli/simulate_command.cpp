@@ -76,13 +76,6 @@ std::vector<int> parse_drone_ids(const std::string& text) {
 }
 
 SimulationOptions make_options(const SimulateArguments& a, const Scenario& scenario) {
-  if (a.controller != "robust")
-    throw UsageError("--controller " + a.controller +
-                     " is not yet implemented (the feedforward baseline of model.md section 8 belongs to a later "
-                     "issue); use --controller robust");
-  if (a.sample_opt->count() > 0)
-    throw UsageError("--sample-period is not yet implemented (the sampled-data law of model.md section 9 belongs to "
-                     "a later issue); omit it for the continuous-time protocol");
   // Command-line values override the scenario's `simulation` block.
   SimulationOptions o = SimulationOptions::from_settings(scenario.simulation);
   if (a.t_end_opt->count()) o.t_end = a.t_end;
@@ -91,9 +84,11 @@ SimulationOptions make_options(const SimulateArguments& a, const Scenario& scena
   if (a.atol_opt->count()) o.atol = a.atol;
   o.method = parse_simulation_method(a.method).value_or(SimulationMethod::automatic);
   o.coords = a.coords == "error" ? Coordinates::error : Coordinates::physical;
+  o.controller = a.controller == "feedforward" ? Controller::feedforward : Controller::robust;
   o.verify = a.verify;
   if (a.drones_opt->count()) o.drones_out = parse_drone_ids(a.drones_out);
   o.csv_path = a.out;
+  if (a.sample_opt->count() > 0) o.sample_period = a.sample_period;
   return o;
 }
 
@@ -164,12 +159,15 @@ Action register_simulate(CLI::App& app) {
       ->check(CLI::IsMember({"auto", "expm", "bdf", "adams"}))
       ->capture_default_str();
   cmd->add_option("--controller", a->controller,
-                  "robust: the IMC protocol of the paper; feedforward: the baseline (not yet implemented)")
+                  "robust: the IMC protocol of the paper; feedforward: the non-robust baseline of\n"
+                  "model.md section 8 (physical coordinates only)")
       ->type_name("LAW")
       ->check(CLI::IsMember({"robust", "feedforward"}))
       ->capture_default_str();
   a->sample_opt = cmd->add_option("--sample-period", a->sample_period,
-                                  "sampled-data law with period T (model.md section 9; not yet implemented)")
+                                  "sampled-data law with period T (model.md section 9: Euler estimators, ZOH IMC law,\n"
+                                  "continuous drones, propagated exactly per period); --dt and --t-end must be\n"
+                                  "multiples of T; u at t = kT is the value held over [kT, (k+1)T)")
                       ->type_name("T");
   cmd->add_option("--coords", a->coords,
                   "state coordinates integrated: physical (x, eta, theta, z, v0, h) or error (eta_tilde,\n"

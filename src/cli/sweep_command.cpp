@@ -5,12 +5,14 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "commands.hpp"
 #include "formpursuit/errors.hpp"
 #include "formpursuit/report.hpp"
 #include "formpursuit/robustness.hpp"
+#include "formpursuit/sampled_data.hpp"
 
 namespace formpursuit::cli {
 namespace {
@@ -27,7 +29,7 @@ struct SweepArguments {
 
 /// The swept quantity: every w_i, one drone's w_i, mu_eta or mu_theta.
 struct Parameter {
-  enum class Kind { all_w, one_w, mu_eta, mu_theta } kind{Kind::all_w};
+  enum class Kind { all_w, one_w, mu_eta, mu_theta, sample_period } kind{Kind::all_w};
   std::size_t drone{0};  ///< index into Scenario::drones for one_w
 };
 
@@ -42,9 +44,7 @@ Parameter parse_parameter(const std::string& name, const Scenario& scenario) {
   if (name == "w") return {Parameter::Kind::all_w};
   if (name == "mu_eta") return {Parameter::Kind::mu_eta};
   if (name == "mu_theta") return {Parameter::Kind::mu_theta};
-  if (name == "T")
-    throw UsageError("--param T (the sample period) is not yet available: the sampled-data law of model.md section 9 "
-                     "belongs to a later issue; use w_<id>, w, mu_eta or mu_theta");
+  if (name == "T") return {Parameter::Kind::sample_period};
   if (name.rfind("w_", 0) == 0) {
     std::size_t used = 0;
     int id = 0;
@@ -72,6 +72,7 @@ Point point_at(const Parameter& p, const Scenario& scenario, double value) {
     case Parameter::Kind::one_w: pt.w[p.drone] = value; break;
     case Parameter::Kind::mu_eta: pt.mu_eta = value; break;
     case Parameter::Kind::mu_theta: pt.mu_theta = value; break;
+    case Parameter::Kind::sample_period: break;  // handled by sampled_abscissa()
   }
   return pt;
 }
@@ -108,12 +109,30 @@ void print_table_header(const Scenario& scenario, bool simulate) {
   std::cout << '\n';
 }
 
+/// --param T: the sampled loop's radii as equivalent continuous abscissae ln(rho) / T, so that
+/// stable = (network < 0) = (rho < 1) as for the other parameters (docs/sampled-data.md).
+NetworkAbscissa sampled_abscissa(const Scenario& scenario, const NetworkCertificate& cert, double T) {
+  if (!(std::isfinite(T) && T > 0.0)) throw UsageError("--param T: sample periods must be positive");
+  const SampledStability st = sampled_stability(scenario, cert, T);
+  NetworkAbscissa a;
+  for (double r : st.drone_radius) a.drones.push_back(std::log(r) / T);
+  a.theta_error = st.theta_radius > 0.0 ? std::log(st.theta_radius) / T : -INFINITY;
+  a.consensus = st.consensus_radius > 0.0 ? std::log(st.consensus_radius) / T : -INFINITY;
+  a.network = std::log(st.spectral_radius) / T;
+  return a;
+}
+
 int run_sweep(const SweepArguments& args) {
   const Scenario scenario = load_scenario_or_default(args.scenario);
   const Parameter param = parse_parameter(args.param, scenario);
   if (args.count < 1) throw UsageError("--count must be at least 1, got " + std::to_string(args.count));
   if (!std::isfinite(args.from) || !std::isfinite(args.to)) throw UsageError("--from and --to must be finite numbers");
   const NetworkModel model = prepare_network_model(scenario);
+  const bool sampled = param.kind == Parameter::Kind::sample_period;
+  if (sampled && args.simulate)
+    throw UsageError("--param T with --simulate is not available: use simulate --sample-period T per value");
+  std::optional<NetworkCertificate> cert;
+  if (sampled) cert = certify_network(scenario);
 
   std::cout << "formpursuit sweep: scenario \"" << scenario.name << "\", " << args.param << " from " << args.from
             << " to " << args.to << " (" << args.count << (args.count == 1 ? " point" : " points")
@@ -129,7 +148,8 @@ int run_sweep(const SweepArguments& args) {
         : k + 1 == args.count ? args.to
                               : args.from + (args.to - args.from) * k / (args.count - 1);
     const Point pt = point_at(param, scenario, value);
-    const NetworkAbscissa a = network_abscissa(model, pt.w, pt.mu_eta, pt.mu_theta);
+    const NetworkAbscissa a =
+        sampled ? sampled_abscissa(scenario, *cert, value) : network_abscissa(model, pt.w, pt.mu_eta, pt.mu_theta);
     stable_points += a.stable();
     csv << format_exact(value);
     std::cout << fmt(value);
@@ -159,8 +179,9 @@ constexpr const char* kDescription =
     "smallest nonzero real part of sigma(L)) and stable = (network abscissa < 0). The other parameters\n"
     "keep the scenario's values. The exact mu_theta threshold is printed next to the sufficient bound\n"
     "1/delta(L1).\n\n"
-    "--param: w_<id> (one drone's w_i), w (every w_i set to the value), mu_eta, mu_theta.\n"
-    "(T, the sample period, belongs to a later issue.)\n"
+    "--param: w_<id> (one drone's w_i), w (every w_i set to the value), mu_eta, mu_theta, or T (the\n"
+    "sample period of model.md section 9: the abscissae are then ln(spectral radius) / T of the sampled\n"
+    "loop's blocks, so stable still means network < 0; no --simulate). See docs/sampled-data.md.\n"
     "--simulate: also simulate each point (the scenario's `simulation` block) and add final_error (max|e|\n"
     "at t_end), settling_time (inf if never within 1 %) and peak_u; nan where the simulator rejects the\n"
     "parameter value (e.g. an unstable theta-error matrix).\n\n"
@@ -176,7 +197,7 @@ Action register_sweep(CLI::App& app) {
   auto a = std::make_shared<SweepArguments>();
   CLI::App* cmd = app.add_subcommand("sweep", kDescription);
   add_scenario_option(*cmd, a->scenario);
-  cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta or mu_theta")->type_name("NAME")->required();
+  cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta or T")->type_name("NAME")->required();
   cmd->add_option("--from", a->from, "first value")->type_name("A")->required();
   cmd->add_option("--to", a->to, "last value")->type_name("B")->required();
   cmd->add_option("--count", a->count, "number of values (>= 1)")->type_name("K")->required();

@@ -1,0 +1,56 @@
+#pragma once
+/// @file
+/// Generate: deterministic large scenarios for scaling studies (`formpursuit generate`).
+///
+/// Every drone circles its own point on a circle (Phi = [[0,0,-om],[0,0,0],[om,0,0]],
+/// phi = I, om = 0.5 as in the paper), so all drones share one minimal polynomial and the
+/// paper's global design block (18 controller and 6 observer poles, target order 1) applies.
+/// The graph is local and acyclic: drone i > 1 hears i - 1 and up to `max_in_degree - 1`
+/// random drones among ids i - window .. i - 2, so drone 1 (a seer) is the only source
+/// component (Assumption 1), every drone is reached from it (Assumption 2), and L, L1 are
+/// lower triangular with real eigenvalues equal to the in-degrees.
+
+#include <cstdint>
+#include <string>
+
+#include "formpursuit/scenario.hpp"
+
+namespace formpursuit {
+
+/// Parameters of a generated scenario.
+struct GenerateOptions {
+  int drones{0};             ///< N >= 1
+  int seers{1};              ///< 1 <= S <= N, at evenly spaced ids, id 1 first
+  std::uint64_t seed{1};
+  int window{5};             ///< in-neighbours of i are drawn from ids i - window .. i - 1
+  int max_in_degree{3};      ///< in-degree bound (>= 1)
+  double w_fraction{0.2};    ///< |w_i| <= w_fraction * k_i*
+};
+
+/// SplitMix64 (Steele, Lea, Flood 2014): a counter-based 64-bit generator, identical on
+/// every platform (no std distributions are used anywhere in generation).
+class SplitMix64 {
+ public:
+  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
+  /// The next 64 random bits.
+  std::uint64_t next();
+  /// Uniform in [0, 1) with 53 random bits.
+  double uniform();
+  /// Uniform in [lo, hi).
+  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  /// Uniform integer in [0, n) (n >= 1), by multiply-shift (bias < n / 2^64).
+  std::uint64_t below(std::uint64_t n);
+
+ private:
+  std::uint64_t state_;
+};
+
+/// The scenario JSON text (the format of docs/scenario-format.md), one drone per line.
+/// Same options, same bytes.
+/// @throws UsageError unless N >= 1, 1 <= S <= N, window >= 1 and max_in_degree >= 1.
+std::string generate_scenario_text(const GenerateOptions& options);
+
+/// parse_scenario(generate_scenario_text(options)).
+Scenario generate_scenario(const GenerateOptions& options);
+
+}  // namespace formpursuit

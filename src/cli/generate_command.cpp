@@ -1,0 +1,48 @@
+// `formpursuit generate`: a large, valid, deterministic scenario for scaling studies
+// (include/formpursuit/generate.hpp, docs/performance.md).
+
+#include <iostream>
+#include <memory>
+
+#include "commands.hpp"
+#include "formpursuit/generate.hpp"
+#include "formpursuit/report.hpp"
+
+namespace formpursuit::cli {
+namespace {
+
+struct GenerateArguments {
+  GenerateOptions options;
+  std::string out;
+};
+
+int run_generate(const GenerateArguments& args) {
+  const std::string text = generate_scenario_text(args.options);
+  parse_scenario(text, "generated scenario");  // round-trip check: throws ScenarioError (exit 3) on a bug
+  if (args.out.empty()) {
+    std::cout << text;
+  } else {
+    write_file_atomically(args.out, text);
+    std::cout << "scenario with " << args.options.drones << " drones written to " << args.out << '\n';
+  }
+  return 0;
+}
+
+}  // namespace
+
+Action register_generate(CLI::App& app) {
+  auto args = std::make_shared<GenerateArguments>();
+  CLI::App* cmd = app.add_subcommand(
+      "generate",
+      "Write a large valid scenario (the scenario-file format) for scaling studies, the same bytes for\n"
+      "the same seed: N drones circling points of a circle (the paper's Phi, one global design block),\n"
+      "k_i* in [0.5, 4], |w_i| <= 0.2 k_i*, and a local acyclic graph: drone i > 1 hears i - 1 and 1-2\n"
+      "random drones among i - 5 .. i - 2 (in-degree <= 3); S seers at evenly spaced ids, drone 1 first.");
+  cmd->add_option("--drones", args->options.drones, "number of drones N (>= 1)")->required();
+  cmd->add_option("--seers", args->options.seers, "number of seers S (1 <= S <= N)")->required();
+  cmd->add_option("--seed", args->options.seed, "seed of the SplitMix64 generator")->capture_default_str();
+  cmd->add_option("--out", args->out, "write the scenario to FILE (atomically) instead of stdout")->type_name("FILE.json");
+  return [args] { return run_generate(*args); };
+}
+
+}  // namespace formpursuit::cli
