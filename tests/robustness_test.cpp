@@ -270,7 +270,8 @@ TEST(SweepCli, MuThetaSweepPrintsThresholdAndWritesTheContractCsv) {
   std::remove(out.c_str());
 }
 
-TEST(SweepCli, RejectsUnknownAndLaterIssueParameters) {
+// T = 0 is not a sample period; the others name no parameter.
+TEST(SweepCli, RejectsUnknownParametersAndAZeroSamplePeriod) {
   for (const char* p : {"T", "w_9", "k", "w_x"}) {
     const auto r = test::run_cli(std::string("sweep --param ") + p + " --from 0 --to 1 --count 2");
     EXPECT_EQ(r.exit_code, 2) << p << ": " << r.err;
