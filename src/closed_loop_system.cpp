@@ -11,6 +11,7 @@
 #include "formpursuit/errors.hpp"
 #include "formpursuit/exosystem.hpp"
 #include "formpursuit/feedforward.hpp"
+#include "assembly.hpp"
 
 namespace formpursuit {
 namespace {
@@ -19,52 +20,9 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-/// Collects triplets block by block. Exact zeros are skipped, so the pattern holds only the
-/// structural nonzeros of the protocol (the integrator adds the diagonal it needs).
-class TripletBuilder {
- public:
-  explicit TripletBuilder(Index rows, Index cols) : rows_(rows), cols_(cols) {}
-
-  void add(Index r, Index c, double v) {
-    if (v != 0.0) triplets_.emplace_back(static_cast<int>(r), static_cast<int>(c), v);
-  }
-  /// scale * M at (r0, c0).
-  void add_block(Index r0, Index c0, const Eigen::Ref<const MatrixXd>& M, double scale = 1.0) {
-    for (Index j = 0; j < M.cols(); ++j)
-      for (Index i = 0; i < M.rows(); ++i) add(r0 + i, c0 + j, scale * M(i, j));
-  }
-  /// scale * I_n at (r0, c0): the "a_ij kron I3" pieces of the network terms.
-  void add_identity(Index r0, Index c0, Index n, double scale) {
-    for (Index i = 0; i < n; ++i) add(r0 + i, c0 + i, scale);
-  }
-  SparseMatrixRM build() {
-    SparseMatrixRM M(rows_, cols_);
-    M.setFromTriplets(triplets_.begin(), triplets_.end());
-    M.prune(0.0);  // entries that cancelled on summation
-    M.makeCompressed();
-    triplets_.clear();
-    triplets_.shrink_to_fit();
-    return M;
-  }
-
- private:
-  Index rows_, cols_;
-  std::vector<Eigen::Triplet<double>> triplets_;
-};
-
-/// Calls f(i, j, L_ij) for every stored nonzero of the Laplacian (row i receives from j).
-template <class F>
-void for_each_laplacian_entry(const GraphAnalysis& graph, F&& f) {
-  for (Index outer = 0; outer < graph.L.outerSize(); ++outer)
-    for (Eigen::SparseMatrix<double>::InnerIterator it(graph.L, outer); it; ++it)
-      if (it.value() != 0.0) f(static_cast<std::size_t>(it.row()), static_cast<std::size_t>(it.col()), it.value());
-}
-
-std::vector<bool> blind_flags(const GraphAnalysis& graph, std::size_t n) {
-  std::vector<bool> blind(n, false);
-  for (int b : graph.blind) blind.at(static_cast<std::size_t>(b)) = true;
-  return blind;
-}
+using detail::blind_flags;
+using detail::for_each_laplacian_entry;
+using detail::TripletBuilder;
 
 double true_damping(const Drone& d) { return d.k_nominal + d.w; }
 
@@ -146,9 +104,6 @@ SparseMatrixRM assemble_physical(const Scenario& scenario, const GraphAnalysis& 
   const MatrixXd Ups = target_Ups(order);
   const MatrixXd Pi = target_Pi(order);
   const MatrixXd& F = design.riccati.F;
-  const MatrixXd FPi = F * Pi;
-  const double mu_eta = scenario.gains.mu_eta;
-  const double mu_theta = scenario.gains.mu_theta;
   const MatrixXd Bd = drone_B();
 
   TripletBuilder t(s.dim, s.dim);
@@ -179,24 +134,7 @@ SparseMatrixRM assemble_physical(const Scenario& scenario, const GraphAnalysis& 
   }
   t.add_block(s.v0, s.v0, Ups);  // v0' = Ups v0
 
-  // Network terms, one pass over L's nonzeros. sum_j a_ij (y_j - y_i) = -sum_j L_ij y_j.
-  for_each_laplacian_entry(graph, [&](std::size_t i, std::size_t j, double Lij) {
-    const auto& oi = s.drones[i];
-    const auto& oj = s.drones[j];
-    // eq. 10: y_j = eta_j - p_j.
-    t.add_identity(oi.eta, oj.eta, 3, -mu_eta * Lij);
-    t.add_identity(oi.eta, oj.x, 3, mu_eta * Lij);
-    if (!blind[i]) return;
-    // eq. 18: y_j = rhat_j, eq. 16 for a seer (eta_j - p_j + Pi v0), Pi theta_j if blind.
-    const double c = -mu_theta * Lij;
-    if (blind[j]) {
-      t.add_block(oi.theta, oj.theta, FPi, c);
-    } else {
-      t.add_block(oi.theta, oj.eta, F, c);
-      t.add_block(oi.theta, oj.x, F, -c);
-      t.add_block(oi.theta, s.v0, FPi, c);
-    }
-  });
+  detail::add_network_terms(t, scenario, graph, F, s, blind);
   return t.build();
 }
 
@@ -241,33 +179,9 @@ SparseMatrixRM assemble_error(const Scenario& scenario, const GraphAnalysis& gra
 
 OutputMatrices assemble_outputs(const Scenario& scenario, const GraphAnalysis& graph,
                                 const NetworkDesign& design, const StateLayout& s) {
-  const std::size_t N = scenario.drones.size();
-  const Index rows = static_cast<Index>(3 * N);
-  const std::vector<bool> blind = blind_flags(graph, N);
-  const MatrixXd Pi = target_Pi(scenario.target.order);
-  TripletBuilder p(rows, s.dim), v(rows, s.dim), u(rows, s.dim), e(rows, s.dim),
-      eta(rows, s.dim), rhat(rows, s.dim), r0(3, s.dim);
-  for (std::size_t i = 0; i < N; ++i) {
-    const auto& o = s.drones[i];
-    const Index r = static_cast<Index>(3 * i);
-    const Formation& f = scenario.drones[i].formation;
-    p.add_identity(r, o.x, 3, 1.0);
-    v.add_identity(r, o.x + 3, 3, 1.0);
-    u.add_block(r, o.z, design.drones[i].K);
-    e.add_identity(r, o.x, 3, 1.0);
-    e.add_block(r, s.v0, Pi, -1.0);
-    if (f.order() > 0) e.add_block(r, o.h, f.phi, -1.0);
-    eta.add_identity(r, o.eta, 3, 1.0);
-    if (blind[i]) {
-      rhat.add_block(r, o.theta, Pi);
-    } else {
-      rhat.add_identity(r, o.eta, 3, 1.0);
-      rhat.add_identity(r, o.x, 3, -1.0);
-      rhat.add_block(r, s.v0, Pi);
-    }
-  }
-  r0.add_block(0, s.v0, Pi);
-  return OutputMatrices{p.build(), v.build(), u.build(), e.build(), eta.build(), rhat.build(), r0.build()};
+  return detail::assemble_physical_outputs(scenario, graph, s, [&](TripletBuilder& u, Index row, std::size_t i) {
+    u.add_block(row, s.drones[i].z, design.drones[i].K);  // u_i = K_i z_i
+  });
 }
 
 VectorXd initial_physical_state(const Scenario& scenario, const NetworkDesign& design,

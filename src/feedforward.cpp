@@ -9,6 +9,7 @@
 #include "formpursuit/errors.hpp"
 #include "formpursuit/exosystem.hpp"
 #include "formpursuit/integrate.hpp"
+#include "assembly.hpp"
 
 namespace formpursuit {
 namespace {
@@ -17,44 +18,8 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-/// Triplets block by block, exact zeros skipped (as the robust loop's assembly).
-class Triplets {
- public:
-  Triplets(Index rows, Index cols) : rows_(rows), cols_(cols) {}
-  void add_block(Index r0, Index c0, const Eigen::Ref<const MatrixXd>& M, double scale = 1.0) {
-    for (Index j = 0; j < M.cols(); ++j)
-      for (Index i = 0; i < M.rows(); ++i)
-        if (M(i, j) != 0.0) t_.emplace_back(static_cast<int>(r0 + i), static_cast<int>(c0 + j), scale * M(i, j));
-  }
-  void add_identity(Index r0, Index c0, Index n, double scale) {
-    if (scale == 0.0) return;
-    for (Index i = 0; i < n; ++i) t_.emplace_back(static_cast<int>(r0 + i), static_cast<int>(c0 + i), scale);
-  }
-  SparseMatrixRM build() {
-    SparseMatrixRM M(rows_, cols_);
-    M.setFromTriplets(t_.begin(), t_.end());
-    M.prune(0.0);
-    M.makeCompressed();
-    return M;
-  }
-
- private:
-  Index rows_, cols_;
-  std::vector<Eigen::Triplet<double>> t_;
-};
-
-std::vector<bool> blind_flags(const GraphAnalysis& graph, std::size_t n) {
-  std::vector<bool> blind(n, false);
-  for (int b : graph.blind) blind.at(static_cast<std::size_t>(b)) = true;
-  return blind;
-}
-
-template <class F>
-void for_each_laplacian_entry(const GraphAnalysis& graph, F&& f) {
-  for (Index outer = 0; outer < graph.L.outerSize(); ++outer)
-    for (Eigen::SparseMatrix<double>::InnerIterator it(graph.L, outer); it; ++it)
-      if (it.value() != 0.0) f(static_cast<std::size_t>(it.row()), static_cast<std::size_t>(it.col()), it.value());
-}
+using detail::blind_flags;
+using Triplets = detail::TripletBuilder;
 
 double abscissa_of(const MatrixXd& M) {
   if (M.rows() == 0) return -std::numeric_limits<double>::infinity();
@@ -128,7 +93,6 @@ SparseMatrixRM assemble_feedforward(const Scenario& scenario, const GraphAnalysi
   const MatrixXd Pi = target_Pi(scenario.target.order);
   const MatrixXd& F = design.riccati.F;
   const MatrixXd FPi = F * Pi;
-  const double mu_eta = scenario.gains.mu_eta;
   const double mu_theta = scenario.gains.mu_theta;
   const MatrixXd Bd = drone_B();
 
@@ -150,54 +114,17 @@ SparseMatrixRM assemble_feedforward(const Scenario& scenario, const GraphAnalysi
     if (o.h_dim > 0) t.add_block(o.h, o.h, d.formation.Phi);
   }
   t.add_block(s.v0, s.v0, Ups);
-  for_each_laplacian_entry(graph, [&](std::size_t i, std::size_t j, double Lij) {
-    const auto& oi = s.drones[i];
-    const auto& oj = s.drones[j];
-    t.add_identity(oi.eta, oj.eta, 3, -mu_eta * Lij);  // eq. 10
-    t.add_identity(oi.eta, oj.x, 3, mu_eta * Lij);
-    if (!blind[i]) return;
-    const double c = -mu_theta * Lij;  // eq. 18
-    if (blind[j]) {
-      t.add_block(oi.theta, oj.theta, FPi, c);
-    } else {
-      t.add_block(oi.theta, oj.eta, F, c);
-      t.add_block(oi.theta, oj.x, F, -c);
-      t.add_block(oi.theta, s.v0, FPi, c);
-    }
-  });
+  detail::add_network_terms(t, scenario, graph, F, s, blind);
   return t.build();
 }
 
 OutputMatrices assemble_feedforward_outputs(const Scenario& scenario, const GraphAnalysis& graph,
                                             const NetworkDesign& design, const StateLayout& s) {
-  const std::size_t N = scenario.drones.size();
-  const Index rows = static_cast<Index>(3 * N);
-  const std::vector<bool> blind = blind_flags(graph, N);
-  const MatrixXd Pi = target_Pi(scenario.target.order);
   const MatrixXd I3 = MatrixXd::Identity(3, 3);
-  Triplets p(rows, s.dim), v(rows, s.dim), u(rows, s.dim), e(rows, s.dim), eta(rows, s.dim), rhat(rows, s.dim),
-      r0(3, s.dim);
-  for (std::size_t i = 0; i < N; ++i) {
-    const auto& o = s.drones[i];
-    const Index r = static_cast<Index>(3 * i);
-    const Formation& f = scenario.drones[i].formation;
-    p.add_identity(r, o.x, 3, 1.0);
-    v.add_identity(r, o.x + 3, 3, 1.0);
-    add_feedforward_input(u, r, o, design_feedforward(design.drones[i], scenario.drones[i].k_nominal), I3);
-    e.add_identity(r, o.x, 3, 1.0);
-    e.add_block(r, s.v0, Pi, -1.0);
-    if (f.order() > 0) e.add_block(r, o.h, f.phi, -1.0);
-    eta.add_identity(r, o.eta, 3, 1.0);
-    if (blind[i]) {
-      rhat.add_block(r, o.theta, Pi);
-    } else {
-      rhat.add_identity(r, o.eta, 3, 1.0);
-      rhat.add_identity(r, o.x, 3, -1.0);
-      rhat.add_block(r, s.v0, Pi);
-    }
-  }
-  r0.add_block(0, s.v0, Pi);
-  return OutputMatrices{p.build(), v.build(), u.build(), e.build(), eta.build(), rhat.build(), r0.build()};
+  return detail::assemble_physical_outputs(scenario, graph, s, [&](Triplets& u, Index row, std::size_t i) {
+    const FeedforwardGains g = design_feedforward(design.drones[i], scenario.drones[i].k_nominal);
+    add_feedforward_input(u, row, s.drones[i], g, I3);
+  });
 }
 
 double feedforward_abscissa(const Scenario& scenario, const NetworkCertificate& cert) {

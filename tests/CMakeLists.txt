@@ -8,4 +8,5 @@ target_compile_definitions(formpursuit_tests PRIVATE
   FORMPURSUIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FORMPURSUIT_BINARY="$<TARGET_FILE:formpursuit>")
 add_dependencies(formpursuit_tests formpursuit)
-gtest_discover_tests(formpursuit_tests DISCOVERY_TIMEOUT 60)
+# A per-test timeout turns a hang into a failure with a name, instead of a CI run that never ends.
+gtest_discover_tests(formpursuit_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)

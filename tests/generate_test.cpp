@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <queue>
 
@@ -84,6 +85,66 @@ TEST(Generate, GraphIsLocalWithBoundedInDegreeAndEveryBlindDroneReachable) {
   for (int id = 1; id <= 500; ++id) EXPECT_TRUE(reached[static_cast<std::size_t>(id)]) << "drone " << id;
 }
 
+/// Hop depth of every drone from drone 1 (the only source) along the edges, by BFS.
+std::vector<int> depth_from_root(const Scenario& s) {
+  const std::size_t n = s.drones.size();
+  std::vector<std::vector<int>> out(n + 1);
+  for (const Edge& e : s.edges) out[static_cast<std::size_t>(e.from)].push_back(e.to);
+  std::vector<int> depth(n + 1, -1);
+  std::queue<int> frontier;
+  depth[1] = 0;
+  frontier.push(1);
+  while (!frontier.empty()) {
+    const int i = frontier.front();
+    frontier.pop();
+    for (int j : out[static_cast<std::size_t>(i)])
+      if (depth[static_cast<std::size_t>(j)] < 0) {
+        depth[static_cast<std::size_t>(j)] = depth[static_cast<std::size_t>(i)] + 1;
+        frontier.push(j);
+      }
+  }
+  return depth;
+}
+
+// N = 1000 is a 10 x 10 x 10 lattice: every drone's in-neighbours are its lower lattice
+// neighbours (ids 1, 10 and 100 below, 10 m away), the depth is exactly the lattice's
+// Manhattan distance from the corner (at most 27), and the offsets are the centred points.
+TEST(Generate, LatticeGraphHearsSpatialNeighboursAndHasCubeRootDepth) {
+  GenerateOptions o = options(1000, 10, 2);
+  o.graph = GeneratedGraph::lattice;
+  const Scenario s = generate_scenario(o);
+  std::vector<int> in_degree(1001, 0);
+  for (const Edge& e : s.edges) {
+    const int gap = e.to - e.from;
+    EXPECT_TRUE(gap == 1 || gap == 10 || gap == 100) << e.from << " -> " << e.to;
+    const Eigen::Vector3d d = s.drones[static_cast<std::size_t>(e.to - 1)].formation.h0 -
+                              s.drones[static_cast<std::size_t>(e.from - 1)].formation.h0;
+    EXPECT_DOUBLE_EQ(d.norm(), 10.0) << e.from << " -> " << e.to;
+    ++in_degree[static_cast<std::size_t>(e.to)];
+  }
+  const std::vector<int> depth = depth_from_root(s);
+  for (int id = 1; id <= 1000; ++id) {
+    const int q = id - 1, manhattan = q % 10 + (q / 10) % 10 + q / 100;
+    EXPECT_EQ(depth[static_cast<std::size_t>(id)], manhattan) << "drone " << id;
+    EXPECT_EQ(in_degree[static_cast<std::size_t>(id)], (q % 10 > 0) + ((q / 10) % 10 > 0) + (q / 100 > 0));
+  }
+  EXPECT_EQ(s.drones.front().formation.h0, Eigen::Vector3d(-45, -45, -45));
+  EXPECT_EQ(s.drones.back().formation.h0, Eigen::Vector3d(45, 45, 45));
+  // The window graph of the same size is two orders of magnitude deeper.
+  const std::vector<int> window_depth = depth_from_root(generate_scenario(options(1000, 10, 2)));
+  EXPECT_GT(*std::max_element(window_depth.begin() + 1, window_depth.end()), 200);
+}
+
+TEST(Generate, LatticeScenarioOfAnyCountCertifies) {
+  for (int n : {2, 9, 30}) {  // partial lattices: the last layer is incomplete
+    GenerateOptions o = options(n, 2, 4);
+    o.graph = GeneratedGraph::lattice;
+    const NetworkCertificate c = certify_network(generate_scenario(o));
+    EXPECT_TRUE(c.graph.spanning_tree && c.graph.blind_reachable) << n;
+    EXPECT_LT(c.network_abscissa, 0.0) << n;
+  }
+}
+
 TEST(Generate, InvalidCountsAreUsageErrors) {
   EXPECT_THROW(generate_scenario_text(options(0, 1, 1)), UsageError);
   EXPECT_THROW(generate_scenario_text(options(5, 0, 1)), UsageError);
@@ -100,6 +161,10 @@ TEST(GenerateCommand, WritesTheLibrarysTextToStdoutOrAtomicallyToAFile) {
   const test::CommandResult r = test::run_cli("generate --drones 20 --seers 2 --seed 5");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out, generate_scenario_text(options(20, 2, 5)));
+  GenerateOptions lattice = options(20, 2, 5);
+  lattice.graph = GeneratedGraph::lattice;
+  EXPECT_EQ(test::run_cli("generate --drones 20 --seers 2 --seed 5 --graph lattice").out,
+            generate_scenario_text(lattice));
   const std::string path = (std::filesystem::temp_directory_path() / "formpursuit-generate-test.json").string();
   std::filesystem::remove(path);
   ASSERT_EQ(test::run_cli("generate --drones 20 --seers 2 --seed 5 --out " + path).exit_code, 0);
@@ -109,7 +174,7 @@ TEST(GenerateCommand, WritesTheLibrarysTextToStdoutOrAtomicallyToAFile) {
 
 TEST(GenerateCommand, RejectsBadCountsWithExitTwo) {
   for (const char* args : {"generate --drones 0 --seers 1", "generate --drones 5 --seers 6", "generate --drones 5 --seers 0",
-                           "generate --seers 1"}) {
+                           "generate --seers 1", "generate --drones 5 --seers 1 --graph ring"}) {
     const test::CommandResult r = test::run_cli(args);
     EXPECT_EQ(r.exit_code, 2) << args;
     EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << args;

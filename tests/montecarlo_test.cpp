@@ -160,10 +160,16 @@ TEST(MonteCarloCli, ResumeRefusesAFileFromOtherOptions) {
 TEST(MonteCarloCli, InterruptKeepsEveryFinishedRowAndExits130) {
   const std::string path = tmp("sigint");
   std::remove(path.c_str());
-  // Far more samples than 0.5 s allows; SIGINT must stop the run with a clean prefix.
-  const std::string cmd = std::string(FORMPURSUIT_BINARY) +
-                          " montecarlo --samples 100000000 --w-dist uniform:-2:5 --threads 2 --out " + path +
-                          " >/dev/null 2>&1 & pid=$!; sleep 0.5; kill -INT $pid; wait $pid; exit $?";
+  // Far more samples than the run gets; SIGINT must stop it with a clean prefix. The signal
+  // goes only once a data row exists: the handler is installed before the first row, and a
+  // background job of a non-interactive shell starts with SIGINT ignored, so an early signal
+  // (a slow start under ASan on a loaded machine) would be lost and the run would go on for
+  // hours. `timeout` bounds the whole thing, so a lost signal fails the test instead.
+  const std::string cmd = "timeout -k 10 300 sh -c '" + std::string(FORMPURSUIT_BINARY) +
+                          " montecarlo --samples 50000000 --w-dist uniform:-2:5 --threads 2 --out " + path +
+                          " >/dev/null 2>&1 & pid=$!; i=0; while [ $i -lt 1200 ]; do"
+                          " [ \"$(wc -l 2>/dev/null < " + path + " || echo 0)\" -ge 3 ] && break;"
+                          " sleep 0.1; i=$((i+1)); done; kill -INT $pid; wait $pid'";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);
@@ -182,7 +188,8 @@ TEST(MonteCarloCli, InterruptKeepsEveryFinishedRowAndExits130) {
 TEST(MonteCarloMpi, TwoRanksWriteTheSameFileAsOneProcess) {
   if (std::system("command -v mpirun >/dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not installed";
   const std::string mpi = tmp("mpi"), serial = tmp("mpi-serial");
-  const std::string cmd = "mpirun --allow-run-as-root --oversubscribe -n 2 " + std::string(FORMPURSUIT_BINARY) + " " +
+  // `timeout`: a stuck MPI launch (no usable transport) fails the test instead of hanging CI.
+  const std::string cmd = "timeout -k 10 300 mpirun --allow-run-as-root --oversubscribe -n 2 " + std::string(FORMPURSUIT_BINARY) + " " +
                           kArgs + " --out " + mpi + " >" + mpi + ".log 2>&1";
   const int status = std::system(cmd.c_str());
   const std::string log = slurp(mpi + ".log");

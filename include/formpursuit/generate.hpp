@@ -2,13 +2,13 @@
 /// @file
 /// Generate: deterministic large scenarios for scaling studies (`formpursuit generate`).
 ///
-/// Every drone circles its own point on a circle (Phi = [[0,0,-om],[0,0,0],[om,0,0]],
-/// phi = I, om = 0.5 as in the paper), so all drones share one minimal polynomial and the
-/// paper's global design block (18 controller and 6 observer poles, target order 1) applies.
-/// The graph is local and acyclic: drone i > 1 hears i - 1 and up to `max_in_degree - 1`
-/// random drones among ids i - window .. i - 2, so drone 1 (a seer) is the only source
-/// component (Assumption 1), every drone is reached from it (Assumption 2), and L, L1 are
-/// lower triangular with real eigenvalues equal to the in-degrees.
+/// Every drone circles its own offset point (Phi = [[0,0,-om],[0,0,0],[om,0,0]], phi = I,
+/// om = 0.5 as in the paper), so all drones share one minimal polynomial and the paper's
+/// global design block (18 controller and 6 observer poles, target order 1) applies.
+/// The graph is local and acyclic (GeneratedGraph): every edge goes from a lower id to a
+/// higher one and every drone i > 1 has an in-neighbour, so drone 1 (a seer) is the only
+/// source component (Assumption 1), every drone is reached from it (Assumption 2), and L, L1
+/// are lower triangular with real eigenvalues equal to the in-degrees.
 
 #include <cstdint>
 #include <string>
@@ -16,6 +16,21 @@
 #include "formpursuit/scenario.hpp"
 
 namespace formpursuit {
+
+/// The communication graph of a generated swarm. Both are local, acyclic and rooted at
+/// drone 1; they differ in depth (the longest chain of hops from drone 1), which sets how
+/// long the estimators' cascade takes to settle (docs/performance.md, "Which graphs scale").
+enum class GeneratedGraph {
+  /// Drone i > 1 hears i - 1 and 1-2 random drones among i - window .. i - 2: depth ~ N / 3.
+  window,
+  /// Drones on a c x c x c lattice (c = ceil(N^(1/3)), ids in x-fastest order, 10 m apart);
+  /// each hears its lower neighbour along x, y and z (in-degree <= min(3, max_in_degree)),
+  /// and its formation offset is its lattice point (centred): depth <= 3 (c - 1).
+  lattice,
+};
+
+/// "window" / "lattice".
+const char* to_string(GeneratedGraph graph);
 
 /// Parameters of a generated scenario.
 struct GenerateOptions {
@@ -25,6 +40,7 @@ struct GenerateOptions {
   int window{5};             ///< in-neighbours of i are drawn from ids i - window .. i - 1
   int max_in_degree{3};      ///< in-degree bound (>= 1)
   double w_fraction{0.2};    ///< |w_i| <= w_fraction * k_i*
+  GeneratedGraph graph{GeneratedGraph::window};
 };
 
 /// SplitMix64 (Steele, Lea, Flood 2014): a counter-based 64-bit generator, identical on
