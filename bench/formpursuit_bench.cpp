@@ -3,8 +3,17 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <map>
+#include <set>
+#include <utility>
+#include <vector>
 
+#include <klu.h>
+
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "formpursuit/certification.hpp"
 #include "formpursuit/closed_loop_system.hpp"
 #include "formpursuit/design.hpp"
 #include "formpursuit/generate.hpp"
@@ -38,7 +47,15 @@ void BM_DesignNetwork(benchmark::State& state) {
   const Scenario& s = scenario_for(static_cast<int>(state.range(0)));
   for (auto _ : state) benchmark::DoNotOptimize(design_network(s));
 }
-BENCHMARK(BM_DesignNetwork)->Arg(0)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DesignNetwork)->Arg(0)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+/// certify_network (graph, design, per-drone certification on K threads, network checks).
+/// Args: N (0 = paper), K.
+void BM_CertifyNetwork(benchmark::State& state) {
+  const Scenario& s = scenario_for(static_cast<int>(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(certify_network(s, static_cast<unsigned>(state.range(1))));
+}
+BENCHMARK(BM_CertifyNetwork)->Args({1000, 1})->Args({1000, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Assemble(benchmark::State& state) {
   const Scenario& s = scenario_for(static_cast<int>(state.range(0)));
@@ -76,6 +93,118 @@ BENCHMARK(BM_Cvode)
     ->Args({100, 0, 8})->Args({100, 1, 8})    // generated, 10 s, rtol 1e-8
     ->Args({1000, 0, 8})->Args({1000, 1, 8})
     ->Unit(benchmark::kMillisecond);
+
+/// Dense exact propagator vs CVODE for the same run: 60 s with dt = 0.05 s (1201 outputs),
+/// physical coordinates, on the paper scenario (N = 4) or a generated one (N drones, one seer
+/// for N < 200; N = 1, 2, 3 locate the crossover). Args:
+///   N (4 = the paper scenario);
+///   method: 0 = expm (expm(A dt) once, then a dense mat-vec per output), 1 = CVODE BDF + KLU
+///           (the other CvodeOptions default), 2 = expm(A dt) alone (the setup part of 0);
+///   -log10 of rtol = atol (CVODE only).
+/// The timed region is the integrator's construction plus integrate() (the exact integrator
+/// recomputes expm in every integrate() call); the assembly of A is not timed.
+/// docs/performance.md section 5 has the figures and the crossover.
+void BM_Crossover(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const Scenario& s = n == 4 ? scenario_for(0) : scenario_for(n);
+  const ClosedLoopSystem system = build(s);
+  const Eigen::VectorXd x0 = system.initial_state();
+  const bool exact = state.range(1) == 0;
+  if (state.range(1) == 2) {  // the expm alone (setup of method 0), no propagation
+    const Eigen::MatrixXd Ah = Eigen::MatrixXd(system.A()) * 0.05;
+    for (auto _ : state) benchmark::DoNotOptimize(Eigen::MatrixXd(Ah.exp()).data());
+    state.SetLabel("expm(A dt) only");
+    state.counters["states"] = static_cast<double>(system.dim());
+    return;
+  }
+  CvodeOptions o;
+  o.rtol = o.atol = std::pow(10.0, -static_cast<double>(state.range(2)));
+  const std::vector<double> times = output_times(60.0, 0.05);
+  IntegrationResult r;
+  double checksum = 0.0;
+  for (auto _ : state) {
+    auto integrator = exact ? make_exact_integrator(system.A()) : make_cvode_integrator(system.A(), o);
+    r = integrator->integrate(x0, times, [&](std::size_t k, double, const auto& x) {
+      if (k + 1 == times.size()) checksum = x.norm();
+      return true;
+    });
+    benchmark::DoNotOptimize(checksum);
+  }
+  state.SetLabel(exact ? "expm" : "cvode-bdf-klu");
+  state.counters["states"] = static_cast<double>(system.dim());
+  state.counters["nnz"] = static_cast<double>(system.A().nonZeros());
+  state.counters["steps"] = static_cast<double>(r.stats.steps);
+  state.counters["outputs"] = static_cast<double>(r.outputs);
+  state.counters["final_norm"] = checksum;
+}
+BENCHMARK(BM_Crossover)
+    ->ArgsProduct({{1, 2, 3, 4, 10, 20, 40, 80, 160}, {0, 1, 2}, {8}})
+    ->ArgsProduct({{1, 2, 3, 4, 10}, {1}, {10}})  // CVODE at simulate's default rtol = atol = 1e-10
+    ->Unit(benchmark::kMillisecond);
+
+/// The graph variants of BM_KluFill, all on a generated scenario with N drones, N / 100 seers:
+/// 0 the generator's local acyclic graph (window 5); 1 acyclic with in-neighbours drawn from
+/// all earlier drones (window N); 2 variant 1 plus one in-neighbour per drone drawn uniformly
+/// from the whole swarm (cycles: one giant strongly connected component); 3 variant 0 plus
+/// the edge i + 1 -> i (cycles, but local); 4 the generator's lattice graph (acyclic, local).
+Scenario fill_scenario(int n, int variant) {
+  GenerateOptions g;
+  g.drones = n;
+  g.seers = std::max(1, n / 100);
+  g.window = variant == 1 || variant == 2 ? n : 5;
+  if (variant == 4) g.graph = GeneratedGraph::lattice;
+  Scenario s = generate_scenario(g);
+  if (variant == 2 || variant == 3) {
+    std::set<std::pair<int, int>> edges;
+    for (const Edge& e : s.edges) edges.emplace(e.from, e.to);
+    SplitMix64 rng(12345);
+    for (int to = 2; to <= n; ++to) {  // never into drone 1: it stays the only source component
+      const int from = variant == 2 ? 1 + static_cast<int>(rng.below(static_cast<std::uint64_t>(n))) : to + 1;
+      if (from == to || from > n || !edges.emplace(from, to).second) continue;
+      s.edges.push_back(Edge{from, to, 1.0});
+    }
+  }
+  return s;
+}
+
+/// KLU's fill on M = I - gamma A (gamma = 0.01, a typical BDF gamma here) as CVODE's KLU
+/// linear solver factors it: the CSR arrays passed as CSC (so M^T is factored, as
+/// SUNLinSol_KLU does for CSR matrices), default klu_common (BTF on, AMD ordering). Timed:
+/// klu_analyze + klu_factor. Counters: nnz(M), lnz + unz (diagonal blocks, the diagonal counted
+/// in both), nzoff (entries of the off-diagonal BTF blocks, not factored) and
+/// fill = (lnz + unz - n + nzoff) / nnz(M). Args: N, graph variant (fill_scenario).
+void BM_KluFill(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const Scenario s = fill_scenario(n, static_cast<int>(state.range(1)));
+  const ClosedLoopSystem system = build(s);
+  SparseMatrixCSR M = -0.01 * system.A();
+  for (Eigen::Index i = 0; i < M.rows(); ++i) M.coeffRef(i, i) += 1.0;
+  M.makeCompressed();
+  const int dim = static_cast<int>(M.rows());
+  klu_common common;
+  klu_defaults(&common);
+  double lnz = 0, unz = 0, nzoff = 0, blocks = 0;
+  for (auto _ : state) {
+    klu_symbolic* symbolic = klu_analyze(dim, M.outerIndexPtr(), M.innerIndexPtr(), &common);
+    klu_numeric* numeric = symbolic ? klu_factor(M.outerIndexPtr(), M.innerIndexPtr(), M.valuePtr(), symbolic, &common) : nullptr;
+    if (!numeric) {
+      state.SkipWithError("KLU failed");
+      klu_free_symbolic(&symbolic, &common);
+      return;
+    }
+    lnz = numeric->lnz, unz = numeric->unz, nzoff = numeric->nzoff, blocks = symbolic->nblocks;
+    klu_free_numeric(&numeric, &common);
+    klu_free_symbolic(&symbolic, &common);
+  }
+  const double nnz = static_cast<double>(M.nonZeros());
+  state.counters["states"] = dim;
+  state.counters["nnzM"] = nnz;
+  state.counters["LU"] = lnz + unz;
+  state.counters["nzoff"] = nzoff;
+  state.counters["blocks"] = blocks;
+  state.counters["fill"] = (lnz + unz - dim + nzoff) / nnz;
+}
+BENCHMARK(BM_KluFill)->ArgsProduct({{500, 1000, 4000}, {0, 1, 2, 3, 4}})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace formpursuit

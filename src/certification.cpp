@@ -4,9 +4,13 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <sstream>
+#include <system_error>
+#include <thread>
 
 #include "formpursuit/closed_loop.hpp"
 #include "formpursuit/errors.hpp"
@@ -200,18 +204,62 @@ bool NetworkCertificate::all_robust() const {
   return std::all_of(drones.begin(), drones.end(), [](const DroneCertificate& d) { return d.robust(); });
 }
 
-NetworkCertificate certify_network(const Scenario& scenario) {
+unsigned certification_threads(unsigned threads) {
+  if (threads > 0) return threads;
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+void parallel_for_index(std::size_t n, unsigned threads, const std::function<void(std::size_t)>& body) {
+  std::vector<std::exception_ptr> errors(n);
+  // Indices are handed out in ascending order (one atomic counter) and no new ones after a
+  // failure: every index below a failing one has then been taken and runs to its end, so the
+  // scan after the join finds the failure of the smallest index, as a serial loop would.
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  auto work = [&] {
+    while (!failed.load(std::memory_order_relaxed)) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= n) break;
+      try {
+        body(i);
+      } catch (...) {
+        errors[i] = std::current_exception();
+        failed.store(true, std::memory_order_relaxed);
+      }
+    }
+  };
+  const auto workers = static_cast<unsigned>(std::min<std::size_t>(certification_threads(threads), n));
+  if (workers <= 1) {
+    work();
+  } else {
+    std::vector<std::thread> pool;
+    pool.reserve(workers);
+    try {
+      for (unsigned t = 0; t < workers; ++t) pool.emplace_back(work);
+    } catch (const std::system_error&) {
+      if (pool.empty()) work();  // no thread could be started: run here; otherwise the started ones finish
+    }
+    for (auto& t : pool) t.join();
+  }
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+NetworkCertificate certify_network(const Scenario& scenario, unsigned threads) {
   NetworkCertificate net;
   net.graph = analyze_graph(scenario);
   require_assumptions(net.graph);
   net.design = design_network(scenario);
   const int order = scenario.target.order;
-  for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
-    net.drones.push_back(certify_drone(scenario, net.design.drones[i], i));
-    if (net.drones.back().abscissa_nominal >= 0.0)
+  net.drones.resize(scenario.drones.size());
+  // Drone i's certificate goes into its own slot: the result does not depend on the thread
+  // count or the schedule, and the first failure by drone index is the one reported.
+  parallel_for_index(scenario.drones.size(), threads, [&](std::size_t i) {
+    net.drones[i] = certify_drone(scenario, net.design.drones[i], i);
+    if (net.drones[i].abscissa_nominal >= 0.0)
       throw DesignError(scenario.drones[i].json_path() + ": Abar_ci(0) is not Hurwitz (abscissa " +
-                        std::to_string(net.drones.back().abscissa_nominal) + ")");
-  }
+                        std::to_string(net.drones[i].abscissa_nominal) + ")");
+  });
   const double mu = scenario.gains.mu_theta;
   net.mu_theta_bound = 1.0 / net.graph.delta_L1;
   net.mu_theta_threshold = mu_theta_threshold(net.graph.L1_eigenvalues, net.design.riccati, order);

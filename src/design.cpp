@@ -1,6 +1,10 @@
 #include "formpursuit/design.hpp"
 
+#include <cstdint>
+#include <cstring>
 #include <sstream>
+#include <string>
+#include <unordered_map>
 #include <unsupported/Eigen/KroneckerProduct>
 
 #include "formpursuit/errors.hpp"
@@ -41,6 +45,52 @@ std::array<PoleList, 3> dealt_poles(const PoleSpec& spec, int per_axis, const st
 std::string pole_path(const Scenario& s, std::size_t index, const char* key) {
   const Drone& d = s.drones[index];
   return d.design ? d.json_path() + ".design." + key : std::string("design.") + key;
+}
+
+// The exact bytes of everything design_drone reads, apart from the drone's id (and the JSON
+// paths, which only appear in error messages; only successful designs are cached): k_i*, the
+// target order, Phi_i and phi_i (sizes and entries, virtual_leader and internal_model) and the
+// pole lists of the design block that applies. Not w_i, h_i(0), p0, v0 or the seer flag.
+// No tolerance: equal keys mean bit-identical inputs, hence a bit-identical design.
+class DesignKey {
+ public:
+  void add(double x) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &x, sizeof bits);
+    add_u64(bits);
+  }
+  void add_u64(std::uint64_t v) { bytes_.append(reinterpret_cast<const char*>(&v), sizeof v); }
+  void add(const Eigen::MatrixXd& M) {
+    add_u64(static_cast<std::uint64_t>(M.rows()));
+    add_u64(static_cast<std::uint64_t>(M.cols()));
+    for (Eigen::Index k = 0; k < M.size(); ++k) add(M.data()[k]);
+  }
+  void add(const std::vector<std::complex<double>>& poles) {
+    add_u64(poles.size());
+    for (const auto& p : poles) add(p.real()), add(p.imag());
+  }
+  void add(const PoleSpec& spec) {
+    add_u64(spec.per_axis ? 1 : 0);
+    add(spec.flat);
+    for (const auto& axis : spec.axes) add(axis);
+  }
+  std::string take() { return std::move(bytes_); }
+
+ private:
+  std::string bytes_;
+};
+
+std::string design_key(const Scenario& s, std::size_t index) {
+  const Drone& drone = s.drones[index];
+  const DesignSpec& spec = s.design_for(index);
+  DesignKey key;
+  key.add(drone.k_nominal);
+  key.add_u64(static_cast<std::uint64_t>(static_cast<std::int64_t>(s.target.order)));
+  key.add(drone.formation.Phi);
+  key.add(drone.formation.phi);
+  key.add(spec.controller_poles);
+  key.add(spec.observer_poles);
+  return key.take();
 }
 
 }  // namespace
@@ -105,8 +155,19 @@ NetworkDesign design_network(const Scenario& scenario) {
   NetworkDesign net;
   net.riccati = solve_target_riccati(scenario.target.order);
   net.drones.reserve(scenario.drones.size());
+  // One design per distinct input set (design_key): a cached design is copied and given the
+  // drone's id, the only drone-specific field. A failing design throws for the first drone
+  // (by index) that needs it, exactly as designing every drone would.
+  std::unordered_map<std::string, std::size_t> first_with_key;
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
-    net.drones.push_back(design_drone(scenario, i));
+    auto [it, inserted] = first_with_key.try_emplace(design_key(scenario, i), i);
+    if (inserted) {
+      net.drones.push_back(design_drone(scenario, i));
+      ++net.distinct_designs;
+    } else {
+      net.drones.push_back(net.drones[it->second]);
+      net.drones.back().id = scenario.drones[i].id;
+    }
     const auto nz = net.drones.back().controller_dim();
     if (!scenario.z.per_drone.empty() && scenario.z.per_drone[i].size() != nz) {
       std::ostringstream os;

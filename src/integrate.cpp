@@ -2,6 +2,7 @@
 
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -39,42 +40,43 @@ std::string format_time(double t) {
 // ---------------------------------------------------------------------------------------
 // CVODE
 
-class CvodeIntegrator final : public Integrator {
+/// x' = A x as CVODE sees it: A in CSR, the pattern of M = I - gamma A (A's pattern plus the
+/// whole diagonal, explicit even where A's diagonal is zero: KLU pivots on it; sorted column
+/// indices within each row), and the callbacks, whose user data is this object.
+class LinearOde {
  public:
-  CvodeIntegrator(const SparseMatrixCSR& A, const CvodeOptions& options) : A_(A), options_(options) {
-    check_square(A_, "make_cvode_integrator");
+  LinearOde(const SparseMatrixCSR& A, const char* who) : A_(A) {
+    check_square(A_, who);
     A_.makeCompressed();
     build_pattern();
   }
 
-  std::string name() const override {
-    return options_.method == IntegrationMethod::bdf ? "cvode-bdf" : "cvode-adams";
-  }
-
-  IntegrationResult integrate(const Eigen::Ref<const VectorXd>& x0, const std::vector<double>& times,
-                              const Observer& observer) override;
-
- private:
-  /// The pattern of M = I - gamma A: A's pattern plus the whole diagonal, explicit even where
-  /// A's diagonal is zero (KLU pivots on it), sorted column indices within each row.
-  void build_pattern();
+  Index dim() const { return A_.rows(); }
 
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data);
   static int linsys(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix M, sunbooleantype jok,
                     sunbooleantype* jcur, sunrealtype gamma, void* user_data, N_Vector, N_Vector, N_Vector);
   static void error_handler(int code, const char* module, const char* function, char* msg, void* user_data);
 
-  IntegratorStatistics collect_statistics(void* mem) const;
+  /// Writes the pattern of M into a CSR SUNMatrix of nonzeros() entries.
+  void write_pattern(SUNMatrix M) const {
+    std::copy(row_ptr_.begin(), row_ptr_.end(), SUNSparseMatrix_IndexPointers(M));
+    std::copy(col_idx_.begin(), col_idx_.end(), SUNSparseMatrix_IndexValues(M));
+  }
+  sunindextype nonzeros() const { return static_cast<sunindextype>(a_values_.size()); }
+
+  long linsys_calls{0};
+  std::string last_error;
+
+ private:
+  void build_pattern();
 
   SparseMatrixCSR A_;
-  CvodeOptions options_;
   std::vector<sunindextype> row_ptr_, col_idx_, diag_pos_;
   std::vector<double> a_values_;  ///< A on the pattern of M (0 on the added diagonal)
-  long linsys_calls_{0};
-  std::string last_error_;
 };
 
-void CvodeIntegrator::build_pattern() {
+void LinearOde::build_pattern() {
   const Index n = A_.rows();
   row_ptr_.assign(static_cast<std::size_t>(n + 1), 0);
   col_idx_.clear();
@@ -102,8 +104,8 @@ void CvodeIntegrator::build_pattern() {
   }
 }
 
-int CvodeIntegrator::rhs(sunrealtype, N_Vector y, N_Vector ydot, void* user_data) {
-  const auto* self = static_cast<const CvodeIntegrator*>(user_data);
+int LinearOde::rhs(sunrealtype, N_Vector y, N_Vector ydot, void* user_data) {
+  const auto* self = static_cast<const LinearOde*>(user_data);
   const Index n = self->A_.rows();
   Eigen::Map<const VectorXd> x(N_VGetArrayPointer(y), n);
   Eigen::Map<VectorXd> f(N_VGetArrayPointer(ydot), n);
@@ -111,16 +113,14 @@ int CvodeIntegrator::rhs(sunrealtype, N_Vector y, N_Vector ydot, void* user_data
   return 0;
 }
 
-int CvodeIntegrator::linsys(sunrealtype, N_Vector, N_Vector, SUNMatrix M, sunbooleantype,
-                            sunbooleantype* jcur, sunrealtype gamma, void* user_data, N_Vector, N_Vector,
-                            N_Vector) {
-  auto* self = static_cast<CvodeIntegrator*>(user_data);
-  ++self->linsys_calls_;
+int LinearOde::linsys(sunrealtype, N_Vector, N_Vector, SUNMatrix M, sunbooleantype, sunbooleantype* jcur,
+                      sunrealtype gamma, void* user_data, N_Vector, N_Vector, N_Vector) {
+  auto* self = static_cast<LinearOde*>(user_data);
+  ++self->linsys_calls;
   // The whole pattern is rewritten every time: SUNDIALS 6.4's SUNMatZero_Sparse (which other
   // code paths may call) clears the index arrays too. Copying nnz + n + 1 integers is cheap
   // next to the refactorisation that follows.
-  std::copy(self->row_ptr_.begin(), self->row_ptr_.end(), SUNSparseMatrix_IndexPointers(M));
-  std::copy(self->col_idx_.begin(), self->col_idx_.end(), SUNSparseMatrix_IndexValues(M));
+  self->write_pattern(M);
   double* data = SUNSparseMatrix_Data(M);
   const std::size_t nnz = self->a_values_.size();
   for (std::size_t k = 0; k < nnz; ++k) data[k] = -gamma * self->a_values_[k];
@@ -131,80 +131,149 @@ int CvodeIntegrator::linsys(sunrealtype, N_Vector, N_Vector, SUNMatrix M, sunboo
   return 0;
 }
 
-void CvodeIntegrator::error_handler(int code, const char*, const char* function, char* msg, void* user_data) {
+void LinearOde::error_handler(int code, const char*, const char* function, char* msg, void* user_data) {
   if (code >= 0) return;  // warnings (e.g. t + h == t) are not failures; the flags say what matters
-  auto* self = static_cast<CvodeIntegrator*>(user_data);
-  self->last_error_ = std::string(function) + ": " + msg;
+  auto* self = static_cast<LinearOde*>(user_data);
+  self->last_error = std::string(function) + ": " + msg;
 }
 
-IntegratorStatistics CvodeIntegrator::collect_statistics(void* mem) const {
-  using sundials::check_cvode;
-  IntegratorStatistics s;
-  check_cvode(CVodeGetNumSteps(mem, &s.steps), "CVodeGetNumSteps");
-  check_cvode(CVodeGetNumRhsEvals(mem, &s.rhs_evals), "CVodeGetNumRhsEvals");
-  check_cvode(CVodeGetNumLinSolvSetups(mem, &s.linear_setups), "CVodeGetNumLinSolvSetups");
-  check_cvode(CVodeGetNumErrTestFails(mem, &s.error_test_failures), "CVodeGetNumErrTestFails");
-  check_cvode(CVodeGetNumNonlinSolvIters(mem, &s.nonlinear_iterations), "CVodeGetNumNonlinSolvIters");
-  check_cvode(CVodeGetNumNonlinSolvConvFails(mem, &s.nonlinear_failures), "CVodeGetNumNonlinSolvConvFails");
-  check_cvode(CVodeGetLastOrder(mem, &s.last_order), "CVodeGetLastOrder");
-  check_cvode(CVodeGetLastStep(mem, &s.last_step), "CVodeGetLastStep");
-  s.linsys_evals = linsys_calls_;
-  return s;
+/// The SUNDIALS objects of one CVODE integration of a LinearOde (declaration order = creation
+/// order; destruction runs in reverse, cvode memory first).
+class CvodeSession {
+ public:
+  /// CVodeInit at (t0, x0) with the options, KLU and our linear-system function attached.
+  CvodeSession(LinearOde& ode, const CvodeOptions& options, double t0, const Eigen::Ref<const VectorXd>& x0)
+      : ode_(ode), options_(options) {
+    using namespace sundials;
+    const Index n = ode_.dim();
+    y_ = make_serial_vector(n, ctx_);
+    if (options_.fast_vector_ops) install_fast_vector_ops(y_.get());  // before CVodeInit clones y
+    state() = x0;
+    M_ = make_csr_matrix(n, ode_.nonzeros(), ctx_);
+    ode_.write_pattern(M_.get());
+    LS_ = make_klu(y_.get(), M_.get(), ctx_);
+    mem_ = make_cvode(options_.method == IntegrationMethod::bdf ? CV_BDF : CV_ADAMS, ctx_);
+    void* cv = mem_.get();
+    std::string& err = ode_.last_error;
+    check_cvode(CVodeSetErrHandlerFn(cv, &LinearOde::error_handler, &ode_), "CVodeSetErrHandlerFn");
+    check_cvode(CVodeInit(cv, &LinearOde::rhs, t0, y_.get()), "CVodeInit", err);
+    check_cvode(CVodeSStolerances(cv, options_.rtol, options_.atol), "CVodeSStolerances", err);
+    check_cvode(CVodeSetUserData(cv, &ode_), "CVodeSetUserData");
+    check_cvode(CVodeSetMaxNumSteps(cv, options_.max_steps), "CVodeSetMaxNumSteps", err);
+    if (options_.max_order > 0) check_cvode(CVodeSetMaxOrd(cv, options_.max_order), "CVodeSetMaxOrd", err);
+    check_cvls(CVodeSetLinearSolver(cv, LS_.get(), M_.get()), "CVodeSetLinearSolver");
+    check_cvls(CVodeSetLinSysFn(cv, &LinearOde::linsys), "CVodeSetLinSysFn");
+    // With our own linear-system function "Jacobian evaluation" only means "jok = false";
+    // A never changes, so never ask for one on a schedule.
+    check_cvls(CVodeSetJacEvalFrequency(cv, std::numeric_limits<long>::max() / 2), "CVodeSetJacEvalFrequency");
+    check_cvode(CVodeSetLSetupFrequency(cv, options_.lsetup_frequency), "CVodeSetLSetupFrequency", err);
+  }
+
+  void* cvode() const { return mem_.get(); }
+  N_Vector y() const { return y_.get(); }
+  Eigen::Map<VectorXd> state() { return Eigen::Map<VectorXd>(N_VGetArrayPointer(y_.get()), ode_.dim()); }
+
+  /// Never step past t (a diverging system would otherwise be integrated further than asked;
+  /// the sampled loop must not cross a sample).
+  void set_stop_time(double t) {
+    sundials::check_cvode(CVodeSetStopTime(mem_.get(), t), "CVodeSetStopTime", ode_.last_error);
+  }
+
+  /// CVodeReInit at t0 from the current state() (the history is discarded).
+  void restart(double t0) {
+    sundials::check_cvode(CVodeReInit(mem_.get(), t0, y_.get()), "CVodeReInit", ode_.last_error);
+  }
+
+  /// CVODE's counters since the last (re)initialisation (linsys_evals not included).
+  IntegratorStatistics counters() const {
+    using sundials::check_cvode;
+    void* mem = mem_.get();
+    IntegratorStatistics s;
+    check_cvode(CVodeGetNumSteps(mem, &s.steps), "CVodeGetNumSteps");
+    check_cvode(CVodeGetNumRhsEvals(mem, &s.rhs_evals), "CVodeGetNumRhsEvals");
+    check_cvode(CVodeGetNumLinSolvSetups(mem, &s.linear_setups), "CVodeGetNumLinSolvSetups");
+    check_cvode(CVodeGetNumErrTestFails(mem, &s.error_test_failures), "CVodeGetNumErrTestFails");
+    check_cvode(CVodeGetNumNonlinSolvIters(mem, &s.nonlinear_iterations), "CVodeGetNumNonlinSolvIters");
+    check_cvode(CVodeGetNumNonlinSolvConvFails(mem, &s.nonlinear_failures), "CVodeGetNumNonlinSolvConvFails");
+    check_cvode(CVodeGetLastOrder(mem, &s.last_order), "CVodeGetLastOrder");
+    check_cvode(CVodeGetLastStep(mem, &s.last_step), "CVodeGetLastStep");
+    return s;
+  }
+
+ private:
+  LinearOde& ode_;
+  CvodeOptions options_;
+  sundials::Context ctx_;
+  sundials::Vector y_;
+  sundials::Matrix M_;
+  sundials::LinearSolver LS_;
+  sundials::CvodeMemory mem_;
+};
+
+/// total += the counters of one period (`after` - `before`, both since the same (re)init).
+void accumulate(IntegratorStatistics& total, const IntegratorStatistics& before, const IntegratorStatistics& after) {
+  total.steps += after.steps - before.steps;
+  total.rhs_evals += after.rhs_evals - before.rhs_evals;
+  total.linear_setups += after.linear_setups - before.linear_setups;
+  total.error_test_failures += after.error_test_failures - before.error_test_failures;
+  total.nonlinear_iterations += after.nonlinear_iterations - before.nonlinear_iterations;
+  total.nonlinear_failures += after.nonlinear_failures - before.nonlinear_failures;
+  total.last_order = after.last_order;
+  total.last_step = after.last_step;
 }
+
+std::string failure_detail(double target, double reached, const std::string& last_error) {
+  std::string detail = "integrating to t = " + format_time(target) + " (reached " + format_time(reached) + ")";
+  if (!last_error.empty()) detail += "; " + last_error;
+  return detail;
+}
+
+class CvodeIntegrator final : public Integrator {
+ public:
+  CvodeIntegrator(const SparseMatrixCSR& A, const CvodeOptions& options)
+      : ode_(A, "make_cvode_integrator"), options_(options) {}
+
+  std::string name() const override {
+    return options_.method == IntegrationMethod::bdf ? "cvode-bdf" : "cvode-adams";
+  }
+
+  IntegrationResult integrate(const Eigen::Ref<const VectorXd>& x0, const std::vector<double>& times,
+                              const Observer& observer) override;
+
+ private:
+  LinearOde ode_;
+  CvodeOptions options_;
+};
 
 IntegrationResult CvodeIntegrator::integrate(const Eigen::Ref<const VectorXd>& x0, const std::vector<double>& times,
                                              const Observer& observer) {
-  using namespace sundials;
-  const Index n = A_.rows();
-  check_times(x0, n, times);
-  linsys_calls_ = 0;
-  last_error_.clear();
+  check_times(x0, ode_.dim(), times);
+  ode_.linsys_calls = 0;
+  ode_.last_error.clear();
 
   IntegrationResult result;
-  // Declaration order = creation order; destruction runs in reverse (cvode memory first).
-  Context ctx;
-  Vector y = make_serial_vector(n, ctx);
-  if (options_.fast_vector_ops) install_fast_vector_ops(y.get());  // before CVodeInit clones y
-  Eigen::Map<VectorXd> ymap(N_VGetArrayPointer(y.get()), n);
-  ymap = x0;
-  CvodeMemory mem = make_cvode(options_.method == IntegrationMethod::bdf ? CV_BDF : CV_ADAMS, ctx);
-  void* cv = mem.get();
-  check_cvode(CVodeSetErrHandlerFn(cv, &CvodeIntegrator::error_handler, this), "CVodeSetErrHandlerFn");
-  check_cvode(CVodeInit(cv, &CvodeIntegrator::rhs, times.front(), y.get()), "CVodeInit", last_error_);
-  check_cvode(CVodeSStolerances(cv, options_.rtol, options_.atol), "CVodeSStolerances", last_error_);
-  check_cvode(CVodeSetUserData(cv, this), "CVodeSetUserData");
-  check_cvode(CVodeSetMaxNumSteps(cv, options_.max_steps), "CVodeSetMaxNumSteps", last_error_);
-  if (options_.max_order > 0) check_cvode(CVodeSetMaxOrd(cv, options_.max_order), "CVodeSetMaxOrd", last_error_);
-  // Never step past the last output time (a diverging system would otherwise be
-  // integrated further than asked).
-  check_cvode(CVodeSetStopTime(cv, times.back()), "CVodeSetStopTime", last_error_);
-
-  Matrix M = make_csr_matrix(n, static_cast<sunindextype>(a_values_.size()), ctx);
-  std::copy(row_ptr_.begin(), row_ptr_.end(), SUNSparseMatrix_IndexPointers(M.get()));
-  std::copy(col_idx_.begin(), col_idx_.end(), SUNSparseMatrix_IndexValues(M.get()));
-  LinearSolver LS = make_klu(y.get(), M.get(), ctx);
-  check_cvls(CVodeSetLinearSolver(cv, LS.get(), M.get()), "CVodeSetLinearSolver");
-  check_cvls(CVodeSetLinSysFn(cv, &CvodeIntegrator::linsys), "CVodeSetLinSysFn");
-  // With our own linear-system function "Jacobian evaluation" only means "jok = false";
-  // A never changes, so never ask for one on a schedule.
-  check_cvls(CVodeSetJacEvalFrequency(cv, std::numeric_limits<long>::max() / 2), "CVodeSetJacEvalFrequency");
-  check_cvode(CVodeSetLSetupFrequency(cv, options_.lsetup_frequency), "CVodeSetLSetupFrequency", last_error_);
+  CvodeSession session(ode_, options_, times.front(), x0);
+  session.set_stop_time(times.back());
+  auto ymap = session.state();
+  auto statistics = [&] {
+    result.stats = session.counters();
+    result.stats.linsys_evals = ode_.linsys_calls;
+  };
 
   if (!observer(0, times.front(), ymap)) {
     result.stopped_early = true;
     result.outputs = 1;
-    result.stats = collect_statistics(cv);
+    statistics();
     return result;
   }
   result.outputs = 1;
   for (std::size_t k = 1; k < times.size(); ++k) {
     sunrealtype tret = times[k - 1];
-    const int flag = CVode(cv, times[k], y.get(), &tret, CV_NORMAL);
+    const int flag = CVode(session.cvode(), times[k], session.y(), &tret, CV_NORMAL);
     if (flag < 0) {
-      std::string detail = "integrating to t = " + format_time(times[k]) + " (reached " + format_time(tret) + ")";
-      if (!last_error_.empty()) detail += "; " + last_error_;
-      if (options_.throw_on_failure) check_cvode(flag, "CVode", detail);
-      result.failure = "CVode failed: " + cvode_flag_name(flag) + ": " + detail;
+      const std::string detail = failure_detail(times[k], tret, ode_.last_error);
+      if (options_.throw_on_failure) sundials::check_cvode(flag, "CVode", detail);
+      result.failure = "CVode failed: " + sundials::cvode_flag_name(flag) + ": " + detail;
       result.stopped_early = true;
       break;
     }
@@ -216,8 +285,118 @@ IntegrationResult CvodeIntegrator::integrate(const Eigen::Ref<const VectorXd>& x
       break;
     }
   }
-  result.stats = collect_statistics(cv);
+  statistics();
   return result;
+}
+
+// ---------------------------------------------------------------------------------------
+// Sampled-data CVODE: held flow between samples, sparse jump at each
+
+class SampledCvodeIntegrator final : public Integrator {
+ public:
+  SampledCvodeIntegrator(SampledLinearSystem system, const CvodeOptions& options)
+      : ode_(system.hold, "make_sampled_cvode_integrator"),
+        D_(std::move(system.update)),
+        discrete_(std::move(system.discrete)),
+        T_(system.period),
+        options_(options) {
+    const Index n = ode_.dim();
+    if (!(std::isfinite(T_) && T_ > 0.0))
+      throw std::invalid_argument("make_sampled_cvode_integrator: the period must be positive");
+    if (D_.cols() != n || D_.rows() != static_cast<Index>(discrete_.size()))
+      throw std::invalid_argument("make_sampled_cvode_integrator: the update map must be (discrete states) x n");
+    std::vector<char> seen(static_cast<std::size_t>(n), 0);
+    SparseMatrixCSR H = system.hold;
+    H.makeCompressed();
+    for (Index j : discrete_) {
+      if (j < 0 || j >= n || seen[static_cast<std::size_t>(j)])
+        throw std::invalid_argument("make_sampled_cvode_integrator: discrete state indices must be distinct and in range");
+      seen[static_cast<std::size_t>(j)] = 1;
+      for (SparseMatrixCSR::InnerIterator it(H, j); it; ++it)
+        if (it.value() != 0.0)
+          throw std::invalid_argument("make_sampled_cvode_integrator: the hold generator must not move discrete state " +
+                                      std::to_string(j));
+    }
+    D_.makeCompressed();
+  }
+
+  std::string name() const override {
+    return options_.method == IntegrationMethod::bdf ? "sampled-cvode-bdf" : "sampled-cvode-adams";
+  }
+
+  IntegrationResult integrate(const Eigen::Ref<const VectorXd>& x0, const std::vector<double>& times,
+                              const Observer& observer) override;
+
+ private:
+  LinearOde ode_;
+  SparseMatrixCSR D_;
+  std::vector<Index> discrete_;
+  double T_;
+  CvodeOptions options_;
+};
+
+IntegrationResult SampledCvodeIntegrator::integrate(const Eigen::Ref<const VectorXd>& x0,
+                                                    const std::vector<double>& times, const Observer& observer) {
+  check_times(x0, ode_.dim(), times);
+  std::vector<long> periods(times.size(), 0);  // periods[k]: samples between times[k - 1] and times[k]
+  for (std::size_t k = 1; k < times.size(); ++k) {
+    const double steps = (times[k] - times[k - 1]) / T_;
+    const long n = std::lround(steps);
+    if (n <= 0 || std::abs(steps - static_cast<double>(n)) > 1e-9 * std::max(1.0, steps))
+      throw std::invalid_argument("sampled integrator: output times must be increasing multiples of T");
+    periods[k] = n;
+  }
+  ode_.linsys_calls = 0;
+  ode_.last_error.clear();
+
+  IntegrationResult result;
+  // One session for the whole run (context, vectors, matrix, KLU, CVODE memory, pattern): only
+  // CVodeReInit per period. KLU's symbolic analysis may be redone after a re-init (CVODE
+  // re-initialises its linear solver); a variant that kept it measured no gain at 144 or 5388
+  // states, next to the ~12 numeric refactorisations per period as the step grows again.
+  CvodeSession session(ode_, options_, times.front(), x0);
+  auto y = session.state();
+  VectorXd d(D_.rows());
+  auto finish = [&] {
+    result.stats.linsys_evals = ode_.linsys_calls;
+    return result;
+  };
+
+  result.outputs = 1;
+  if (!observer(0, times.front(), y)) {
+    result.stopped_early = true;
+    return finish();
+  }
+  for (std::size_t k = 1; k < times.size(); ++k) {
+    for (long j = 0; j < periods[k]; ++j) {
+      // Sample times t_a + j T from the previous output time (no drift), the last one exact.
+      const double ta = j == 0 ? times[k - 1] : times[k - 1] + static_cast<double>(j) * T_;
+      const double tb = j + 1 == periods[k] ? times[k] : times[k - 1] + static_cast<double>(j + 1) * T_;
+      d.noalias() = D_ * y;  // the discrete update from the sampled state s(t_a)
+      session.restart(ta);   // the held input jumped at t_a: no multistep history across it
+      session.set_stop_time(tb);
+      const IntegratorStatistics before = session.counters();
+      sunrealtype tret = ta;
+      const int flag = CVode(session.cvode(), tb, session.y(), &tret, CV_NORMAL);
+      if (flag < 0) {
+        const std::string detail = failure_detail(tb, tret, ode_.last_error);
+        if (options_.throw_on_failure) sundials::check_cvode(flag, "CVode", detail);
+        result.failure = "CVode failed: " + sundials::cvode_flag_name(flag) + ": " + detail;
+        result.stopped_early = true;
+        accumulate(result.stats, before, session.counters());
+        return finish();
+      }
+      accumulate(result.stats, before, session.counters());
+      ++result.stats.restarts;
+      for (std::size_t r = 0; r < discrete_.size(); ++r) y(discrete_[r]) = d(static_cast<Index>(r));
+    }
+    ++result.outputs;
+    if (!observer(k, times[k], y)) {
+      result.stopped_early = true;
+      break;
+    }
+  }
+  return finish();
 }
 
 // ---------------------------------------------------------------------------------------
@@ -274,6 +453,10 @@ const char* to_string(IntegrationMethod method) {
 
 std::unique_ptr<Integrator> make_cvode_integrator(const SparseMatrixCSR& A, const CvodeOptions& options) {
   return std::make_unique<CvodeIntegrator>(A, options);
+}
+
+std::unique_ptr<Integrator> make_sampled_cvode_integrator(SampledLinearSystem system, const CvodeOptions& options) {
+  return std::make_unique<SampledCvodeIntegrator>(std::move(system), options);
 }
 
 std::unique_ptr<Integrator> make_exact_integrator(const SparseMatrixCSR& A) {

@@ -580,6 +580,7 @@ Scenario with_parameters(const Scenario& scenario, std::span<const double> w, do
 SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled) {
   SimulationOptions options = SimulationOptions::from_settings(scenario.simulation);
   options.cancelled = cancelled;
+  options.threads = 1;  // Monte Carlo and sweeps parallelise over samples, not inside one
   SimulationMetrics m;
   try {
     const SimulationSummary s = simulate(scenario, options);

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <tuple>
+#include <vector>
 
 #include "formpursuit/design.hpp"
 #include "formpursuit/exosystem.hpp"
@@ -168,6 +170,78 @@ double largest_stable_period(const Scenario& scenario, const NetworkCertificate&
     (stable(mid) ? lo : hi) = mid;
   }
   return lo;
+}
+
+SampledLinearSystem sampled_system(const Scenario& scenario, const NetworkDesign& design,
+                                   const ClosedLoopSystem& system, double T) {
+  if (!(T > 0.0) || !std::isfinite(T)) throw std::invalid_argument("sampled_system: T must be positive");
+  if (system.coordinates() != Coordinates::physical || system.controller() != Controller::robust)
+    throw std::invalid_argument("sampled_system: the robust loop in physical coordinates is needed");
+  const StateLayout& s = system.layout();
+  const SparseMatrixRM& A = system.A();
+  const Index n = s.dim;
+  const MatrixXd Pi = target_Pi(scenario.target.order);
+
+  SampledLinearSystem out;
+  out.period = T;
+  std::vector<char> held(static_cast<std::size_t>(n), 0);
+  std::vector<Eigen::Triplet<double, int>> D;
+  auto add_row = [&](Index state) {
+    held[static_cast<std::size_t>(state)] = 1;
+    out.discrete.push_back(state);
+    return static_cast<int>(out.discrete.size() - 1);
+  };
+  auto euler_rows = [&](Index off, Index size) {  // s(k+1) = s(k) + T f(s(k))
+    for (Index r = off; r < off + size; ++r) {
+      const int row = add_row(r);
+      D.emplace_back(row, static_cast<int>(r), 1.0);
+      for (SparseMatrixRM::InnerIterator it(A, r); it; ++it) D.emplace_back(row, it.col(), T * it.value());
+    }
+  };
+  for (std::size_t i = 0; i < s.drones.size(); ++i) {
+    const auto& o = s.drones[i];
+    euler_rows(o.eta, 3);
+    if (o.theta >= 0) euler_rows(o.theta, s.v0_dim);
+    // z(k+1) = Gc_d z(k) + Gin_d ehat(k), ehat as (axis, column, value) triplets of ehat_map().
+    std::vector<std::tuple<Index, Index, double>> ehat;
+    const Index pos = o.theta < 0 ? o.x : o.eta;  // p_i (seer) or eta_i (blind)
+    const Index tgt = o.theta < 0 ? s.v0 : o.theta;  // v0 (seer) or theta_i (blind)
+    for (Index a = 0; a < 3; ++a) {
+      ehat.emplace_back(a, pos + a, 1.0);
+      for (Index c = 0; c < s.v0_dim; ++c)
+        if (Pi(a, c) != 0.0) ehat.emplace_back(a, tgt + c, -Pi(a, c));
+      for (Index c = 0; c < o.h_dim; ++c) {
+        const double phi = scenario.drones[i].formation.phi(a, c);
+        if (phi != 0.0) ehat.emplace_back(a, o.h + c, -phi);
+      }
+    }
+    const DiscreteController c = discretise_controller(design.drones[i], T);
+    for (Index r = 0; r < o.z_dim; ++r) {
+      const int row = add_row(o.z + r);
+      for (Index q = 0; q < o.z_dim; ++q)
+        if (c.Gc_d(r, q) != 0.0) D.emplace_back(row, static_cast<int>(o.z + q), c.Gc_d(r, q));
+      for (const auto& [a, col, v] : ehat) D.emplace_back(row, static_cast<int>(col), c.Gin_d(r, a) * v);
+    }
+  }
+  out.update.resize(static_cast<Index>(out.discrete.size()), n);
+  out.update.setFromTriplets(D.begin(), D.end());
+  out.update.makeCompressed();
+
+  std::vector<Eigen::Triplet<double, int>> H;
+  H.reserve(static_cast<std::size_t>(A.nonZeros()));
+  for (Index r = 0; r < n; ++r)
+    if (!held[static_cast<std::size_t>(r)])
+      for (SparseMatrixRM::InnerIterator it(A, r); it; ++it) H.emplace_back(static_cast<int>(r), it.col(), it.value());
+  out.hold.resize(n, n);
+  out.hold.setFromTriplets(H.begin(), H.end());
+  out.hold.makeCompressed();
+  return out;
+}
+
+std::unique_ptr<Integrator> make_sampled_cvode_integrator(const Scenario& scenario, const NetworkDesign& design,
+                                                          const ClosedLoopSystem& system, double T,
+                                                          const CvodeOptions& options) {
+  return make_sampled_cvode_integrator(sampled_system(scenario, design, system, T), options);
 }
 
 std::unique_ptr<Integrator> make_sampled_integrator(MatrixXd Ad, double T) {

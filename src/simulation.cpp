@@ -147,7 +147,9 @@ std::unique_ptr<Integrator> make_main_integrator(const ClosedLoopSystem& system,
       return make_exact_integrator(system.A());
     case SimulationMethod::adams:
       return make_integrator(system.A(), o, IntegrationMethod::adams, !unstable);
-    case SimulationMethod::automatic:  // the contract: bdf until a structured exact propagator exists
+    case SimulationMethod::automatic:  // exact and cheaper below the measured crossover
+      if (system.dim() <= o.auto_expm_states) return make_exact_integrator(system.A());
+      break;
     case SimulationMethod::bdf:
       break;
   }
@@ -161,19 +163,52 @@ bool multiple_of(double v, double T) {
 }
 
 /// --sample-period's preconditions (model.md section 9 is the robust law in physical coordinates).
+/// The dense limit applies to the exact propagator (--method expm) and to --verify's reference
+/// only; the CVODE sampled integrator is sparse.
 void validate_sampled(const SimulationOptions& o, Index dim) {
   const double T = *o.sample_period;
   if (!(std::isfinite(T) && T > 0.0)) throw UsageError("--sample-period must be a positive number, got " + g(T));
   if (o.controller != Controller::robust)
     throw UsageError("--sample-period discretises the robust IMC law; it cannot be combined with --controller feedforward");
   if (o.coords != Coordinates::physical) throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
-  if (o.verify) throw UsageError("--verify compares with the continuous loop's expm and is not available with --sample-period");
   if (!multiple_of(o.dt, T) || !multiple_of(o.t_end, T))
     throw UsageError("--sample-period " + g(T) + ": --dt (" + g(o.dt) + ") and --t-end (" + g(o.t_end) +
                      ") must be multiples of it, so that every output is a sampling instant");
-  if (dim > o.dense_limit)
-    throw UsageError("--sample-period propagates the sampled loop densely; this system has " + std::to_string(dim) +
-                     " states (limit " + std::to_string(o.dense_limit) + ")");
+  if (o.method == SimulationMethod::expm && dim > o.dense_limit)
+    throw UsageError("--sample-period --method expm propagates the sampled loop densely; this system has " +
+                     std::to_string(dim) + " states (limit " + std::to_string(o.dense_limit) + "): use --method bdf");
+  if (o.verify && dim > o.dense_limit)
+    throw UsageError("--verify needs the dense exact sampled transition of the " + std::to_string(dim) +
+                     "-state system (limit " + std::to_string(o.dense_limit) + ")");
+}
+
+/// The sampled loop's integrator: CVODE re-initialised at every sample (auto, bdf, adams) or
+/// the dense exact transition (expm).
+std::unique_ptr<Integrator> make_sampled_main_integrator(const Scenario& scenario, const NetworkCertificate& cert,
+                                                         const ClosedLoopSystem& system, const SimulationOptions& o,
+                                                         bool unstable) {
+  const double T = *o.sample_period;
+  const bool exact = o.method == SimulationMethod::expm ||
+                     (o.method == SimulationMethod::automatic && system.dim() <= o.auto_sampled_exact_states);
+  if (exact) return make_sampled_integrator(sampled_transition(scenario, cert.graph, cert.design, system, T), T);
+  CvodeOptions c;
+  c.method = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
+  c.rtol = o.rtol;
+  c.atol = o.atol;
+  c.throw_on_failure = !unstable;
+  return make_sampled_cvode_integrator(scenario, cert.design, system, T, c);
+}
+
+/// The exact sampled propagation s(k+1) = Ad s(k) at every output time, dim x n_times.
+Eigen::MatrixXd sampled_reference(const Scenario& scenario, const NetworkCertificate& cert,
+                                  const ClosedLoopSystem& system, const std::vector<double>& times, double T) {
+  Eigen::MatrixXd ref(system.dim(), static_cast<Index>(times.size()));
+  auto exact = make_sampled_integrator(sampled_transition(scenario, cert.graph, cert.design, system, T), T);
+  exact->integrate(system.initial_state(), times, [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
+    ref.col(static_cast<Index>(k)) = x;
+    return true;
+  });
+  return ref;
 }
 
 /// The per-output bookkeeping of the summary (max|e|, settling, peak u).
@@ -251,7 +286,7 @@ std::string csv_header(const Scenario& scenario, const std::vector<std::size_t>&
 SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o) {
   const auto start = Clock::now();
   validate(scenario, o);
-  const NetworkCertificate cert = certify_network(scenario);
+  const NetworkCertificate cert = certify_network(scenario, o.threads);
   if (o.sample_period && o.coords == Coordinates::error)
     throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
   const ClosedLoopSystem system(scenario, cert.graph, cert.design, o.coords, o.controller);
@@ -280,7 +315,9 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
   std::optional<Eigen::MatrixXd> reference;
   std::optional<Eigen::MatrixXd> physical_run;  // --coords error: the physical run's states
   std::size_t physical_outputs = 0;
-  if (o.verify) {
+  if (o.verify && o.sample_period) {
+    reference = sampled_reference(scenario, cert, system, times, *o.sample_period);
+  } else if (o.verify) {
     if (system.physical_layout().dim > o.dense_limit)
       throw UsageError("--verify needs the dense exponential of the " + std::to_string(system.physical_layout().dim) +
                        "-state system (limit " + std::to_string(o.dense_limit) + ")");
@@ -316,8 +353,7 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
     s.sample_period = o.sample_period;
     s.sampled_spectral_radius = st.spectral_radius;
     s.unstable = !st.stable();
-    integrator = make_sampled_integrator(sampled_transition(scenario, cert.graph, cert.design, system, *o.sample_period),
-                                         *o.sample_period);
+    integrator = make_sampled_main_integrator(scenario, cert, system, o, s.unstable);
   } else {
     integrator = make_main_integrator(system, o, s.unstable);
   }
@@ -424,6 +460,12 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
   const auto& st = s.stats;
   if (s.integrator == "sampled-exact") {
     out << "integrator statistics: sample steps " << st.steps << " (exact one-period transition, one expm)\n";
+  } else if (s.sample_period) {
+    out << "integrator statistics: sample periods " << st.restarts << " (CVODE re-initialised at each), steps " << st.steps
+        << ", rhs evals " << st.rhs_evals << ", linear setups (KLU refactorisations) " << st.linear_setups
+        << ", newton iterations " << st.nonlinear_iterations << ", newton failures " << st.nonlinear_failures
+        << ", error test failures " << st.error_test_failures << ", last order " << st.last_order << ", last step "
+        << g(st.last_step) << " s\n";
   } else if (s.integrator == "expm") {
     out << "integrator statistics: steps " << st.steps << ", expm evaluations " << st.expm_evaluations << "\n";
   } else {
@@ -434,6 +476,8 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
   }
   if (s.verification) {
     const auto& v = *s.verification;
+    if (s.sample_period)
+      out << "verify reference: exact sampled propagation s(k+1) = Ad s(k) (dense one-period transition)\n";
     out << "verify relative error vs expm: " << g(v.relative_error, 3) << " (max ||x_ref||_inf " << g(v.reference_max_norm)
         << ")\n";
     out << "verify max |e - e_exact|: " << g(v.max_abs_e_vs_exact, 3) << " m\n";

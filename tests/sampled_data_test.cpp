@@ -1,6 +1,8 @@
 // Properties of the sampled-data law (model.md section 9): the ZOH controller, the exact
 // one-period transition against a literal sample-by-sample loop, its spectrum, the largest
-// stable period, and first-order convergence to the continuous loop as T -> 0.
+// stable period, and first-order convergence to the continuous loop as T -> 0; the sparse
+// sampled maps and the CVODE sampled integrator (re-initialised at every sample) against the
+// exact discrete propagation and against the literal loop on a 5388-state swarm.
 
 #include <gtest/gtest.h>
 
@@ -11,6 +13,8 @@
 #include "formpursuit/certification.hpp"
 #include "formpursuit/closed_loop_system.hpp"
 #include "formpursuit/exosystem.hpp"
+#include "formpursuit/generate.hpp"
+#include "formpursuit/simulation.hpp"
 #include "formpursuit/integrate.hpp"
 #include "formpursuit/sampled_data.hpp"
 #include "test_util.hpp"
@@ -41,27 +45,30 @@ TEST(SampledData, ZeroOrderHoldControllerSatisfiesItsDefiningIdentities) {
   EXPECT_LT((d.Gc * c.Gin_d - (c.Gc_d - I) * d.Gin).norm(), 1e-11);
 }
 
-/// The sampled loop written out literally, drone by drone, for `steps` periods.
-VectorXd literal_sampled_run(const Paper& p, double T, int steps) {
-  const Scenario& s = p.scenario;
-  const StateLayout& L = p.system.layout();
-  const MatrixXd A = MatrixXd(p.system.A());
-  const MatrixXd Pi = target_Pi(1);
-  VectorXd x = p.system.initial_state();
+/// The sampled loop written out literally, drone by drone, for `steps` periods from x0 (any
+/// scenario; sparse A, per-drone exponentials only, so it scales to large swarms).
+VectorXd literal_sampled_run(const Scenario& s, const NetworkCertificate& cert, const ClosedLoopSystem& system,
+                             double T, int steps, VectorXd x) {
+  const StateLayout& L = system.layout();
+  const SparseMatrixRM& A = system.A();
+  const MatrixXd Pi = target_Pi(s.target.order);
+  const Index nv = L.v0_dim;
+  std::vector<DiscreteController> ctrl;
+  for (const DroneDesign& d : cert.design.drones) ctrl.push_back(discretise_controller(d, T));
   for (int k = 0; k < steps; ++k) {
     VectorXd next = x;
     const VectorXd f = A * x;  // the continuous right-hand side, for the Euler estimators
-    const VectorXd v0 = x.segment(L.v0, 6);
+    const VectorXd v0 = x.segment(L.v0, nv);
     for (std::size_t i = 0; i < s.drones.size(); ++i) {
       const auto& o = L.drones[i];
-      const DroneDesign& d = p.cert.design.drones[i];
+      const DroneDesign& d = cert.design.drones[i];
       const Drone& dr = s.drones[i];
       next.segment(o.eta, 3) = x.segment(o.eta, 3) + T * f.segment(o.eta, 3);
-      if (o.theta >= 0) next.segment(o.theta, 6) = x.segment(o.theta, 6) + T * f.segment(o.theta, 6);
-      const VectorXd h = x.segment(o.h, 3);
+      if (o.theta >= 0) next.segment(o.theta, nv) = x.segment(o.theta, nv) + T * f.segment(o.theta, nv);
+      const VectorXd h = x.segment(o.h, o.h_dim);
       const VectorXd ehat = o.theta < 0 ? VectorXd(x.segment(o.x, 3) - Pi * v0 - dr.formation.phi * h)
-                                        : VectorXd(x.segment(o.eta, 3) - Pi * x.segment(o.theta, 6) - dr.formation.phi * h);
-      const DiscreteController c = discretise_controller(d, T);
+                                        : VectorXd(x.segment(o.eta, 3) - Pi * x.segment(o.theta, nv) - dr.formation.phi * h);
+      const DiscreteController& c = ctrl[i];
       next.segment(o.z, o.z_dim) = c.Gc_d * x.segment(o.z, o.z_dim) + c.Gin_d * ehat;
       // The drone under the held u = K z(k): expm of the augmented [[A_i, B u], [0, 0]].
       MatrixXd M = MatrixXd::Zero(7, 7);
@@ -70,12 +77,16 @@ VectorXd literal_sampled_run(const Paper& p, double T, int steps) {
       VectorXd xi(7);
       xi << x.segment(o.x, 6), 1.0;
       next.segment(o.x, 6) = ((M * T).exp() * xi).head(6);
-      next.segment(o.h, 3) = (dr.formation.Phi * T).exp() * h;
+      next.segment(o.h, o.h_dim) = (dr.formation.Phi * T).exp() * h;
     }
-    next.segment(L.v0, 6) = (target_Ups(1) * T).exp() * v0;
+    next.segment(L.v0, nv) = (target_Ups(s.target.order) * T).exp() * v0;
     x = next;
   }
   return x;
+}
+
+VectorXd literal_sampled_run(const Paper& p, double T, int steps) {
+  return literal_sampled_run(p.scenario, p.cert, p.system, T, steps, p.system.initial_state());
 }
 
 TEST(SampledData, TransitionIsTheLiteralSampleBySampleLoop) {
@@ -157,7 +168,160 @@ TEST(SampledData, SweepOverTheSamplePeriodFindsTheStabilityLimit) {
   const auto r = test::run_cli("sweep --param T --from 0.02 --to 0.03 --count 2");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("stable at 1 of 2 points"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("largest stable sample period: 0.0291"), std::string::npos) << r.out;
+  // --simulate needs every T to divide dt = 0.05 s (0.02 does not); see sweep_period_test.cpp.
   EXPECT_EQ(test::run_cli("sweep --param T --from 0.01 --to 0.02 --count 2 --simulate").exit_code, 2);
+}
+
+
+TEST(SampledData, SparseMapsAreTheDenseTransitionsRows) {
+  const Paper p;
+  const double T = 0.01;
+  const MatrixXd Ad = p.Ad(T);
+  const SampledLinearSystem sys = sampled_system(p.scenario, p.cert.design, p.system, T);
+  const Index n = p.system.dim();
+  // 4 drones: eta 4 x 3, theta 3 blind x 6, z 4 x 18.
+  ASSERT_EQ(sys.discrete.size(), static_cast<std::size_t>(12 + 18 + 72));
+  ASSERT_EQ(sys.update.rows(), static_cast<Index>(sys.discrete.size()));
+  std::vector<char> held(static_cast<std::size_t>(n), 0);
+  const MatrixXd D(sys.update), H(sys.hold), A(p.system.A());
+  for (std::size_t r = 0; r < sys.discrete.size(); ++r) {
+    const Index j = sys.discrete[r];
+    held[static_cast<std::size_t>(j)] = 1;
+    // The same formulas term by term: equal to rounding (entries up to ~1e3 T).
+    EXPECT_LT((D.row(static_cast<Index>(r)) - Ad.row(j)).lpNorm<Eigen::Infinity>(), 1e-12) << "state " << j;
+    EXPECT_EQ(H.row(j).lpNorm<Eigen::Infinity>(), 0.0) << "held state " << j << " must not move";
+  }
+  // The continuous rows: H is A there, and expm(H T) gives Ad's continuous rows.
+  const MatrixXd E = (H * T).exp();
+  for (Index j = 0; j < n; ++j) {
+    if (held[static_cast<std::size_t>(j)]) continue;
+    EXPECT_EQ((H.row(j) - A.row(j)).lpNorm<Eigen::Infinity>(), 0.0) << "state " << j;
+    EXPECT_LT((E.row(j) - Ad.row(j)).lpNorm<Eigen::Infinity>(), 1e-12) << "state " << j;
+  }
+}
+
+/// The contract's relative error max_k ||x_k - xref_k||_inf / max_k ||xref_k||_inf of the CVODE
+/// sampled run against Ad^k x0, at every sample k T up to t_end.
+double cvode_vs_exact(const Paper& p, double T, double t_end, const CvodeOptions& c, IntegratorStatistics* stats = nullptr) {
+  const std::vector<double> times = output_times(t_end, T);
+  const MatrixXd Ad = p.Ad(T);
+  VectorXd ref = p.system.initial_state();
+  double diff = 0.0, ref_max = 0.0;
+  auto integ = make_sampled_cvode_integrator(p.scenario, p.cert.design, p.system, T, c);
+  const IntegrationResult r =
+      integ->integrate(p.system.initial_state(), times, [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
+        if (k > 0) ref = Ad * ref;  // one period per output: the exact discrete loop
+        diff = std::max(diff, (x - ref).lpNorm<Eigen::Infinity>());
+        ref_max = std::max(ref_max, ref.lpNorm<Eigen::Infinity>());
+        return true;
+      });
+  EXPECT_EQ(r.outputs, times.size());
+  EXPECT_EQ(r.stats.restarts, static_cast<long>(times.size() - 1));  // one CVodeReInit per sample
+  if (stats) *stats = r.stats;
+  return diff / ref_max;
+}
+
+TEST(SampledData, CvodeSampledRunMatchesTheExactDiscretePropagation) {
+  const Paper p;
+  CvodeOptions c;  // BDF, rtol = atol = 1e-10
+  IntegratorStatistics st;
+  const double err = cvode_vs_exact(p, 0.01, 10.0, c, &st);
+  // Bound: each period is an independent CVODE solve started at order 1 (the held input jumps
+  // at the sample), ~25 steps of local error <= rtol |x| + atol; 1000 periods of it accumulate,
+  // and the neutral modes (target and formation exosystem, consensus) never damp it, the
+  // target's velocity error even integrating into position. Measured 1.1e-8 relative
+  // (max |x| = 461); 5e-8 leaves a factor 4 of margin. Any modelling slip (the update applied
+  // before the flow, a z row using the new ehat, a missing hold row) is an O(T) = 1e-2 error.
+  EXPECT_LT(err, 5e-8);
+  EXPECT_EQ(st.restarts, 1000);
+  RecordProperty("relative_error_bdf_1e-10", ::testing::PrintToString(err));
+  // It is CVODE's tolerance, not a different loop: 100 x tighter gives >= 10 x smaller error
+  // (measured 1.7e-10 at 1e-12), with Adams too.
+  c.rtol = c.atol = 1e-12;
+  const double tight = cvode_vs_exact(p, 0.01, 10.0, c);
+  EXPECT_LT(tight, err / 10.0);
+  c.rtol = c.atol = 1e-10;
+  c.method = IntegrationMethod::adams;
+  const double adams = cvode_vs_exact(p, 0.01, 10.0, c);
+  EXPECT_LT(adams, 5e-8);
+  RecordProperty("relative_error_bdf_1e-12", ::testing::PrintToString(tight));
+  RecordProperty("relative_error_adams_1e-10", ::testing::PrintToString(adams));
+}
+
+TEST(SampledData, CvodeSampledIntegratorRejectsOutputsBetweenSamples) {
+  const Paper p;
+  auto integ = make_sampled_cvode_integrator(p.scenario, p.cert.design, p.system, 0.01);
+  EXPECT_EQ(integ->name(), "sampled-cvode-bdf");
+  auto none = [](std::size_t, double, const Eigen::Ref<const VectorXd>&) { return true; };
+  EXPECT_THROW(integ->integrate(p.system.initial_state(), {0.0, 0.015}, none), std::invalid_argument);
+  SampledLinearSystem bad = sampled_system(p.scenario, p.cert.design, p.system, 0.01);
+  bad.hold = p.system.A();  // the discrete rows would move between samples
+  EXPECT_THROW(make_sampled_cvode_integrator(std::move(bad)), std::invalid_argument);
+}
+
+TEST(SampledData, CvodeSampledPathScalesBeyondTheDenseLimit) {
+  GenerateOptions g;
+  g.drones = 150;
+  g.seers = 3;
+  const Scenario s = generate_scenario(g);
+  const NetworkCertificate cert = certify_network(s);
+  const ClosedLoopSystem system(s, cert.graph, cert.design, Coordinates::physical);
+  ASSERT_GT(system.dim(), 3000);  // 5388 states: beyond sampled_transition's dense reach
+  const double T = 0.01;
+  const int steps = 20;
+  auto integ = make_sampled_cvode_integrator(s, cert.design, system, T);
+  VectorXd end;
+  integ->integrate(system.initial_state(), output_times(steps * T, T),
+                   [&](std::size_t, double, const Eigen::Ref<const VectorXd>& x) {
+                     end = x;
+                     return true;
+                   });
+  const VectorXd ref = literal_sampled_run(s, cert, system, T, steps, system.initial_state());
+  // 20 periods of the literal per-drone loop (per-drone expm, no dense n x n): CVODE at
+  // rtol 1e-10 accumulates ~25 steps x 20 periods of local error, ~1e-9 relative; 1e-8 bound.
+  const double rel = (end - ref).lpNorm<Eigen::Infinity>() / ref.lpNorm<Eigen::Infinity>();
+  EXPECT_LT(rel, 1e-8);
+  RecordProperty("relative_error_5388_states", ::testing::PrintToString(rel));
+  // And simulate() takes it without the dense limit (which only --method expm / --verify have).
+  SimulationOptions o;
+  o.sample_period = T;
+  o.t_end = 0.1;
+  o.dt = 0.05;
+  const SimulationSummary sum = simulate(s, o);
+  EXPECT_EQ(sum.integrator, "sampled-cvode-bdf");
+  EXPECT_EQ(sum.outputs, 3u);
+  EXPECT_EQ(sum.stats.restarts, 10);
+  o.method = SimulationMethod::expm;
+  EXPECT_THROW(simulate(s, o), UsageError);
+}
+
+TEST(SampledData, SimulateVerifiesTheSampledRunAgainstTheExactPropagation) {
+  const auto r = test::run_cli("simulate --sample-period 0.01 --t-end 5 --method bdf --verify");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("integrator: sampled-cvode-bdf"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("verify reference: exact sampled propagation"), std::string::npos) << r.out;
+  const auto at = r.out.find("verify relative error vs expm: ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const double rel = std::stod(r.out.substr(at + 31));
+  EXPECT_LT(rel, 5e-8);
+  EXPECT_GT(rel, 0.0);  // a different integrator: not bit-identical to Ad^k
+  const auto e = test::run_cli("simulate --sample-period 0.01 --t-end 1 --method expm --verify");
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_NE(e.out.find("integrator: sampled-exact"), std::string::npos) << e.out;
+  EXPECT_NE(e.out.find("verify relative error vs expm: 0 "), std::string::npos) << e.out;
+}
+
+// --method auto: the dense exact transition below SimulationOptions::auto_sampled_exact_states
+// (the paper's 144 states), CVODE re-initialised at every sample above (the 5388-state swarm
+// of the test above takes CVODE the same way).
+TEST(SampledData, AutoTakesTheExactTransitionForSmallSystems) {
+  SimulationOptions o;
+  o.sample_period = 0.01;
+  o.t_end = 1.0;
+  EXPECT_EQ(simulate(paper_scenario(), o).integrator, "sampled-exact");
+  o.auto_sampled_exact_states = 100;
+  EXPECT_EQ(simulate(paper_scenario(), o).integrator, "sampled-cvode-bdf");
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "formpursuit/generate.hpp"
 #include "formpursuit/simulation.hpp"
 #include "test_util.hpp"
 
@@ -56,7 +57,7 @@ TEST(Simulation, PaperMatchesExpmWithin1e8ForBdfAndAdams) {
 // (measured 3.2e-7 m, the exact solution's own value); the issue asks for 1e-5 m.
 TEST(Simulation, PaperTrackingErrorBelow1e5AtSixtySeconds) {
   const SimulationSummary s = simulate(paper_scenario(), paper_options(SimulationMethod::automatic));
-  EXPECT_EQ(s.integrator, "cvode-bdf");  // auto = bdf until the structured propagator exists
+  EXPECT_EQ(s.integrator, "cvode-bdf");  // auto: 144 states is above auto_expm_states
   EXPECT_DOUBLE_EQ(s.initial_max_error, 146.0);
   EXPECT_EQ(s.t_reached, 60.0);
   EXPECT_LT(s.final_max_error, 1e-5);
@@ -70,6 +71,28 @@ TEST(Simulation, PaperTrackingErrorBelow1e5AtSixtySeconds) {
 // eta_i - p_i -> eta_c* = -p_1(0) = (0, 0, -350) for every drone: the consensus error
 // decays like exp(-mu_eta t) = exp(-180) at t = 60, so only rounding of eta and p
 // (|p| ~ 700 m, eps |p| ~ 1e-13 per operation) remains; 1e-9 m is generous.
+// --method auto takes the exact propagator at or below auto_expm_states (a one-drone swarm:
+// 36 states, where it is ~6x faster than CVODE, docs/performance.md section 5) and agrees with
+// CVODE BDF at rtol 1e-10 to the same 1e-8 as --verify does.
+TEST(Simulation, AutoTakesTheExactPropagatorForSmallSystems) {
+  GenerateOptions g;
+  g.drones = 1;
+  g.seers = 1;
+  const Scenario one = generate_scenario(g);
+  SimulationOptions o = SimulationOptions::from_settings(one.simulation);
+  o.t_end = 20.0;
+  o.verify = true;
+  const SimulationSummary exact = simulate(one, o);
+  EXPECT_EQ(exact.state_dim, 36);
+  EXPECT_EQ(exact.integrator, "expm");
+  o.method = SimulationMethod::bdf;
+  const SimulationSummary bdf = simulate(one, o);
+  EXPECT_EQ(bdf.integrator, "cvode-bdf");
+  ASSERT_TRUE(bdf.verification);
+  EXPECT_LT(bdf.verification->relative_error, 1e-8);
+  EXPECT_NEAR(exact.final_max_error, bdf.final_max_error, 1e-6 * std::max(1.0, exact.initial_max_error));
+}
+
 TEST(Simulation, PaperConsensusBiasIsMinus350InZ) {
   const SimulationSummary s = simulate(paper_scenario(), paper_options(SimulationMethod::bdf));
   EXPECT_EQ(s.bias_predicted, Eigen::Vector3d(0, 0, -350));

@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <complex>
+#include <functional>
 #include <vector>
 
 #include "formpursuit/design.hpp"
@@ -68,9 +69,24 @@ struct NetworkCertificate {
   bool all_robust() const;
 };
 
+/// The worker count certify_network uses for `threads`: threads itself when > 0, otherwise
+/// std::thread::hardware_concurrency() (at least 1).
+unsigned certification_threads(unsigned threads);
+
+/// Runs body(i) for i = 0 .. n-1 on min(certification_threads(threads), n) std::threads
+/// (the caller's thread when that is 1). Indices are taken in ascending order; after an
+/// exception no new index is started, the workers are joined and the exception of the
+/// smallest index is rethrown, so the caller sees the failure a serial loop would report.
+/// body must write only to per-index storage.
+void parallel_for_index(std::size_t n, unsigned threads, const std::function<void(std::size_t)>& body);
+
 /// Runs the whole analysis: graph (Assumptions required), design, per-drone and network
-/// certification.
-/// @throws DesignError if an assumption fails or a nominal matrix is not Hurwitz.
-NetworkCertificate certify_network(const Scenario& scenario);
+/// certification. The per-drone certificates (certify_drone) are computed by
+/// min(certification_threads(threads), N) std::threads, each drone into its own slot, so the
+/// certificate is bit-identical for every thread count.
+/// @throws DesignError if an assumption fails or a nominal matrix is not Hurwitz; an exception
+///         of a per-drone certification is rethrown, the first by drone index (as the
+///         serial loop would).
+NetworkCertificate certify_network(const Scenario& scenario, unsigned threads = 0);
 
 }  // namespace formpursuit

@@ -45,8 +45,15 @@ DroneDesign design_drone(const Scenario& scenario, std::size_t index);
 struct NetworkDesign {
   RiccatiSolution riccati;
   std::vector<DroneDesign> drones;  ///< indexed like Scenario::drones
+  std::size_t distinct_designs{0};  ///< design_drone calls made (one per distinct input set)
 };
 
+/// Designs every drone. design_drone runs once per distinct set of the inputs it reads (k_i*,
+/// the target order, Phi_i, phi_i and the pole lists of the drone's design block, compared
+/// bit for bit, no tolerance; not w_i): the other drones get a copy with their own id, which
+/// is bit-identical to designing them separately.
+/// @throws ScenarioError, DesignError as design_drone, for the first drone (by index) that
+///         fails; ScenarioError if an initial.z entry has the wrong length.
 NetworkDesign design_network(const Scenario& scenario);
 
 }  // namespace formpursuit

@@ -21,7 +21,7 @@ namespace formpursuit {
 /// drone 1; they differ in depth (the longest chain of hops from drone 1), which sets how
 /// long the estimators' cascade takes to settle (docs/performance.md, "Which graphs scale").
 enum class GeneratedGraph {
-  /// Drone i > 1 hears i - 1 and 1-2 random drones among i - window .. i - 2: depth ~ N / 3.
+  /// Drone i > 1 hears i - 1 and 1-2 random drones among i - window .. i - 2: depth >= (N - 1) / window.
   window,
   /// Drones on a c x c x c lattice (c = ceil(N^(1/3)), ids in x-fastest order, 10 m apart);
   /// each hears its lower neighbour along x, y and z (in-degree <= min(3, max_in_degree)),

@@ -7,6 +7,9 @@
 ///     done once and every later setup is a numeric refactorisation);
 ///   - the exact propagator x_{k+1} = expm(A h) x_k (dense, scaling and squaring), for
 ///     verification and for systems of up to a few thousand states.
+/// and a sampled-data variant of the CVODE one (make_sampled_cvode_integrator): a held
+/// continuous flow between samples and a sparse linear jump of the discrete states at each,
+/// CVODE re-initialised at every sample.
 
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
@@ -58,6 +61,7 @@ struct IntegratorStatistics {
   long nonlinear_failures{0};    ///< Newton convergence failures
   long error_test_failures{0};
   long expm_evaluations{0};      ///< exact propagator: distinct expm(A h) computed
+  long restarts{0};              ///< sampled CVODE: re-initialisations (one per sample period)
   int last_order{0};
   double last_step{0.0};
 };
@@ -84,13 +88,37 @@ class Integrator {
   ///         unless CvodeOptions::throw_on_failure is false.
   virtual IntegrationResult integrate(const Eigen::Ref<const Eigen::VectorXd>& x0,
                                       const std::vector<double>& times, const Observer& observer) = 0;
-  /// "cvode-bdf", "cvode-adams" or "expm".
+  /// "cvode-bdf", "cvode-adams", "expm", "sampled-cvode-bdf", "sampled-cvode-adams" or "sampled-exact".
   virtual std::string name() const = 0;
 };
 
 /// CVODE with Newton + KLU. `A` is copied (its pattern plus an explicit diagonal).
 /// @throws std::invalid_argument unless A is square.
 std::unique_ptr<Integrator> make_cvode_integrator(const SparseMatrixCSR& A, const CvodeOptions& options = {});
+
+/// A linear sampled-data loop with n states, r of them discrete (held between samples):
+///   between samples        x' = H x           (H = `hold`: the rows of the discrete states are
+///                                               zero, so they stay at their sampled values);
+///   at every sample t_k    x_d(t_k + T) = D x(t_k)  (D = `update`, r x n; its row j is the new
+///                                               value of state discrete[j]);
+/// i.e. over one period: d = D x(t_k), x <- flow of H over T, then x_d <- d.
+struct SampledLinearSystem {
+  SparseMatrixCSR hold;                 ///< H, n x n
+  SparseMatrixCSR update;               ///< D, r x n
+  std::vector<Eigen::Index> discrete;   ///< the r discrete states, in D's row order
+  double period{0.0};                   ///< T > 0
+};
+
+/// CVODE (BDF or Adams, Newton + KLU on the pattern of I - gamma H) for a sampled loop:
+/// the SUNDIALS objects and the pattern are built once per integrate() call; each period
+/// re-initialises CVODE at the sample (CVodeReInit: the held input jumps there, so no
+/// multistep history may cross it) with the stop time at the next sample, so every sample is
+/// reached exactly. Output times must be increasing multiples of T from times[0] (to 1e-9
+/// of a period). Statistics are summed over the periods (last_order/last_step: the last
+/// period's); `restarts` counts the periods. Name "sampled-cvode-bdf" / "sampled-cvode-adams".
+/// @throws std::invalid_argument unless T > 0, H is square, D is r x n, the discrete indices
+///         are distinct and in range and H's discrete rows are empty.
+std::unique_ptr<Integrator> make_sampled_cvode_integrator(SampledLinearSystem system, const CvodeOptions& options = {});
 
 /// The exact propagator: E = expm(A h) by scaling and squaring (Eigen's MatrixFunctions,
 /// Pade 13), computed once per distinct output step h and applied densely, x_{k+1} = E x_k.

@@ -65,4 +65,23 @@ double largest_stable_period(const Scenario& scenario, const NetworkCertificate&
 /// (to 1e-9 T); each output interval applies Ad that many times. Name "sampled-exact".
 std::unique_ptr<Integrator> make_sampled_integrator(Eigen::MatrixXd Ad, double T);
 
+/// The sampled loop in sparse form (physical robust layout), O(nonzeros of A) to build, no
+/// dense n x n object:
+///   hold     = A with the rows of every discrete state (eta_i, theta_b, z_i) zeroed: the
+///              continuous generator with the held states as augmented constants (sampled_transition's Ac);
+///   update   = the discrete rows of Ad: I + T A_rows (forward Euler) for eta / theta, and
+///              Gin_d ehat_map_i + Gc_d (ZOH) for z_i;
+///   discrete = their state indices, drone by drone (eta_i, theta_i if blind, z_i).
+/// @throws std::invalid_argument unless T > 0 and the system is the robust loop in physical coordinates.
+SampledLinearSystem sampled_system(const Scenario& scenario, const NetworkDesign& design,
+                                   const ClosedLoopSystem& system, double T);
+
+/// The sampled loop integrated by CVODE (make_sampled_cvode_integrator(sampled_system(...))):
+/// the drones, target and formation generators continuous under the held input, re-initialised
+/// at every sample, the estimators and the IMC law updated by the sparse discrete map.
+/// Name "sampled-cvode-bdf" / "sampled-cvode-adams"; output times multiples of T.
+std::unique_ptr<Integrator> make_sampled_cvode_integrator(const Scenario& scenario, const NetworkDesign& design,
+                                                          const ClosedLoopSystem& system, double T,
+                                                          const CvodeOptions& options = {});
+
 }  // namespace formpursuit

@@ -22,8 +22,8 @@
 
 namespace formpursuit {
 
-/// `--method`: auto (= bdf until a structured exact propagator exists), expm (the dense
-/// exact propagator), bdf, adams (CVODE).
+/// `--method`: auto (expm for small systems, bdf above: SimulationOptions::auto_expm_states
+/// and auto_sampled_exact_states), expm (the dense exact propagator), bdf, adams (CVODE).
 enum class SimulationMethod { automatic, expm, bdf, adams };
 
 /// "auto", "expm", "bdf", "adams".
@@ -41,13 +41,26 @@ struct SimulationOptions {
   Coordinates coords{Coordinates::physical};
   /// The law in the loop (`--controller`); feedforward = the baseline of model.md section 8.
   Controller controller{Controller::robust};
-  /// `--sample-period T`: the sampled-data law of model.md section 9 (sampled_data.hpp),
-  /// propagated exactly period by period; dt and t_end must be multiples of T.
+  /// `--sample-period T`: the sampled-data law of model.md section 9 (sampled_data.hpp); dt
+  /// and t_end must be multiples of T. method auto / bdf / adams: CVODE re-initialised at every
+  /// sample (sparse, any size); expm: the dense exact one-period transition Ad.
   std::optional<double> sample_period;
-  /// Compare with the exact solution expm(A t) x0 (physical coordinates) at every output.
+  /// Compare with the exact solution expm(A t) x0 (physical coordinates) at every output;
+  /// with sample_period, with the exact sampled propagation Ad^k x0 instead.
   bool verify{false};
-  /// Largest physical state dimension --verify and --method expm accept (dense n x n).
+  /// `--method auto` on the continuous loop: the exact propagator (expm) up to this many
+  /// states, CVODE BDF above. The measured crossover (docs/performance.md section 5) is ~70
+  /// states at rtol 1e-8 and ~100 at the default 1e-10, where CVODE needs twice the steps.
+  Eigen::Index auto_expm_states{100};
+  /// `--method auto` with sample_period: the dense exact sampled transition up to this many
+  /// states, CVODE re-initialised at every sample above (docs/sampled-data.md, measured).
+  Eigen::Index auto_sampled_exact_states{1000};
+  /// Largest physical state dimension --verify and --method expm accept (dense n x n; also
+  /// with sample_period, where the CVODE sampled integrator itself has no limit).
   Eigen::Index dense_limit{3000};
+  /// Threads for the per-drone certification (certify_network); 0 = every core. Callers that
+  /// already run simulations in parallel (Monte Carlo) pass 1 so as not to oversubscribe.
+  unsigned threads{0};
   /// Drone ids written to the CSV (ascending order is restored); nullopt = all, {} = none.
   std::optional<std::vector<int>> drones_out;
   /// CSV destination; empty = none. Written to a temporary file beside it, then renamed.
@@ -69,7 +82,7 @@ struct SimulationOptions {
 
 /// --verify's findings.
 struct VerificationResult {
-  double relative_error{0.0};        ///< the contract's relative error vs expm (physical)
+  double relative_error{0.0};        ///< the contract's relative error vs expm (physical; sampled: vs Ad^k x0)
   double reference_max_norm{0.0};    ///< max_k ||xref_k||_inf
   double max_abs_e_vs_exact{0.0};    ///< max over times and drones of ||e_i - e_i,exact||_inf (m)
   /// --coords error only: the same run in physical coordinates (same integrator settings),
@@ -87,7 +100,7 @@ struct SimulationSummary {
   Controller controller{Controller::robust};
   std::optional<double> sample_period;           ///< s, the sampled-data law's T
   std::optional<double> sampled_spectral_radius; ///< of the sampled loop (sampled_stability())
-  std::string integrator;  ///< "cvode-bdf", "cvode-adams", "expm", "sampled-exact"
+  std::string integrator;  ///< "cvode-bdf", "cvode-adams", "expm", "sampled-cvode-bdf", "sampled-cvode-adams", "sampled-exact"
   double rtol{0.0}, atol{0.0}, dt{0.0}, t_end{0.0};
   std::size_t outputs{0};     ///< rows computed (and written)
   double t_reached{0.0};      ///< last output time computed

@@ -1,6 +1,7 @@
 // `formpursuit analyze`: synthesise and certify the controller, print the report and/or
 // write its JSON.
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
@@ -22,6 +23,7 @@ struct AnalyzeOptions {
   std::string json;
   double sample_period{0.0};
   CLI::Option* sample_opt{nullptr};
+  unsigned threads{0};  ///< per-drone certification workers; 0: the number of cores
 };
 
 /// --sample-period: the sampled loop's spectral radius at T and the largest stable T.
@@ -39,6 +41,18 @@ void write_sampled_text(std::ostream& out, const SampledStability& st, double T_
   out << "  consensus " << st.consensus_radius << ", theta error " << st.theta_radius << ", drones";
   for (double r : st.drone_radius) out << " " << r;
   out << "\n  largest stable sample period: " << std::setprecision(6) << T_max << " s\n";
+}
+
+/// --threads: digits only, at most 4096 (CLI11 would silently wrap "-1" into a huge unsigned).
+CLI::Validator thread_count() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        const bool digits = !text.empty() && text.size() <= 4 &&
+                            std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+        if (!digits || std::stoul(text) > 4096) return "expected a whole number 0 .. 4096, got '" + text + "'";
+        return {};
+      },
+      "", "thread count");
 }
 
 nlohmann::json matrix_json(const Eigen::MatrixXd& M) {
@@ -73,7 +87,7 @@ void write_baseline_text(std::ostream& out, const std::vector<FeedforwardSteadyE
 
 int run_analyze(const AnalyzeOptions& options) {
   const Scenario scenario = load_scenario_or_default(options.scenario);
-  const NetworkCertificate certificate = certify_network(scenario);
+  const NetworkCertificate certificate = certify_network(scenario, options.threads);
   const auto baseline = feedforward_steady_errors(scenario, certificate.design);
   const double baseline_abscissa = feedforward_abscissa(scenario, certificate);
   std::optional<SampledStability> sampled;
@@ -123,6 +137,11 @@ Action register_analyze(CLI::App& app) {
                       "also certify the sampled-data law with period T (model.md section 9): spectral radius of\n"
                       "the exact discrete-time loop and the largest stable T (bisection)")
           ->type_name("T");
+  cmd->add_option("--threads", options->threads,
+                  "worker threads of the per-drone certification (default or 0: the number of cores); the\n"
+                  "report is byte-identical for any K")
+      ->type_name("K")
+      ->check(thread_count());
   return [options] { return run_analyze(*options); };
 }
 

@@ -46,7 +46,7 @@ Action register_generate(CLI::App& app) {
   const std::map<std::string, GeneratedGraph> graphs{{"window", GeneratedGraph::window},
                                                      {"lattice", GeneratedGraph::lattice}};
   cmd->add_option("--graph", args->options.graph,
-                  "window (default): i hears i - 1 and 1-2 of i - 5 .. i - 2, depth ~ N/3;\n"
+                  "window (default): i hears i - 1 and 1-2 of i - 5 .. i - 2, depth >= (N-1)/5;\n"
                   "lattice: drones on a cube lattice (10 m spacing, the formation offsets), each\n"
                   "hearing its lower x, y and z neighbours, depth <= 3 N^(1/3): settles far sooner")
       ->transform(CLI::CheckedTransformer(graphs, CLI::ignore_case))

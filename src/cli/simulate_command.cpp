@@ -7,12 +7,18 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "commands.hpp"
+#include "formpursuit/certification.hpp"
+#include "formpursuit/closed_loop_system.hpp"
 #include "formpursuit/errors.hpp"
+#include "formpursuit/integrate.hpp"
+#include "formpursuit/report.hpp"
 #include "formpursuit/simulation.hpp"
 
 namespace formpursuit::cli {
@@ -28,10 +34,110 @@ struct SimulateArguments {
   bool verify{false};
   std::string drones_out;
   std::string out;
+  std::string export_dir;
   // Which of the scenario's `simulation` settings the command line overrides.
   CLI::Option *t_end_opt{nullptr}, *dt_opt{nullptr}, *rtol_opt{nullptr}, *atol_opt{nullptr},
-      *sample_opt{nullptr}, *drones_opt{nullptr};
+      *sample_opt{nullptr}, *drones_opt{nullptr}, *export_opt{nullptr};
 };
+
+/// Systems up to this many states get DIR/reference.txt (the dense exact propagator).
+constexpr Eigen::Index kExportReferenceLimit = 3000;
+
+/// `--export-system DIR`: DIR must be a directory or creatable as one (exit 2 otherwise).
+std::filesystem::path prepare_export_dir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  if (dir.empty()) throw UsageError("--export-system: expected a directory, got ''");
+  const fs::path path(dir);
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (fs::exists(status)) {
+    if (!fs::is_directory(status)) throw UsageError("--export-system: '" + dir + "' exists and is not a directory");
+  } else {
+    fs::create_directories(path, ec);
+    if (ec || !fs::is_directory(path))
+      throw UsageError("--export-system: cannot create directory '" + dir + "'" + (ec ? ": " + ec.message() : ""));
+  }
+  if (::access(path.c_str(), W_OK | X_OK) != 0)
+    throw UsageError("--export-system: directory '" + dir + "' is not writable");
+  return path;
+}
+
+void append_exact(std::string& text, double value) {
+  char buffer[40];
+  std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  text += buffer;
+}
+
+struct ExportInfo {
+  Eigen::Index dim{0};
+  Eigen::Index nonzeros{0};
+  std::size_t outputs{0};
+  bool reference{false};
+};
+
+/// Writes the run's closed loop x' = A x (the same coordinates and controller as the run):
+/// A.mtx (Matrix Market, coordinate real general, 1-based), x0.txt, times.txt and, up to
+/// kExportReferenceLimit states, reference.txt = expm(A t_k) x0 (one row per output time).
+ExportInfo export_system(const Scenario& scenario, const SimulationOptions& o, const std::filesystem::path& dir) {
+  const NetworkCertificate cert = certify_network(scenario);
+  const ClosedLoopSystem system(scenario, cert.graph, cert.design, o.coords, o.controller);
+  const SparseMatrixRM& A = system.A();
+  ExportInfo info;
+  info.dim = system.dim();
+
+  std::string entries;
+  for (Eigen::Index r = 0; r < A.outerSize(); ++r)
+    for (SparseMatrixRM::InnerIterator it(A, r); it; ++it) {
+      entries += std::to_string(r + 1) + " " + std::to_string(it.col() + 1) + " ";
+      append_exact(entries, it.value());
+      entries += "\n";
+      ++info.nonzeros;
+    }
+  std::string mtx = "%%MatrixMarket matrix coordinate real general\n";
+  mtx += "% formpursuit closed loop x' = A x: scenario " + scenario.name + ", coordinates " +
+         std::string(to_string(o.coords)) + ", controller " + std::string(to_string(o.controller)) + "\n";
+  mtx += std::to_string(info.dim) + " " + std::to_string(info.dim) + " " + std::to_string(info.nonzeros) + "\n";
+  mtx += entries;
+  write_file_atomically((dir / "A.mtx").string(), mtx);
+
+  const Eigen::VectorXd x0 = system.initial_state();
+  std::string x0_text;
+  for (Eigen::Index i = 0; i < x0.size(); ++i) {
+    append_exact(x0_text, x0[i]);
+    x0_text += "\n";
+  }
+  write_file_atomically((dir / "x0.txt").string(), x0_text);
+
+  const std::vector<double> times = output_times(o.t_end, o.dt);
+  info.outputs = times.size();
+  std::string times_text;
+  for (double t : times) {
+    append_exact(times_text, t);
+    times_text += "\n";
+  }
+  write_file_atomically((dir / "times.txt").string(), times_text);
+
+  const std::filesystem::path reference_path = dir / "reference.txt";
+  if (info.dim <= kExportReferenceLimit) {
+    std::string reference;
+    auto exact = make_exact_integrator(A);
+    exact->integrate(x0, times, [&](std::size_t, double, const Eigen::Ref<const Eigen::VectorXd>& x) {
+      for (Eigen::Index i = 0; i < x.size(); ++i) {
+        if (i > 0) reference += ' ';
+        append_exact(reference, x[i]);
+      }
+      reference += '\n';
+      return true;
+    });
+    write_file_atomically(reference_path.string(), reference);
+    info.reference = true;
+  } else {
+    // No stale reference of an earlier, smaller export may stay beside the new A.
+    std::error_code ec;
+    std::filesystem::remove(reference_path, ec);
+  }
+  return info;
+}
 
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted.store(true); }
@@ -109,6 +215,12 @@ std::function<void(double, double)> terminal_progress() {
 int run_simulate(const SimulateArguments& args) {
   const Scenario scenario = load_scenario_or_default(args.scenario);
   SimulationOptions options = make_options(args, scenario);
+  std::optional<std::filesystem::path> export_dir;
+  if (args.export_opt->count() > 0) {
+    if (options.sample_period)
+      throw UsageError("--export-system exports the continuous loop x' = A x; it does not combine with --sample-period");
+    export_dir = prepare_export_dir(args.export_dir);
+  }
   options.progress = terminal_progress();
   InterruptGuard guard;
   options.cancelled = [] { return g_interrupted.load(); };
@@ -118,6 +230,12 @@ int run_simulate(const SimulateArguments& args) {
     return 130;
   }
   print_summary(std::cout, summary);
+  if (export_dir) {
+    const ExportInfo info = export_system(scenario, options, *export_dir);
+    std::cout << "export: " << args.export_dir << " (A.mtx " << info.dim << " x " << info.dim << ", " << info.nonzeros
+              << " nonzeros; x0.txt; times.txt " << info.outputs << " times; "
+              << (info.reference ? "reference.txt expm(A t) x0" : "no reference.txt: more than 3000 states") << ")\n";
+  }
   return 0;
 }
 
@@ -134,8 +252,9 @@ constexpr const char* kDescription =
     "Examples:\n"
     "  formpursuit simulate --out run.csv                  paper scenario, CSV of every drone\n"
     "  formpursuit simulate --verify                       compare CVODE with expm(A t) x0\n"
-    "  formpursuit simulate --coords error --verify        integrate the error system (section 6)\n"
-    "  formpursuit simulate big.json --drones-out 1,7 --out run.csv   only drones 1 and 7 in the CSV\n\n"
+    "  formpursuit simulate --coords error --verify        integrate the error system (section 6)\n"    "  formpursuit simulate --sample-period 0.01 --verify  sampled-data law (CVODE per sample vs exact Ad^k)\n"
+    "  formpursuit simulate big.json --drones-out 1,7 --out run.csv   only drones 1 and 7 in the CSV\n"
+    "  formpursuit simulate --export-system sys/             also write A.mtx, x0.txt, times.txt, reference.txt\n\n"
     "Options override the scenario file's \"simulation\" block. See docs/simulation.md.";
 
 }  // namespace
@@ -154,7 +273,9 @@ Action register_simulate(CLI::App& app) {
                     ->type_name("A");
   cmd->add_option("--method", a->method,
                   "integrator: bdf (CVODE BDF + Newton + KLU), adams (CVODE Adams-Moulton + Newton + KLU),\n"
-                  "expm (exact dense propagator expm(A dt), up to 3000 states), auto (= bdf for now)")
+                  "expm (exact dense propagator expm(A dt), up to 3000 states), auto (expm up to 100\n"
+                  "states, where it is also the faster one, bdf above; with --sample-period: the exact\n"
+                  "transition up to 1000 states, CVODE above)")
       ->type_name("METHOD")
       ->check(CLI::IsMember({"auto", "expm", "bdf", "adams"}))
       ->capture_default_str();
@@ -166,8 +287,11 @@ Action register_simulate(CLI::App& app) {
       ->capture_default_str();
   a->sample_opt = cmd->add_option("--sample-period", a->sample_period,
                                   "sampled-data law with period T (model.md section 9: Euler estimators, ZOH IMC law,\n"
-                                  "continuous drones, propagated exactly per period); --dt and --t-end must be\n"
-                                  "multiples of T; u at t = kT is the value held over [kT, (k+1)T)")
+                                  "continuous drones under the held input); --method bdf/adams: CVODE re-initialised\n"
+                                  "at every sample (sparse, any size), expm: the dense exact one-period transition\n"
+                                  "(up to 3000 states), auto: expm up to 1000 states, bdf above; --dt and --t-end must\n"
+                                  "be multiples of T; u at t = kT is the value held over [kT, (k+1)T); --verify compares\n"
+                                  "with the exact sampled propagation")
                       ->type_name("T");
   cmd->add_option("--coords", a->coords,
                   "state coordinates integrated: physical (x, eta, theta, z, v0, h) or error (eta_tilde,\n"
@@ -185,6 +309,12 @@ Action register_simulate(CLI::App& app) {
                   "write the trajectory CSV here (t, then per drone p v u e eta rhat, then r0; %.17g);\n"
                   "without it only the summary is printed")
       ->type_name("FILE.csv");
+  a->export_opt = cmd->add_option("--export-system", a->export_dir,
+                                  "also write the run's closed loop into DIR (created if missing): A.mtx (Matrix Market,\n"
+                                  "coordinate real general, 1-based, %.17g), x0.txt, times.txt (the output times) and,\n"
+                                  "up to 3000 states, reference.txt (expm(A t_k) x0, one row per time); not with\n"
+                                  "--sample-period")
+                      ->type_name("DIR");
   return [a] { return run_simulate(*a); };
 }
 
