@@ -577,9 +577,11 @@ Scenario with_parameters(const Scenario& scenario, std::span<const double> w, do
   return s;
 }
 
-SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled) {
+SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled,
+                                     std::optional<double> sample_period) {
   SimulationOptions options = SimulationOptions::from_settings(scenario.simulation);
   options.cancelled = cancelled;
+  options.sample_period = sample_period;
   options.threads = 1;  // Monte Carlo and sweeps parallelise over samples, not inside one
   SimulationMetrics m;
   try {

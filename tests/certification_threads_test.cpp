@@ -20,13 +20,7 @@
 namespace formpursuit {
 namespace {
 
-Scenario generated(int n) {
-  GenerateOptions o;
-  o.drones = n;
-  o.seers = 2;
-  o.seed = 5;
-  return generate_scenario(o);
-}
+Scenario generated(int n) { return test::generated_scenario(n, 2, 5); }
 
 void expect_same(const NetworkCertificate& a, const NetworkCertificate& b) {
   ASSERT_EQ(a.drones.size(), b.drones.size());

@@ -30,13 +30,7 @@ void expect_bit_identical(const DroneDesign& a, const DroneDesign& b, int id) {
   EXPECT_EQ(a.observer_poles, b.observer_poles) << "drone " << id;
 }
 
-Scenario generated(int n) {
-  GenerateOptions o;
-  o.drones = n;
-  o.seers = 3;
-  o.seed = 11;
-  return generate_scenario(o);
-}
+Scenario generated(int n) { return test::generated_scenario(n, 3, 11); }
 
 TEST(DesignCache, SharedParametersGiveTheSeparateDesignsBitForBit) {
   Scenario s = generated(40);

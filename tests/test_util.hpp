@@ -5,6 +5,7 @@
 #include <string>
 
 #include "formpursuit/errors.hpp"
+#include "formpursuit/generate.hpp"
 #include "formpursuit/scenario.hpp"
 
 namespace formpursuit::test {
@@ -12,6 +13,15 @@ namespace formpursuit::test {
 inline std::string source_path(const std::string& relative) { return std::string(FORMPURSUIT_SOURCE_DIR) + "/" + relative; }
 
 inline Scenario load_data_scenario(const std::string& name) { return load_scenario(source_path("data/scenarios/" + name)); }
+
+/// `formpursuit generate --drones N --seers S --seed SEED` as a Scenario.
+inline Scenario generated_scenario(int drones, int seers, std::uint64_t seed) {
+  GenerateOptions o;
+  o.drones = drones;
+  o.seers = seers;
+  o.seed = seed;
+  return generate_scenario(o);
+}
 
 struct CommandResult {
   int exit_code{-1};

@@ -20,6 +20,7 @@
 #include <complex>
 #include <cstddef>
 #include <functional>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -191,10 +192,12 @@ struct SimulationMetrics {
   bool interrupted{false};    ///< `cancelled` stopped the run: the metrics are meaningless
 };
 
-/// Simulates `scenario` with its own `simulation` block (no CSV). A parameter value the
-/// simulator's design check rejects (e.g. mu_theta with an unstable theta-error matrix, a
-/// DesignError) gives nan metrics: it is a finding of the sweep, like `stable` = 0.
+/// Simulates `scenario` with its own `simulation` block (no CSV), under the sampled-data law
+/// when `sample_period` is given. A parameter value the simulator's design check rejects
+/// (e.g. mu_theta with an unstable theta-error matrix, a DesignError) gives nan metrics: it is
+/// a finding of the sweep, like `stable` = 0.
 /// @throws NumericalError if the integrator fails.
-SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled = {});
+SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled = {},
+                                     std::optional<double> sample_period = {});
 
 }  // namespace formpursuit

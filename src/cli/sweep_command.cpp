@@ -169,23 +169,6 @@ void validate_periods(const Scenario& scenario, const std::vector<double>& value
                        " s); every output must be a sampling instant: choose --from/--to/--count so that it does");
 }
 
-/// One sampled-data simulation (the scenario's `simulation` block with --sample-period T, the
-/// CVODE sampled integrator), as the sweep's metrics; nan where the design is rejected.
-SimulationMetrics sampled_metrics(const Scenario& scenario, double T) {
-  SimulationOptions options = SimulationOptions::from_settings(scenario.simulation);
-  options.sample_period = T;
-  SimulationMetrics m;
-  try {
-    const SimulationSummary s = simulate(scenario, options);
-    m.final_error = s.final_max_error;
-    m.settling_time = s.settling_time.value_or(INFINITY);
-    m.peak_u = s.peak_input;
-  } catch (const DesignError&) {
-    m.final_error = m.settling_time = m.peak_u = NAN;
-  }
-  return m;
-}
-
 int run_sweep(const SweepArguments& args) {
   const Scenario scenario = load_scenario_or_default(args.scenario);
   const Parameter param = parse_parameter(args.param, scenario);
@@ -227,7 +210,7 @@ int run_sweep(const SweepArguments& args) {
     csv << ',' << format_exact(a.network) << ',' << (a.stable() ? 1 : 0);
     std::cout << ' ' << fmt(sampled ? st->spectral_radius : a.network) << (a.stable() ? "     yes" : "      NO");
     if (args.simulate) {
-      const SimulationMetrics m = sampled ? sampled_metrics(scenario, value)
+      const SimulationMetrics m = sampled ? simulation_metrics(scenario, {}, value)
                                           : simulation_metrics(with_parameters(scenario, pt.w, pt.mu_eta, pt.mu_theta));
       csv << ',' << format_exact(m.final_error) << ',' << format_exact(m.settling_time) << ',' << format_exact(m.peak_u);
       std::cout << ' ' << fmt(m.final_error) << "  " << fmt(m.settling_time) << ' ' << fmt(m.peak_u);
