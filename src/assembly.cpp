@@ -13,6 +13,17 @@ std::vector<bool> blind_flags(const GraphAnalysis& graph, std::size_t n) {
   return blind;
 }
 
+void append_exosystem_states(StateLayout& s, const Scenario& scenario, Index offset) {
+  s.v0 = offset;
+  offset += s.v0_dim;
+  for (std::size_t i = 0; i < s.drones.size(); ++i) {
+    s.drones[i].h = offset;
+    s.drones[i].h_dim = scenario.drones[i].formation.order();
+    offset += s.drones[i].h_dim;
+  }
+  s.dim = offset;
+}
+
 void add_network_terms(TripletBuilder& t, const Scenario& scenario, const GraphAnalysis& graph,
                        const MatrixXd& F, const StateLayout& s, const std::vector<bool>& blind) {
   const MatrixXd FPi = F * target_Pi(scenario.target.order);

@@ -57,6 +57,10 @@ void for_each_laplacian_entry(const GraphAnalysis& graph, F&& f) {
       if (it.value() != 0.0) f(static_cast<std::size_t>(it.row()), static_cast<std::size_t>(it.col()), it.value());
 }
 
+/// Places the exosystem states last in a physical layout: v0 at `offset`, then every drone's
+/// h_i; sets s.v0, the h offsets and dims, and s.dim. Shared by both laws' layouts.
+void append_exosystem_states(StateLayout& s, const Scenario& scenario, Eigen::Index offset);
+
 /// blind[i] for drone index i.
 std::vector<bool> blind_flags(const GraphAnalysis& graph, std::size_t n);
 

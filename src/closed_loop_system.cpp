@@ -60,14 +60,7 @@ StateLayout StateLayout::physical(const Scenario& scenario, const GraphAnalysis&
     s.drones[i].z_dim = design.drones.at(i).controller_dim();
     off += s.drones[i].z_dim;
   }
-  s.v0 = off;
-  off += s.v0_dim;
-  for (std::size_t i = 0; i < N; ++i) {
-    s.drones[i].h = off;
-    s.drones[i].h_dim = scenario.drones[i].formation.order();
-    off += s.drones[i].h_dim;
-  }
-  s.dim = off;
+  detail::append_exosystem_states(s, scenario, off);
   return s;
 }
 

@@ -74,14 +74,7 @@ StateLayout feedforward_layout(const Scenario& scenario, const GraphAnalysis&, c
   for (auto& d : s.drones) { d.eta = off; off += 3; }
   for (auto& d : s.drones) { d.theta = off; off += s.v0_dim; }
   for (auto& d : s.drones) { d.z = off; d.z_dim = 0; }
-  s.v0 = off;
-  off += s.v0_dim;
-  for (std::size_t i = 0; i < N; ++i) {
-    s.drones[i].h = off;
-    s.drones[i].h_dim = scenario.drones[i].formation.order();
-    off += s.drones[i].h_dim;
-  }
-  s.dim = off;
+  detail::append_exosystem_states(s, scenario, off);
   return s;
 }
 
