@@ -2,7 +2,6 @@
 // (include/formpursuit/generate.hpp, docs/performance.md).
 
 #include <iostream>
-#include <map>
 #include <memory>
 #include <string>
 
@@ -15,11 +14,14 @@ namespace {
 
 struct GenerateArguments {
   GenerateOptions options;
+  std::string graph{"window"};
   std::string out;
 };
 
 int run_generate(const GenerateArguments& args) {
-  const std::string text = generate_scenario_text(args.options);
+  GenerateOptions options = args.options;
+  options.graph = args.graph == "lattice" ? GeneratedGraph::lattice : GeneratedGraph::window;
+  const std::string text = generate_scenario_text(options);
   parse_scenario(text, "generated scenario");  // round-trip check: throws ScenarioError (exit 3) on a bug
   if (args.out.empty()) {
     std::cout << text;
@@ -43,13 +45,11 @@ Action register_generate(CLI::App& app) {
   cmd->add_option("--drones", args->options.drones, "number of drones N (>= 1)")->required();
   cmd->add_option("--seers", args->options.seers, "number of seers S (1 <= S <= N)")->required();
   cmd->add_option("--seed", args->options.seed, "seed of the SplitMix64 generator")->capture_default_str();
-  const std::map<std::string, GeneratedGraph> graphs{{"window", GeneratedGraph::window},
-                                                     {"lattice", GeneratedGraph::lattice}};
-  cmd->add_option("--graph", args->options.graph,
+  cmd->add_option("--graph", args->graph,
                   "window (default): i hears i - 1 and 1-2 of i - 5 .. i - 2, depth >= (N-1)/5;\n"
                   "lattice: drones on a cube lattice (10 m spacing, the formation offsets), each\n"
                   "hearing its lower x, y and z neighbours, depth <= 3 N^(1/3): settles far sooner")
-      ->transform(CLI::CheckedTransformer(graphs, CLI::ignore_case))
+      ->check(CLI::IsMember({"window", "lattice"}))
       ->type_name("window|lattice");
   cmd->add_option("--out", args->out, "write the scenario to FILE (atomically) instead of stdout")->type_name("FILE.json");
   return [args] { return run_generate(*args); };
