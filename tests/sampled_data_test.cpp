@@ -260,14 +260,18 @@ TEST(SampledData, CvodeSampledIntegratorRejectsOutputsBetweenSamples) {
   EXPECT_THROW(make_sampled_cvode_integrator(std::move(bad)), std::invalid_argument);
 }
 
+// The CVODE sampled path is sparse: on a 30-drone swarm (1080 states) with the dense limit set
+// below that (the ASan build is too slow for a swarm beyond the default 3000: 150 drones took
+// minutes there), it runs where --method expm is refused, and matches the literal loop.
 TEST(SampledData, CvodeSampledPathScalesBeyondTheDenseLimit) {
   GenerateOptions g;
-  g.drones = 150;
+  g.drones = 30;
   g.seers = 3;
   const Scenario s = generate_scenario(g);
   const NetworkCertificate cert = certify_network(s);
   const ClosedLoopSystem system(s, cert.graph, cert.design, Coordinates::physical);
-  ASSERT_GT(system.dim(), 3000);  // 5388 states: beyond sampled_transition's dense reach
+  const Eigen::Index dense_limit = 500;
+  ASSERT_GT(system.dim(), dense_limit);  // the integrator itself has no limit
   const double T = 0.01;
   const int steps = 20;
   auto integ = make_sampled_cvode_integrator(s, cert.design, system, T);
@@ -282,9 +286,11 @@ TEST(SampledData, CvodeSampledPathScalesBeyondTheDenseLimit) {
   // rtol 1e-10 accumulates ~25 steps x 20 periods of local error, ~1e-9 relative; 1e-8 bound.
   const double rel = (end - ref).lpNorm<Eigen::Infinity>() / ref.lpNorm<Eigen::Infinity>();
   EXPECT_LT(rel, 1e-8);
-  RecordProperty("relative_error_5388_states", ::testing::PrintToString(rel));
-  // And simulate() takes it without the dense limit (which only --method expm / --verify have).
+  RecordProperty("relative_error_1080_states", ::testing::PrintToString(rel));
+  // And simulate() takes it past the dense limit (which only --method expm / --verify have).
   SimulationOptions o;
+  o.dense_limit = dense_limit;
+  o.auto_sampled_exact_states = dense_limit;
   o.sample_period = T;
   o.t_end = 0.1;
   o.dt = 0.05;
