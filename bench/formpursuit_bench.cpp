@@ -146,13 +146,15 @@ BENCHMARK(BM_Crossover)
 /// 0 the generator's local acyclic graph (window 5); 1 acyclic with in-neighbours drawn from
 /// all earlier drones (window N); 2 variant 1 plus one in-neighbour per drone drawn uniformly
 /// from the whole swarm (cycles: one giant strongly connected component); 3 variant 0 plus
-/// the edge i + 1 -> i (cycles, but local); 4 the generator's lattice graph (acyclic, local).
+/// the edge i + 1 -> i (cycles, but local); 4 the generator's lattice graph (acyclic, local);
+/// 5 the lattice with two-way links (`generate --graph lattice --undirected`: a 3-D mesh).
 Scenario fill_scenario(int n, int variant) {
   GenerateOptions g;
   g.drones = n;
   g.seers = std::max(1, n / 100);
   g.window = variant == 1 || variant == 2 ? n : 5;
-  if (variant == 4) g.graph = GeneratedGraph::lattice;
+  if (variant == 4 || variant == 5) g.graph = GeneratedGraph::lattice;
+  g.undirected = variant == 5;
   Scenario s = generate_scenario(g);
   if (variant == 2 || variant == 3) {
     std::set<std::pair<int, int>> edges;
@@ -204,7 +206,7 @@ void BM_KluFill(benchmark::State& state) {
   state.counters["blocks"] = blocks;
   state.counters["fill"] = (lnz + unz - dim + nzoff) / nnz;
 }
-BENCHMARK(BM_KluFill)->ArgsProduct({{500, 1000, 4000}, {0, 1, 2, 3, 4}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_KluFill)->ArgsProduct({{500, 1000, 4000}, {0, 1, 2, 3, 4, 5}})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace formpursuit

@@ -1,10 +1,14 @@
 #include "formpursuit/graph.hpp"
 
+#include <lapacke.h>
+
 #include <Eigen/Eigenvalues>
+#include <Eigen/SparseLU>
 #include <algorithm>
 #include <functional>
 #include <limits>
 #include <sstream>
+#include <string>
 
 #include "formpursuit/errors.hpp"
 
@@ -89,6 +93,36 @@ Eigen::MatrixXd dense_block(const Eigen::SparseMatrix<double>& M, const std::vec
   return block;
 }
 
+// Eigenvalues of one dense SCC block. A symmetric block (undirected links of equal weight,
+// the common case in swarms) takes the symmetric tridiagonal QR: real eigenvalues and about
+// 70x faster than a general solver at n = 1000. Others go to LAPACK's dgeev, whose
+// multishift QR with aggressive early deflation is about 8x faster than Eigen's
+// double-shift QR on a 1024-drone block (docs/performance.md, section 10).
+void append_block_eigenvalues(const Eigen::MatrixXd& block, std::vector<std::complex<double>>& eig) {
+  const Eigen::Index n = block.rows();
+  if (n == 1) {
+    eig.emplace_back(block(0, 0), 0.0);
+    return;
+  }
+  if (block == block.transpose()) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(block, Eigen::EigenvaluesOnly);
+    if (solver.info() != Eigen::Success)
+      throw NumericalError("graph spectrum: the symmetric eigenvalue iteration did not converge on a " +
+                           std::to_string(n) + "-drone component");
+    for (Eigen::Index k = 0; k < n; ++k) eig.emplace_back(solver.eigenvalues()(k), 0.0);
+    return;
+  }
+  Eigen::MatrixXd a = block;  // dgeev overwrites its input
+  std::vector<double> re(static_cast<std::size_t>(n)), im(static_cast<std::size_t>(n));
+  const auto ln = static_cast<lapack_int>(n);
+  const lapack_int info =
+      LAPACKE_dgeev(LAPACK_COL_MAJOR, 'N', 'N', ln, a.data(), ln, re.data(), im.data(), nullptr, 1, nullptr, 1);
+  if (info != 0)
+    throw NumericalError("graph spectrum: LAPACKE_dgeev failed (info " + std::to_string(info) + ") on a " +
+                         std::to_string(n) + "-drone component");
+  for (std::size_t k = 0; k < re.size(); ++k) eig.emplace_back(re[k], im[k]);
+}
+
 // Spectrum of a square sparse matrix from the dense diagonal blocks of its strongly
 // connected components: after a topological permutation the matrix is block triangular.
 std::vector<std::complex<double>> block_spectrum(const Eigen::SparseMatrix<double>& M) {
@@ -98,15 +132,8 @@ std::vector<std::complex<double>> block_spectrum(const Eigen::SparseMatrix<doubl
     for (Eigen::SparseMatrix<double>::InnerIterator it(M, j); it; ++it)
       if (it.row() != j && it.value() != 0.0) arcs.emplace_back(static_cast<int>(it.row()), j, it.value());
   std::vector<std::complex<double>> eig;
-  for (const auto& component : strongly_connected_components(n, arcs)) {
-    const Eigen::MatrixXd block = dense_block(M, component);
-    if (block.rows() == 1) {
-      eig.emplace_back(block(0, 0), 0.0);
-      continue;
-    }
-    Eigen::EigenSolver<Eigen::MatrixXd> solver(block, false);
-    for (Eigen::Index k = 0; k < block.rows(); ++k) eig.push_back(solver.eigenvalues()(k));
-  }
+  for (const auto& component : strongly_connected_components(n, arcs))
+    append_block_eigenvalues(dense_block(M, component), eig);
   std::sort(eig.begin(), eig.end(), [](auto a, auto b) {
     return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag();
   });
@@ -171,19 +198,26 @@ std::vector<int> unreachable_blind(int n, const std::vector<std::vector<int>>& s
 }
 
 // nu: the left null vector of L normalised to nu^T 1 = 1. It is supported on the unique
-// source component, whose rows of L involve only its own drones.
+// source component S, whose rows of L involve only its own drones. L_S is an irreducible
+// singular M-matrix of rank |S| - 1, so every proper principal submatrix is nonsingular:
+// fixing nu's last entry to 1 leaves a sparse nonsingular system, solved by sparse LU in
+// O(fill) instead of a dense kernel (a swarm with undirected links is one big component).
 Eigen::VectorXd consensus_weights(const Eigen::SparseMatrix<double>& L, const std::vector<int>& source) {
   Eigen::VectorXd nu = Eigen::VectorXd::Zero(L.rows());
-  const Eigen::MatrixXd block = dense_block(L, source);
-  Eigen::FullPivLU<Eigen::MatrixXd> lu(block.transpose());
-  Eigen::MatrixXd kernel = lu.kernel();
-  if (kernel.cols() != 1) {
-    // A strongly connected Laplacian has a simple zero eigenvalue; fall back to the
-    // smallest singular vector if rounding hid it from the LU rank decision.
-    Eigen::JacobiSVD<Eigen::MatrixXd> svd(block.transpose(), Eigen::ComputeFullV);
-    kernel = svd.matrixV().col(block.cols() - 1);
+  const auto m = static_cast<Eigen::Index>(source.size());
+  Eigen::VectorXd v = Eigen::VectorXd::Ones(m);
+  if (m > 1) {
+    const Eigen::SparseMatrix<double> Lt = submatrix(L, source, source).transpose();
+    const Eigen::SparseMatrix<double> A = Lt.topLeftCorner(m - 1, m - 1);
+    const Eigen::VectorXd b = -Lt.col(m - 1).head(m - 1);
+    Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+    lu.compute(A);
+    if (lu.info() != Eigen::Success)
+      throw NumericalError("consensus weights: the source component's reduced Laplacian is singular (" +
+                           lu.lastErrorMessage() + ")");
+    v.head(m - 1) = lu.solve(b);
   }
-  const Eigen::VectorXd v = kernel.col(0) / kernel.col(0).sum();
+  v /= v.sum();
   for (std::size_t k = 0; k < source.size(); ++k) nu(source[k]) = v(static_cast<Eigen::Index>(k));
   return nu;
 }

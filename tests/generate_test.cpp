@@ -145,6 +145,34 @@ TEST(Generate, LatticeScenarioOfAnyCountCertifies) {
   }
 }
 
+// Two-way links: every arc has its reverse, so the swarm is one strongly connected source
+// component, L is symmetric, and the design still certifies (L1's eigenvalues are real and
+// positive, the case the theory covers best).
+TEST(Generate, UndirectedGraphIsOneSymmetricComponentAndCertifies) {
+  for (GeneratedGraph graph : {GeneratedGraph::window, GeneratedGraph::lattice}) {
+    GenerateOptions o = options(30, 2, 4);
+    o.graph = graph;
+    o.undirected = true;
+    const Scenario s = generate_scenario(o);
+    const NetworkCertificate c = certify_network(s);
+    ASSERT_EQ(c.graph.source_components.size(), 1u) << to_string(graph);
+    EXPECT_EQ(c.graph.source_components[0].size(), 30u) << to_string(graph);
+    EXPECT_EQ(Eigen::MatrixXd(c.graph.L), Eigen::MatrixXd(c.graph.L).transpose()) << to_string(graph);
+    EXPECT_TRUE(c.graph.blind_reachable) << to_string(graph);
+    EXPECT_GT(c.graph.delta_L1, 0.0) << to_string(graph);
+    EXPECT_LT(c.network_abscissa, 0.0) << to_string(graph);
+    // The directed scenario's arcs, each with its reverse right after it.
+    o.undirected = false;
+    const Scenario directed = generate_scenario(o);
+    ASSERT_EQ(s.edges.size(), 2 * directed.edges.size()) << to_string(graph);
+    for (std::size_t k = 0; k < directed.edges.size(); ++k) {
+      EXPECT_EQ(s.edges[2 * k].from, directed.edges[k].from);
+      EXPECT_EQ(s.edges[2 * k + 1].from, directed.edges[k].to);
+      EXPECT_EQ(s.edges[2 * k + 1].to, directed.edges[k].from);
+    }
+  }
+}
+
 TEST(Generate, InvalidCountsAreUsageErrors) {
   EXPECT_THROW(generate_scenario_text(options(0, 1, 1)), UsageError);
   EXPECT_THROW(generate_scenario_text(options(5, 0, 1)), UsageError);
@@ -164,6 +192,9 @@ TEST(GenerateCommand, WritesTheLibrarysTextToStdoutOrAtomicallyToAFile) {
   GenerateOptions lattice = options(20, 2, 5);
   lattice.graph = GeneratedGraph::lattice;
   EXPECT_EQ(test::run_cli("generate --drones 20 --seers 2 --seed 5 --graph lattice").out,
+            generate_scenario_text(lattice));
+  lattice.undirected = true;
+  EXPECT_EQ(test::run_cli("generate --drones 20 --seers 2 --seed 5 --graph lattice --undirected").out,
             generate_scenario_text(lattice));
   const std::string path = (std::filesystem::temp_directory_path() / "formpursuit-generate-test.json").string();
   std::filesystem::remove(path);

@@ -5,10 +5,12 @@
 /// Every drone circles its own offset point (Phi = [[0,0,-om],[0,0,0],[om,0,0]], phi = I,
 /// om = 0.5 as in the paper), so all drones share one minimal polynomial and the paper's
 /// global design block (18 controller and 6 observer poles, target order 1) applies.
-/// The graph is local and acyclic (GeneratedGraph): every edge goes from a lower id to a
-/// higher one and every drone i > 1 has an in-neighbour, so drone 1 (a seer) is the only
-/// source component (Assumption 1), every drone is reached from it (Assumption 2), and L, L1
-/// are lower triangular with real eigenvalues equal to the in-degrees.
+/// The graph is local (GeneratedGraph). By default it is acyclic: every edge goes from a lower
+/// id to a higher one and every drone i > 1 has an in-neighbour, so drone 1 (a seer) is the
+/// only source component (Assumption 1), every drone is reached from it (Assumption 2), and
+/// L, L1 are lower triangular with real eigenvalues equal to the in-degrees. With
+/// `undirected` every link is two-way: the swarm is one strongly connected component and L
+/// is symmetric (real spectrum, computed densely: the costly case, docs/performance.md).
 
 #include <cstdint>
 #include <string>
@@ -41,6 +43,7 @@ struct GenerateOptions {
   int max_in_degree{3};      ///< in-degree bound (>= 1)
   double w_fraction{0.2};    ///< |w_i| <= w_fraction * k_i*
   GeneratedGraph graph{GeneratedGraph::window};
+  bool undirected{false};    ///< every arc j -> i also as i -> j (same weight 1)
 };
 
 /// SplitMix64 (Steele, Lea, Flood 2014): a counter-based 64-bit generator, identical on

@@ -51,6 +51,10 @@ Action register_generate(CLI::App& app) {
                   "hearing its lower x, y and z neighbours, depth <= 3 N^(1/3): settles far sooner")
       ->check(CLI::IsMember({"window", "lattice"}))
       ->type_name("window|lattice");
+  cmd->add_flag("--undirected", args->options.undirected,
+               "make every link two-way: the swarm becomes one strongly connected component with a\n"
+               "symmetric Laplacian (in-degrees up to about twice the directed ones); analyze then\n"
+               "computes L's spectrum densely, O(N^3): about 15 s at N = 4,000");
   cmd->add_option("--out", args->out, "write the scenario to FILE (atomically) instead of stdout")->type_name("FILE.json");
   return [args] { return run_generate(*args); };
 }
