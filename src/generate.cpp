@@ -27,6 +27,10 @@ double truncate(double x, double digits) {
 
 void validate(const GenerateOptions& o) {
   if (o.drones < 1) throw UsageError("--drones must be at least 1, got " + std::to_string(o.drones));
+  if (o.drones > kMaxGeneratedDrones)
+    throw UsageError("--drones must be at most " + std::to_string(kMaxGeneratedDrones) + " (the scenario file alone would be " +
+                     std::to_string(o.drones / 2500) + " MB; a 100,000-drone simulation needs 4 GB), got " +
+                     std::to_string(o.drones));
   if (o.seers < 1 || o.seers > o.drones)
     throw UsageError("--seers must lie in [1, " + std::to_string(o.drones) + "] (the number of drones), got " +
                      std::to_string(o.seers));

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "formpursuit/errors.hpp"
+#include "formpursuit/scenario.hpp"
 #include "sundials_wrappers.hpp"
 
 namespace formpursuit {
@@ -467,6 +468,8 @@ std::vector<double> output_times(double t_end, double dt) {
   if (!(std::isfinite(dt) && dt > 0.0)) throw std::invalid_argument("output_times: dt must be positive and finite");
   if (!(std::isfinite(t_end) && t_end >= 0.0)) throw std::invalid_argument("output_times: t_end must be >= 0 and finite");
   const double steps = t_end / dt;
+  if (steps > kMaxOutputSteps)
+    throw std::invalid_argument("output_times: t_end / dt exceeds kMaxOutputSteps (" + std::to_string(steps) + ")");
   const double whole = std::round(steps);
   const bool multiple = std::abs(steps - whole) <= 1e-9 * std::max(1.0, whole);
   const auto n = static_cast<std::size_t>(multiple ? whole : std::floor(steps));

@@ -13,6 +13,7 @@
 #include <map>
 #include <mutex>
 #include <numbers>
+#include <system_error>
 #include <thread>
 
 #include "formpursuit/errors.hpp"
@@ -341,7 +342,16 @@ std::uint64_t run_chunks(const MonteCarloEvaluator& ev, const EngineOptions& o, 
     buf.changed.notify_all();
   };
   std::vector<std::thread> pool;
-  for (unsigned t = 0; t < threads; ++t) pool.emplace_back(worker);
+  pool.reserve(threads);
+  try {
+    for (unsigned t = 0; t < threads; ++t) pool.emplace_back(worker);
+  } catch (const std::system_error&) {
+    // The system refused more threads: the started ones do all the work (same rows, same
+    // order); with none started there is nothing to wait for.
+    std::lock_guard lock(buf.mutex);
+    buf.running -= threads - static_cast<unsigned>(pool.size());
+    if (pool.empty()) throw;
+  }
   auto join_all = [&] {
     {
       std::lock_guard lock(buf.mutex);

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -272,9 +274,14 @@ void write_file_atomically(const std::string& path, const std::string& text) {
   tmp += ".tmp-" + std::to_string(::getpid());
   {
     std::ofstream f(tmp, std::ios::binary);
-    if (!f) throw std::runtime_error("cannot write " + tmp.string());
+    if (!f) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
     f << text;
-    if (!f.flush()) throw std::runtime_error("cannot write " + tmp.string());
+    if (!f.flush()) {
+      const int err = errno;
+      f.close();
+      std::filesystem::remove(tmp);
+      throw std::runtime_error("cannot write " + path + ": " + std::strerror(err));
+    }
   }
   std::error_code ec;
   std::filesystem::rename(tmp, target, ec);

@@ -13,6 +13,7 @@
 #include <cerrno>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -518,6 +519,14 @@ SimulationSettings read_simulation(const Field& f) {
     if (const auto dt = o.get("dt")) dt->fail("expected dt <= t_end (" + fmt(s.t_end) + "), got " + fmt(s.dt));
     throw ScenarioError(join(f.path, "t_end"),  // only an explicit t_end can undercut the default dt
                         "expected t_end >= dt (" + fmt(s.dt) + ", the default), got " + fmt(s.t_end));
+  }
+  if (s.t_end / s.dt > kMaxOutputSteps) {
+    char steps[32];
+    std::snprintf(steps, sizeof steps, "%.3g", s.t_end / s.dt);
+    const std::string why =
+        std::string("t_end / dt = ") + steps + " output steps; at most " + fmt(kMaxOutputSteps) + " are supported (raise dt)";
+    if (const auto dt = o.get("dt")) dt->fail(why);
+    throw ScenarioError(join(f.path, "t_end"), why);
   }
   return s;
 }

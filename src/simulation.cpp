@@ -43,6 +43,9 @@ void validate(const Scenario& scenario, const SimulationOptions& o) {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!(std::isfinite(o.t_end) && o.t_end >= 0.0)) throw UsageError("--t-end must be a finite number >= 0, got " + g(o.t_end));
   if (!positive(o.dt)) throw UsageError("--dt must be a positive number, got " + g(o.dt));
+  if (o.t_end / o.dt > kMaxOutputSteps)
+    throw UsageError("--t-end / --dt = " + g(o.t_end / o.dt) + " output steps; at most " +
+                     std::to_string(static_cast<long long>(kMaxOutputSteps)) + " are supported (raise --dt)");
   if (!positive(o.rtol)) throw UsageError("--rtol must be a positive number, got " + g(o.rtol));
   if (!positive(o.atol)) throw UsageError("--atol must be a positive number, got " + g(o.atol));
   if (o.rtol < 1e-15) throw UsageError("--rtol below 1e-15 asks for more than double precision can give");

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <regex>
@@ -74,6 +75,16 @@ TEST(Cli, AnalyzeJsonFileIsWrittenWithTheReport) {
   std::ifstream f(path);
   ASSERT_TRUE(f.good());
   EXPECT_EQ(nlohmann::json::parse(f)["scenario"], "paper-sec4");
+}
+
+// An unwritable output is "anything else" (exit 1): the message names the file the user
+// gave (not our temporary name) and the system's reason, and nothing is left behind.
+TEST(Cli, AnalyzeJsonIntoAMissingDirectoryNamesThePathAndTheReason) {
+  const std::string path = "/tmp/formpursuit-no-such-dir/report.json";
+  const auto r = run_cli("analyze --json " + path);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.err, "error: cannot write " + path + ": No such file or directory\n");
+  EXPECT_FALSE(std::filesystem::exists("/tmp/formpursuit-no-such-dir"));
 }
 
 TEST(Cli, SecondScenarioPassesEveryCheck) {

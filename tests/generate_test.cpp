@@ -205,7 +205,8 @@ TEST(GenerateCommand, WritesTheLibrarysTextToStdoutOrAtomicallyToAFile) {
 
 TEST(GenerateCommand, RejectsBadCountsWithExitTwo) {
   for (const char* args : {"generate --drones 0 --seers 1", "generate --drones 5 --seers 6", "generate --drones 5 --seers 0",
-                           "generate --seers 1", "generate --drones 5 --seers 1 --graph ring"}) {
+                           "generate --seers 1", "generate --drones 5 --seers 1 --graph ring",
+                           "generate --drones 1000001 --seers 1"}) {
     const test::CommandResult r = test::run_cli(args);
     EXPECT_EQ(r.exit_code, 2) << args;
     EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << args;

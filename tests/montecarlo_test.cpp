@@ -75,6 +75,15 @@ TEST(MonteCarloCli, DistributionErrorsExitWithUsageCode) {
   EXPECT_EQ(test::run_cli("montecarlo --samples 5 --resume").exit_code, 2);  // --resume needs --out
 }
 
+// Thousands of threads fail to start on a normal machine: the count is bounded up front.
+TEST(MonteCarloCli, ThreadCountsBeyond4096AreUsageErrors) {
+  for (const char* bad : {"--threads 100000", "--threads 4097", "--threads -1"}) {
+    const auto r = test::run_cli(std::string("montecarlo --samples 5 ") + bad);
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.err;
+    EXPECT_NE(r.err.find("0 .. 4096"), std::string::npos) << r.err;
+  }
+}
+
 TEST(CounterRandom, UniformsAreInTheOpenUnitIntervalAndRoughlyUniform) {
   // 1e5 draws: the mean of U(0,1) has sd 1/sqrt(12e5) ~ 9e-4, of a normal's square (var 2)
   // sd ~ 4.5e-3: 5-sigma bounds.

@@ -233,7 +233,8 @@ TEST(SimulateCommand, RejectsInvalidOptionsWithExitTwoAndWritesNothing) {
   for (const char* bad : {"--dt 0", "--dt -1", "--rtol 0", "--t-end -5", "--method rk4", "--coords polar",
                           "--drones-out 9", "--drones-out 1,,2", "--controller feedforward --coords error",
                           "--sample-period 0", "--sample-period 0.03", "--sample-period 0.01 --coords error",
-                          "--sample-period 0.01 --controller feedforward"}) {
+                          "--sample-period 0.01 --controller feedforward", "--dt 1e-30",
+                          "--method expm --t-end 1e9"}) {
     const test::CommandResult r = test::run_cli(std::string("simulate ") + bad + " --out " + csv);
     EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.err;
     EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << bad << ": " << r.err;

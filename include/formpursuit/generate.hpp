@@ -34,9 +34,12 @@ enum class GeneratedGraph {
 /// "window" / "lattice".
 const char* to_string(GeneratedGraph graph);
 
+/// The largest swarm `generate` writes (about 400 MB of scenario text).
+inline constexpr int kMaxGeneratedDrones = 1000000;
+
 /// Parameters of a generated scenario.
 struct GenerateOptions {
-  int drones{0};             ///< N >= 1
+  int drones{0};             ///< 1 <= N <= kMaxGeneratedDrones
   int seers{1};              ///< 1 <= S <= N, at evenly spaced ids, id 1 first
   std::uint64_t seed{1};
   int window{5};             ///< in-neighbours of i are drawn from ids i - window .. i - 1
@@ -66,7 +69,8 @@ class SplitMix64 {
 
 /// The scenario JSON text (the format of docs/scenario-format.md), one drone per line.
 /// Same options, same bytes.
-/// @throws UsageError unless N >= 1, 1 <= S <= N, window >= 1 and max_in_degree >= 1.
+/// @throws UsageError unless 1 <= N <= kMaxGeneratedDrones, 1 <= S <= N, window >= 1 and
+///         max_in_degree >= 1.
 std::string generate_scenario_text(const GenerateOptions& options);
 
 /// parse_scenario(generate_scenario_text(options)).

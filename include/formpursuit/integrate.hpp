@@ -128,7 +128,8 @@ std::unique_ptr<Integrator> make_exact_integrator(const SparseMatrixCSR& A);
 
 /// Output times 0, dt, 2 dt, ..., computed as k * dt (no accumulated drift), through t_end;
 /// when t_end is not a multiple of dt (to 1e-9 dt) t_end itself is appended.
-/// @throws std::invalid_argument unless dt > 0 and t_end >= 0 are finite.
+/// @throws std::invalid_argument unless dt > 0 and t_end >= 0 are finite and t_end / dt is at
+///         most kMaxOutputSteps (scenario.hpp).
 std::vector<double> output_times(double t_end, double dt);
 
 }  // namespace formpursuit

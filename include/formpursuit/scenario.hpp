@@ -84,6 +84,10 @@ struct InitialValues {
   Eigen::VectorXd value(std::size_t index, Eigen::Index size) const;
 };
 
+/// The most output steps (t_end / dt) a run may ask for: every output row is stored, so more
+/// would exhaust memory rather than fail cleanly.
+inline constexpr double kMaxOutputSteps = 1e7;
+
 struct SimulationSettings {
   double t_end{60.0};
   double dt{0.05};

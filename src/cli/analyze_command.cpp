@@ -43,18 +43,6 @@ void write_sampled_text(std::ostream& out, const SampledStability& st, double T_
   out << "\n  largest stable sample period: " << std::setprecision(6) << T_max << " s\n";
 }
 
-/// --threads: digits only, at most 4096 (CLI11 would silently wrap "-1" into a huge unsigned).
-CLI::Validator thread_count() {
-  return CLI::Validator(
-      [](std::string& text) -> std::string {
-        const bool digits = !text.empty() && text.size() <= 4 &&
-                            std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
-        if (!digits || std::stoul(text) > 4096) return "expected a whole number 0 .. 4096, got '" + text + "'";
-        return {};
-      },
-      "", "thread count");
-}
-
 nlohmann::json matrix_json(const Eigen::MatrixXd& M) {
   nlohmann::json rows = nlohmann::json::array();
   for (Eigen::Index i = 0; i < M.rows(); ++i) {

@@ -19,6 +19,10 @@ void add_scenario_option(CLI::App& command, std::string& path);
 /// Loads `path`, or the embedded paper scenario when it is empty.
 Scenario load_scenario_or_default(const std::string& path);
 
+/// --threads K: digits only, 0 .. 4096 (0: the number of cores). CLI11 alone would wrap
+/// "-1" into a huge unsigned, and thousands of threads fail to start.
+CLI::Validator thread_count();
+
 Action register_analyze(CLI::App& app);
 Action register_simulate(CLI::App& app);
 Action register_robust(CLI::App& app);

@@ -464,7 +464,7 @@ Action register_montecarlo(CLI::App& app) {
   cmd->add_option("--w-dist", a->w_dist, "distribution of each drone's w_i (default: the scenario's values)")->type_name("DIST");
   cmd->add_option("--mu-eta-dist", a->mu_eta_dist, "distribution of mu_eta (default: the scenario's)")->type_name("DIST");
   cmd->add_option("--mu-theta-dist", a->mu_theta_dist, "distribution of mu_theta (default: the scenario's)")->type_name("DIST");
-  cmd->add_option("--threads", a->threads, "worker threads (default or 0: the number of cores; 1 per rank under MPI)")->type_name("K")->check(whole_number(0));
+  cmd->add_option("--threads", a->threads, "worker threads (default or 0: the number of cores; 1 per rank under MPI)")->type_name("K")->check(thread_count());
   cmd->add_flag("--simulate", a->simulate, "also simulate every sample: final_error, settling_time, peak_u (slow)");
   cmd->add_option("--out", a->out, "append the rows to this CSV as they finish")->type_name("FILE.csv");
   cmd->add_flag("--resume", a->resume, "complete an interrupted --out file instead of starting over");

@@ -1,4 +1,6 @@
-// The SCENARIO positional shared by every command.
+// Options shared by several commands: the SCENARIO positional, --threads.
+
+#include <algorithm>
 
 #include "commands.hpp"
 
@@ -13,6 +15,17 @@ void add_scenario_option(CLI::App& command, std::string& path) {
 
 Scenario load_scenario_or_default(const std::string& path) {
   return path.empty() ? paper_scenario() : load_scenario(path);
+}
+
+CLI::Validator thread_count() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        const bool digits = !text.empty() && text.size() <= 4 &&
+                            std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+        if (!digits || std::stoul(text) > 4096) return "expected a whole number 0 .. 4096, got '" + text + "'";
+        return {};
+      },
+      "", "thread count");
 }
 
 }  // namespace formpursuit::cli
