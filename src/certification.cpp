@@ -178,6 +178,18 @@ double theta_error_abscissa(const std::vector<Complex>& L1_eigenvalues, const Ri
   return a;
 }
 
+double sampled_theta_error_radius(const std::vector<Complex>& L1_eigenvalues, const RiccatiSolution& riccati,
+                                  int target_order, double mu_theta, double T) {
+  const Eigen::VectorXd f = axis_gain(riccati, target_order);
+  double r = 0.0;
+  for (const Complex& lambda : L1_eigenvalues) {
+    CMatrix M = T * theta_block(f, lambda, mu_theta);
+    M += CMatrix::Identity(M.rows(), M.cols());
+    for (const Complex& z : complex_eigenvalues(M)) r = std::max(r, std::abs(z));
+  }
+  return r;
+}
+
 double mu_theta_threshold(const std::vector<Complex>& L1_eigenvalues, const RiccatiSolution& riccati,
                           int target_order) {
   if (L1_eigenvalues.empty()) return 0.0;

@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 #include <tuple>
 #include <vector>
 
 #include "formpursuit/design.hpp"
+#include "formpursuit/errors.hpp"
 #include "formpursuit/exosystem.hpp"
 
 namespace formpursuit {
@@ -122,26 +124,25 @@ MatrixXd sampled_transition(const Scenario& scenario, const GraphAnalysis&, cons
 }
 
 SampledStability sampled_stability(const Scenario& scenario, const NetworkCertificate& cert, double T) {
+  if (!(std::isfinite(T) && T >= kMinSamplePeriod))
+  {
+    std::ostringstream msg;
+    msg << "sample period " << T << " s: expected a finite T >= " << kMinSamplePeriod
+        << " s (below it the sampled loop's radii round to 1 and stability cannot be resolved)";
+    throw UsageError(msg.str());
+  }
   SampledStability r;
   r.T = T;
-  const MatrixXd L = MatrixXd(cert.graph.L);
-  const Eigen::VectorXcd lambda = Eigen::EigenSolver<MatrixXd>(L, false).eigenvalues();
-  const double scale = std::max(1.0, L.cwiseAbs().maxCoeff());
-  for (Index k = 0; k < lambda.size(); ++k)
-    if (std::abs(lambda(k)) > 1e-9 * scale)  // the zero eigenvalue is the neutral consensus mode
-      r.consensus_radius = std::max(r.consensus_radius, std::abs(1.0 - T * scenario.gains.mu_eta * lambda(k)));
-  if (!cert.graph.blind.empty()) {
-    const MatrixXd Ups = target_Ups(scenario.target.order), Pi = target_Pi(scenario.target.order);
-    const MatrixXd L1 = MatrixXd(cert.graph.L1);
-    const Index nb = L1.rows(), d = Ups.rows();
-    MatrixXd Th = MatrixXd::Identity(nb * d, nb * d);
-    const MatrixXd FPi = cert.design.riccati.F * Pi;
-    for (Index a = 0; a < nb; ++a) {
-      Th.block(a * d, a * d, d, d) += T * Ups;
-      for (Index b = 0; b < nb; ++b) Th.block(a * d, b * d, d, d) -= T * scenario.gains.mu_theta * L1(a, b) * FPi;
-    }
-    r.theta_radius = radius(Th);
-  }
+  // Both network blocks from the graph's spectrum (no N x N matrix): the consensus map
+  // I - T mu_eta L has eigenvalues 1 - T mu_eta lambda, and the theta map splits per
+  // eigenvalue of L1 as the continuous theta-error matrix does.
+  double scale = 1.0;
+  for (const auto& lambda : cert.graph.L_eigenvalues) scale = std::max(scale, std::abs(lambda));
+  for (const auto& lambda : cert.graph.L_eigenvalues)
+    if (std::abs(lambda) > 1e-9 * scale)  // the zero eigenvalue is the neutral consensus mode
+      r.consensus_radius = std::max(r.consensus_radius, std::abs(1.0 - T * scenario.gains.mu_eta * lambda));
+  r.theta_radius = sampled_theta_error_radius(cert.graph.L1_eigenvalues, cert.design.riccati, scenario.target.order,
+                                              scenario.gains.mu_theta, T);
   r.spectral_radius = std::max(r.consensus_radius, r.theta_radius);
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
     const Drone& drone = scenario.drones[i];

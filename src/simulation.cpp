@@ -171,6 +171,9 @@ bool multiple_of(double v, double T) {
 void validate_sampled(const SimulationOptions& o, Index dim) {
   const double T = *o.sample_period;
   if (!(std::isfinite(T) && T > 0.0)) throw UsageError("--sample-period must be a positive number, got " + g(T));
+  if (o.t_end / T > kMaxOutputSteps)
+    throw UsageError("--sample-period " + g(T) + ": --t-end / T = " + g(o.t_end / T) + " sampling periods; at most " +
+                     std::to_string(static_cast<long long>(kMaxOutputSteps)) + " are supported");
   if (o.controller != Controller::robust)
     throw UsageError("--sample-period discretises the robust IMC law; it cannot be combined with --controller feedforward");
   if (o.coords != Coordinates::physical) throw UsageError("--sample-period runs in physical coordinates; use --coords physical");

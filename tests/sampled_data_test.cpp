@@ -113,6 +113,45 @@ TEST(SampledData, SpectralRadiusIsTheTransitionsWithoutNeutralModes) {
   }
 }
 
+double dense_radius(const MatrixXd& M) { return Eigen::EigenSolver<MatrixXd>(M, false).eigenvalues().cwiseAbs().maxCoeff(); }
+
+// The network radii come from the graph's spectrum; here they are checked against the dense
+// maps themselves on swarm-6 (a cycle, complex eigenvalues of L1, target order 2, two seers):
+// theta: I + T (I kron Ups - mu_theta L1 kron F Pi); consensus: I - T mu_eta L without the
+// neutral eigenvalue 1 (from L's zero eigenvalue).
+TEST(SampledData, NetworkRadiiFromTheSpectrumEqualTheDenseMaps) {
+  const Scenario s = test::load_data_scenario("swarm-6.json");
+  const NetworkCertificate cert = certify_network(s);
+  const MatrixXd Ups = target_Ups(s.target.order), Pi = target_Pi(s.target.order);
+  const MatrixXd FPi = cert.design.riccati.F * Pi, L1 = MatrixXd(cert.graph.L1), L = MatrixXd(cert.graph.L);
+  const Index nb = L1.rows(), d = Ups.rows();
+  for (double T : {0.002, 0.01, 0.05}) {
+    MatrixXd Th = MatrixXd::Identity(nb * d, nb * d);
+    for (Index a = 0; a < nb; ++a) {
+      Th.block(a * d, a * d, d, d) += T * Ups;
+      for (Index b = 0; b < nb; ++b) Th.block(a * d, b * d, d, d) -= T * s.gains.mu_theta * L1(a, b) * FPi;
+    }
+    const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(MatrixXd::Identity(L.rows(), L.cols()) -
+                                                                 T * s.gains.mu_eta * L, false).eigenvalues();
+    double consensus = 0.0;
+    for (Index k = 0; k < ev.size(); ++k)
+      if (std::abs(ev(k) - 1.0) > 1e-12) consensus = std::max(consensus, std::abs(ev(k)));
+    const SampledStability st = sampled_stability(s, cert, T);
+    // Both sides are eigenvalues of well-conditioned maps of norm ~1 (the per-axis blocks are
+    // exact similarity pieces of the Kronecker map): rounding level, 1e-12.
+    EXPECT_NEAR(st.theta_radius, dense_radius(Th), 1e-12) << "T = " << T;
+    EXPECT_NEAR(st.consensus_radius, consensus, 1e-12) << "T = " << T;
+  }
+}
+
+TEST(SampledData, UnresolvablySmallPeriodsAreUsageErrors) {
+  const Paper p;
+  EXPECT_THROW(sampled_stability(p.scenario, p.cert, 1e-300), UsageError);
+  EXPECT_THROW(sampled_stability(p.scenario, p.cert, 0.0), UsageError);
+  // At the limit the slowest modes are still resolved: radius 1 - O(1e-10) < 1.
+  EXPECT_TRUE(sampled_stability(p.scenario, p.cert, kMinSamplePeriod).stable());
+}
+
 TEST(SampledData, LargestStablePeriodSeparatesStableFromUnstable) {
   const Paper p;
   const double T_max = largest_stable_period(p.scenario, p.cert);

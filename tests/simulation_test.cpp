@@ -234,7 +234,7 @@ TEST(SimulateCommand, RejectsInvalidOptionsWithExitTwoAndWritesNothing) {
                           "--drones-out 9", "--drones-out 1,,2", "--controller feedforward --coords error",
                           "--sample-period 0", "--sample-period 0.03", "--sample-period 0.01 --coords error",
                           "--sample-period 0.01 --controller feedforward", "--dt 1e-30",
-                          "--method expm --t-end 1e9"}) {
+                          "--method expm --t-end 1e9", "--sample-period 1e-7"}) {
     const test::CommandResult r = test::run_cli(std::string("simulate ") + bad + " --out " + csv);
     EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.err;
     EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << bad << ": " << r.err;

@@ -100,12 +100,13 @@ TEST(SweepSamplePeriod, TabulatesTheSampledRadiiAndTheLargestStablePeriod) {
   EXPECT_LT(T_max, 0.03);
 }
 
-TEST(SweepSamplePeriod, RejectsNonPositivePeriods) {
-  for (const char* range : {"--from 0 --to 0.02", "--from -0.01 --to 0.02", "--from 0.01 --to 0"}) {
+// Below 1e-9 s the radii 1 - T |rate| round to 1: such periods are refused, not misjudged.
+TEST(SweepSamplePeriod, RejectsNonPositiveAndUnresolvablePeriods) {
+  for (const char* range : {"--from 0 --to 0.02", "--from -0.01 --to 0.02", "--from 0.01 --to 0", "--from 1e-12 --to 0.01"}) {
     const auto r = test::run_cli(std::string("sweep --param T --count 3 ") + range);
     EXPECT_EQ(r.exit_code, 2) << range;
-    EXPECT_EQ(r.err.rfind("error: --param T: sample periods must be positive", 0), 0u) << range << ": " << r.err;
-    EXPECT_EQ(r.out.find("stable at"), std::string::npos) << "nothing is swept: " << r.out;
+    EXPECT_EQ(r.err.rfind("error: --param T: sample periods must be at least 1e-9 s", 0), 0u) << range << ": " << r.err;
+    EXPECT_TRUE(r.out.empty()) << "nothing is swept: " << r.out;
   }
 }
 

@@ -49,6 +49,12 @@ DroneCertificate certify_drone(const Scenario& scenario, const DroneDesign& desi
 double theta_error_abscissa(const std::vector<std::complex<double>>& L1_eigenvalues,
                             const RiccatiSolution& riccati, int target_order, double mu_theta);
 
+/// Spectral radius of I + T (I kron Ups - mu_theta L1 kron F Pi), the theta-error map of the
+/// Euler-sampled estimators, exactly and without an N x N object: max over lambda in sigma(L1)
+/// of the radius of the per-axis block I + T (J - mu_theta lambda f pi). 0 without blind drones.
+double sampled_theta_error_radius(const std::vector<std::complex<double>>& L1_eigenvalues,
+                                  const RiccatiSolution& riccati, int target_order, double mu_theta, double T);
+
 /// Exact threshold: the infimum of mu* such that every mu_theta > mu* makes the theta-error
 /// matrix Hurwitz (0 when every mu_theta > 0 works, +inf when none beyond a point does).
 double mu_theta_threshold(const std::vector<std::complex<double>>& L1_eigenvalues,

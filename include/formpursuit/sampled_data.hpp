@@ -53,6 +53,11 @@ struct SampledStability {
   bool stable() const { return spectral_radius < 1.0; }
 };
 
+/// The shortest sample period whose radii are resolved: below it 1 - T |rate| rounds to 1 for
+/// the slow modes, and "stable" could not be told from "neutral".
+inline constexpr double kMinSamplePeriod = 1e-9;  // s
+
+/// @throws UsageError unless kMinSamplePeriod <= T is finite.
 SampledStability sampled_stability(const Scenario& scenario, const NetworkCertificate& certificate, double T);
 
 /// The largest T such that every period in (0, T) gives a stable sampled loop, to relative

@@ -158,8 +158,9 @@ std::vector<double> sweep_values(const SweepArguments& args) {
 
 /// --param T: every T > 0; with --simulate every T must divide the scenario's dt and t_end.
 void validate_periods(const Scenario& scenario, const std::vector<double>& values, bool simulate) {
-  if (!std::all_of(values.begin(), values.end(), [](double T) { return std::isfinite(T) && T > 0.0; }))
-    throw UsageError("--param T: sample periods must be positive: --from and --to must both be > 0");
+  if (!std::all_of(values.begin(), values.end(), [](double T) { return std::isfinite(T) && T >= kMinSamplePeriod; }))
+    throw UsageError("--param T: sample periods must be at least 1e-9 s (shorter ones round the radii to 1): "
+                     "--from and --to must both be >= 1e-9");
   if (!simulate) return;
   const SimulationSettings& sim = scenario.simulation;
   for (double T : values)
