@@ -60,21 +60,15 @@ std::string complex_text(Complex l) {
 }
 
 std::string list_text(const std::vector<Complex>& v) {
-  std::string s;
-  for (std::size_t k = 0; k < v.size(); ++k) {
-    if (k) s += ", ";
-    s += complex_text(v[k]);
-  }
-  return s;
+  std::vector<std::string> items;
+  for (const Complex& l : v) items.push_back(complex_text(l));
+  return elided_list(items);
 }
 
 std::string ids_text(const std::vector<int>& ids) {
-  std::string s;
-  for (std::size_t k = 0; k < ids.size(); ++k) {
-    if (k) s += ", ";
-    s += std::to_string(ids[k]);
-  }
-  return s;
+  std::vector<std::string> items;
+  for (int id : ids) items.push_back(std::to_string(id));
+  return elided_list(items);
 }
 
 std::string polynomial_text(const Eigen::VectorXd& c) {
@@ -187,6 +181,22 @@ void write_drone(std::ostream& out, int& failures, const Scenario& s, const Netw
 }
 
 }  // namespace
+
+std::string elided_list(const std::vector<std::string>& items) {
+  constexpr std::size_t kFull = 24, kHead = 10, kTail = 4;
+  const bool elide = items.size() > kFull;
+  std::string s;
+  for (std::size_t k = 0; k < items.size(); ++k) {
+    if (elide && k == kHead) {
+      s += ", ...";
+      k = items.size() - kTail;
+    }
+    if (k) s += ", ";
+    s += items[k];
+  }
+  if (elide) s += " (" + std::to_string(items.size()) + " in all; the JSON lists every one)";
+  return s;
+}
 
 std::string format_exact(double value) {
   if (std::isnan(value)) return "nan";

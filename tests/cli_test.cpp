@@ -8,6 +8,7 @@
 #include <regex>
 #include <sstream>
 
+#include "formpursuit/report.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {
@@ -85,6 +86,17 @@ TEST(Cli, AnalyzeJsonIntoAMissingDirectoryNamesThePathAndTheReason) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(r.err, "error: cannot write " + path + ": No such file or directory\n");
   EXPECT_FALSE(std::filesystem::exists("/tmp/formpursuit-no-such-dir"));
+}
+
+TEST(Report, ElidedListKeepsShortListsWholeAndCountsLongOnes) {
+  std::vector<std::string> items;
+  for (int k = 1; k <= 24; ++k) items.push_back(std::to_string(k));
+  std::string whole;
+  for (int k = 1; k <= 24; ++k) whole += (k > 1 ? ", " : "") + std::to_string(k);
+  EXPECT_EQ(elided_list(items), whole);
+  items.push_back("25");
+  EXPECT_EQ(elided_list(items), "1, 2, 3, 4, 5, 6, 7, 8, 9, 10, ..., 22, 23, 24, 25 (25 in all; the JSON lists every one)");
+  EXPECT_EQ(elided_list({}), "");
 }
 
 TEST(Cli, SecondScenarioPassesEveryCheck) {

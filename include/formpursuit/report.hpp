@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include "formpursuit/certification.hpp"
 #include "formpursuit/scenario.hpp"
@@ -16,6 +17,10 @@ namespace formpursuit {
 std::string format_exact(double value);
 
 /// The JSON report with the keys of the contract (numbers round-trip exact).
+/// Items joined by ", "; a list of more than 24 shows its first 10 and last 4 items and the
+/// count, so that text reports stay readable for swarms of thousands (the JSON keeps all).
+std::string elided_list(const std::vector<std::string>& items);
+
 nlohmann::json report_json(const Scenario& scenario, const NetworkCertificate& certificate);
 
 /// The readable report: sections, aligned numbers, one PASS/FAIL line per check, warnings.

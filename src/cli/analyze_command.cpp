@@ -7,6 +7,9 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "formpursuit/certification.hpp"
@@ -38,8 +41,14 @@ void write_sampled_text(std::ostream& out, const SampledStability& st, double T_
   out << "\nSampled-data law (model.md section 9), T = " << std::setprecision(6) << st.T << " s\n";
   out << "  spectral radius (exosystem and consensus-zero modes excluded): " << std::setprecision(10)
       << st.spectral_radius << (st.stable() ? " stable" : " unstable") << "\n";
-  out << "  consensus " << st.consensus_radius << ", theta error " << st.theta_radius << ", drones";
-  for (double r : st.drone_radius) out << " " << r;
+  std::vector<std::string> drones;
+  for (double r : st.drone_radius) {
+    std::ostringstream one;
+    one << std::setprecision(10) << r;
+    drones.push_back(one.str());
+  }
+  out << "  consensus " << st.consensus_radius << ", theta error " << st.theta_radius << ", drones "
+      << elided_list(drones);
   out << "\n  largest stable sample period: " << std::setprecision(6) << T_max << " s\n";
 }
 
