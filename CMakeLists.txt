@@ -20,6 +20,10 @@ find_package(CLI11 REQUIRED)
 find_package(SUNDIALS REQUIRED)
 find_library(LAPACKE_LIBRARY NAMES lapacke REQUIRED)
 find_library(LAPACK_LIBRARY NAMES lapack REQUIRED)
+# KLU (SuiteSparse) directly: the GMRES preconditioner (src/block_preconditioner.cpp) and the
+# fill benchmark factor with it.
+find_library(FORMPURSUIT_KLU_LIBRARY NAMES klu REQUIRED)
+find_path(FORMPURSUIT_KLU_INCLUDE_DIR klu.h PATH_SUFFIXES suitesparse REQUIRED)
 
 # Warnings and sanitizers apply to our own targets only (no global flags).
 add_library(formpursuit_options INTERFACE)
@@ -45,7 +49,9 @@ target_link_libraries(formpursuit_lib
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE formpursuit_options
           SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixsparse_shared
-          SUNDIALS::sunlinsolklu_shared ${LAPACKE_LIBRARY} ${LAPACK_LIBRARY})
+          SUNDIALS::sunlinsolklu_shared SUNDIALS::sunlinsolspgmr_shared ${FORMPURSUIT_KLU_LIBRARY}
+          ${LAPACKE_LIBRARY} ${LAPACK_LIBRARY})
+target_include_directories(formpursuit_lib PRIVATE ${FORMPURSUIT_KLU_INCLUDE_DIR})
 target_link_libraries(formpursuit_lib PUBLIC formpursuit_options)
 
 file(GLOB FORMPURSUIT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)

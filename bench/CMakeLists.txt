@@ -2,7 +2,5 @@
 add_executable(formpursuit_bench formpursuit_bench.cpp)
 target_link_libraries(formpursuit_bench PRIVATE formpursuit_lib benchmark::benchmark formpursuit_options)
 # BM_KluFill calls KLU (SuiteSparse) directly to read the factor sizes.
-find_library(FORMPURSUIT_KLU_LIBRARY NAMES klu REQUIRED)
-find_path(FORMPURSUIT_KLU_INCLUDE_DIR klu.h PATH_SUFFIXES suitesparse REQUIRED)
 target_include_directories(formpursuit_bench PRIVATE ${FORMPURSUIT_KLU_INCLUDE_DIR})
 target_link_libraries(formpursuit_bench PRIVATE ${FORMPURSUIT_KLU_LIBRARY})

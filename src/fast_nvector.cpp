@@ -86,6 +86,15 @@ Real max_norm(N_Vector x) {
   return m;
 }
 
+Real dot_prod(N_Vector x, N_Vector y) {
+  const sunindextype n = length(x);
+  const Real* xd = data(x);
+  const Real* yd = data(y);
+  Real sum = 0.0;  // index order, as the serial module (GMRES' Gram-Schmidt calls it most)
+  for (sunindextype i = 0; i < n; ++i) sum += xd[i] * yd[i];
+  return sum;
+}
+
 Real wrms_norm(N_Vector x, N_Vector w) {
   const sunindextype n = length(x);
   const Real* xd = data(x);
@@ -152,6 +161,7 @@ void install_fast_vector_ops(N_Vector v) {
   ops->nvabs = abs;
   ops->nvinv = inv;
   ops->nvaddconst = add_const;
+  ops->nvdotprod = dot_prod;
   ops->nvmaxnorm = max_norm;
   ops->nvwrmsnorm = wrms_norm;
   ops->nvlinearcombination = linear_combination;

@@ -8,7 +8,7 @@ namespace formpursuit::sundials {
 
 /// Re-points the hot operations of `v`'s (serial) ops table at formpursuit's optimised,
 /// bit-for-bit equivalent kernels: linearsum, const, prod, div, scale, abs, inv, addconst,
-/// maxnorm, wrmsnorm, and the fused linearcombination, scaleaddmulti and scale / linearsum /
+/// dotprod (GMRES), maxnorm, wrmsnorm, and the fused linearcombination, scaleaddmulti and scale / linearsum /
 /// const vector-array operations (with the arithmetic of CVODE's non-fused fallbacks, which
 /// is what runs without them). Call it before CVodeInit: N_VClone copies the table.
 void install_fast_vector_ops(N_Vector v);

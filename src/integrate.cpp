@@ -10,6 +10,7 @@
 
 #include "formpursuit/errors.hpp"
 #include "formpursuit/scenario.hpp"
+#include "block_preconditioner.hpp"
 #include "sundials_wrappers.hpp"
 
 namespace formpursuit {
@@ -58,6 +59,17 @@ class LinearOde {
   static int linsys(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix M, sunbooleantype jok,
                     sunbooleantype* jcur, sunrealtype gamma, void* user_data, N_Vector, N_Vector, N_Vector);
   static void error_handler(int code, const char* module, const char* function, char* msg, void* user_data);
+  // GMRES: J v = A v, and the block preconditioner's setup and solve.
+  static int jtimes(N_Vector v, N_Vector Jv, sunrealtype t, N_Vector y, N_Vector fy, void* user_data, N_Vector tmp);
+  static int psetup(sunrealtype t, N_Vector y, N_Vector fy, sunbooleantype jok, sunbooleantype* jcur,
+                    sunrealtype gamma, void* user_data);
+  static int psolve(sunrealtype t, N_Vector y, N_Vector fy, N_Vector r, N_Vector z, sunrealtype gamma,
+                    sunrealtype delta, int lr, void* user_data);
+
+  /// Builds the GMRES preconditioner (once per LinearOde; groups as CvodeOptions::groups).
+  void enable_preconditioner(const std::vector<int>& groups) {
+    if (!preconditioner_) preconditioner_ = std::make_unique<detail::BlockPreconditioner>(A_, groups);
+  }
 
   /// Writes the pattern of M into a CSR SUNMatrix of nonzeros() entries.
   void write_pattern(SUNMatrix M) const {
@@ -73,6 +85,7 @@ class LinearOde {
   void build_pattern();
 
   SparseMatrixCSR A_;
+  std::unique_ptr<detail::BlockPreconditioner> preconditioner_;
   std::vector<sunindextype> row_ptr_, col_idx_, diag_pos_;
   std::vector<double> a_values_;  ///< A on the pattern of M (0 on the added diagonal)
 };
@@ -132,6 +145,38 @@ int LinearOde::linsys(sunrealtype, N_Vector, N_Vector, SUNMatrix M, sunbooleanty
   return 0;
 }
 
+int LinearOde::jtimes(N_Vector v, N_Vector Jv, sunrealtype t, N_Vector, N_Vector, void* user_data, N_Vector) {
+  return rhs(t, v, Jv, user_data);  // the Jacobian of x' = A x is A
+}
+
+// Callback errors are recorded and reported as unrecoverable (-1): an exception must not
+// cross SUNDIALS' C frames.
+int LinearOde::psetup(sunrealtype, N_Vector, N_Vector, sunbooleantype, sunbooleantype* jcur, sunrealtype gamma,
+                      void* user_data) {
+  auto* self = static_cast<LinearOde*>(user_data);
+  ++self->linsys_calls;
+  *jcur = SUNTRUE;  // A is exact and constant (see linsys)
+  try {
+    self->preconditioner_->setup(gamma);
+    return 0;
+  } catch (const std::exception& e) {
+    self->last_error = e.what();
+    return -1;
+  }
+}
+
+int LinearOde::psolve(sunrealtype, N_Vector, N_Vector, N_Vector r, N_Vector z, sunrealtype, sunrealtype, int,
+                      void* user_data) {
+  auto* self = static_cast<LinearOde*>(user_data);
+  try {
+    self->preconditioner_->solve(N_VGetArrayPointer(r), N_VGetArrayPointer(z));
+    return 0;
+  } catch (const std::exception& e) {
+    self->last_error = e.what();
+    return -1;
+  }
+}
+
 void LinearOde::error_handler(int code, const char*, const char* function, char* msg, void* user_data) {
   if (code >= 0) return;  // warnings (e.g. t + h == t) are not failures; the flags say what matters
   auto* self = static_cast<LinearOde*>(user_data);
@@ -150,9 +195,15 @@ class CvodeSession {
     y_ = make_serial_vector(n, ctx_);
     if (options_.fast_vector_ops) install_fast_vector_ops(y_.get());  // before CVodeInit clones y
     state() = x0;
-    M_ = make_csr_matrix(n, ode_.nonzeros(), ctx_);
-    ode_.write_pattern(M_.get());
-    LS_ = make_klu(y_.get(), M_.get(), ctx_);
+    const bool gmres = options_.linear_solver == LinearSolverKind::gmres;
+    if (gmres) {
+      ode_.enable_preconditioner(options_.groups);
+      LS_ = make_spgmr(y_.get(), options_.gmres_max_krylov, ctx_);
+    } else {
+      M_ = make_csr_matrix(n, ode_.nonzeros(), ctx_);
+      ode_.write_pattern(M_.get());
+      LS_ = make_klu(y_.get(), M_.get(), ctx_);
+    }
     mem_ = make_cvode(options_.method == IntegrationMethod::bdf ? CV_BDF : CV_ADAMS, ctx_);
     void* cv = mem_.get();
     std::string& err = ode_.last_error;
@@ -163,9 +214,14 @@ class CvodeSession {
     check_cvode(CVodeSetMaxNumSteps(cv, options_.max_steps), "CVodeSetMaxNumSteps", err);
     if (options_.max_order > 0) check_cvode(CVodeSetMaxOrd(cv, options_.max_order), "CVodeSetMaxOrd", err);
     check_cvls(CVodeSetLinearSolver(cv, LS_.get(), M_.get()), "CVodeSetLinearSolver");
-    check_cvls(CVodeSetLinSysFn(cv, &LinearOde::linsys), "CVodeSetLinSysFn");
-    // With our own linear-system function "Jacobian evaluation" only means "jok = false";
-    // A never changes, so never ask for one on a schedule.
+    if (gmres) {
+      check_cvls(CVodeSetJacTimes(cv, nullptr, &LinearOde::jtimes), "CVodeSetJacTimes");
+      check_cvls(CVodeSetPreconditioner(cv, &LinearOde::psetup, &LinearOde::psolve), "CVodeSetPreconditioner");
+    } else {
+      check_cvls(CVodeSetLinSysFn(cv, &LinearOde::linsys), "CVodeSetLinSysFn");
+    }
+    // With our own linear-system (or preconditioner) function "Jacobian evaluation" only
+    // means "jok = false"; A never changes, so never ask for one on a schedule.
     check_cvls(CVodeSetJacEvalFrequency(cv, std::numeric_limits<long>::max() / 2), "CVodeSetJacEvalFrequency");
     check_cvode(CVodeSetLSetupFrequency(cv, options_.lsetup_frequency), "CVodeSetLSetupFrequency", err);
   }
@@ -198,6 +254,10 @@ class CvodeSession {
     check_cvode(CVodeGetNumNonlinSolvConvFails(mem, &s.nonlinear_failures), "CVodeGetNumNonlinSolvConvFails");
     check_cvode(CVodeGetLastOrder(mem, &s.last_order), "CVodeGetLastOrder");
     check_cvode(CVodeGetLastStep(mem, &s.last_step), "CVodeGetLastStep");
+    if (options_.linear_solver == LinearSolverKind::gmres) {
+      sundials::check_cvls(CVodeGetNumLinIters(mem, &s.linear_iterations), "CVodeGetNumLinIters");
+      sundials::check_cvls(CVodeGetNumLinConvFails(mem, &s.linear_failures), "CVodeGetNumLinConvFails");
+    }
     return s;
   }
 
@@ -219,6 +279,8 @@ void accumulate(IntegratorStatistics& total, const IntegratorStatistics& before,
   total.error_test_failures += after.error_test_failures - before.error_test_failures;
   total.nonlinear_iterations += after.nonlinear_iterations - before.nonlinear_iterations;
   total.nonlinear_failures += after.nonlinear_failures - before.nonlinear_failures;
+  total.linear_iterations += after.linear_iterations - before.linear_iterations;
+  total.linear_failures += after.linear_failures - before.linear_failures;
   total.last_order = after.last_order;
   total.last_step = after.last_step;
 }
@@ -235,7 +297,8 @@ class CvodeIntegrator final : public Integrator {
       : ode_(A, "make_cvode_integrator"), options_(options) {}
 
   std::string name() const override {
-    return options_.method == IntegrationMethod::bdf ? "cvode-bdf" : "cvode-adams";
+    return std::string(options_.method == IntegrationMethod::bdf ? "cvode-bdf" : "cvode-adams") +
+           (options_.linear_solver == LinearSolverKind::gmres ? "-gmres" : "");
   }
 
   IntegrationResult integrate(const Eigen::Ref<const VectorXd>& x0, const std::vector<double>& times,
@@ -322,7 +385,8 @@ class SampledCvodeIntegrator final : public Integrator {
   }
 
   std::string name() const override {
-    return options_.method == IntegrationMethod::bdf ? "sampled-cvode-bdf" : "sampled-cvode-adams";
+    return std::string(options_.method == IntegrationMethod::bdf ? "sampled-cvode-bdf" : "sampled-cvode-adams") +
+           (options_.linear_solver == LinearSolverKind::gmres ? "-gmres" : "");
   }
 
   IntegrationResult integrate(const Eigen::Ref<const VectorXd>& x0, const std::vector<double>& times,
@@ -447,6 +511,8 @@ class ExactIntegrator final : public Integrator {
 };
 
 }  // namespace
+
+const char* to_string(LinearSolverKind solver) { return solver == LinearSolverKind::gmres ? "gmres" : "klu"; }
 
 const char* to_string(IntegrationMethod method) {
   return method == IntegrationMethod::bdf ? "bdf" : "adams";

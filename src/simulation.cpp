@@ -35,6 +35,19 @@ std::string g(double v, int precision = 6) {
   return s.str();
 }
 
+/// The linear solver's counters in the statistics line: KLU's refactorisations, or for GMRES
+/// the preconditioner's and the Krylov iterations.
+std::string linear_solver_counts(const SimulationSummary& s) {
+  const auto& st = s.stats;
+  const bool gmres = s.integrator.ends_with("-gmres");
+  std::string text = gmres ? ", linear setups (preconditioner refactorisations) " : ", linear setups (KLU refactorisations) ";
+  text += std::to_string(st.linear_setups);
+  if (gmres)
+    text += ", gmres iterations " + std::to_string(st.linear_iterations) + ", gmres failures " +
+            std::to_string(st.linear_failures);
+  return text;
+}
+
 std::string vec3(const Eigen::Vector3d& v, int precision = 6) {
   return "(" + g(v.x(), precision) + ", " + g(v.y(), precision) + ", " + g(v.z(), precision) + ")";
 }
@@ -129,19 +142,28 @@ void write_csv_row(AtomicCsvFile& csv, double t, const Outputs& out, const std::
   csv.end_row();
 }
 
-std::unique_ptr<Integrator> make_integrator(const SparseMatrixRM& A, const SimulationOptions& o, IntegrationMethod m,
-                                            bool throw_on_failure = true) {
+/// CVODE's options for a run of `system`: tolerances, and for --linear-solver gmres the
+/// preconditioner's blocks (state_groups).
+CvodeOptions cvode_options(const ClosedLoopSystem& system, const GraphAnalysis& graph, const SimulationOptions& o,
+                           IntegrationMethod m, bool throw_on_failure) {
   CvodeOptions c;
   c.method = m;
   c.rtol = o.rtol;
   c.atol = o.atol;
   c.throw_on_failure = throw_on_failure;
-  return make_cvode_integrator(A, c);
+  c.linear_solver = o.linear_solver;
+  if (o.linear_solver == LinearSolverKind::gmres) c.groups = state_groups(system.layout(), graph);
+  return c;
+}
+
+std::unique_ptr<Integrator> make_integrator(const ClosedLoopSystem& system, const GraphAnalysis& graph,
+                                            const SimulationOptions& o, IntegrationMethod m, bool throw_on_failure = true) {
+  return make_cvode_integrator(system.A(), cvode_options(system, graph, o, m, throw_on_failure));
 }
 
 /// On an unstable network a CVODE failure is the divergence showing, not a numerical fault.
-std::unique_ptr<Integrator> make_main_integrator(const ClosedLoopSystem& system, const SimulationOptions& o,
-                                                 bool unstable) {
+std::unique_ptr<Integrator> make_main_integrator(const ClosedLoopSystem& system, const GraphAnalysis& graph,
+                                                 const SimulationOptions& o, bool unstable) {
   switch (o.method) {
     case SimulationMethod::expm:
       if (system.dim() > o.dense_limit)
@@ -149,14 +171,15 @@ std::unique_ptr<Integrator> make_main_integrator(const ClosedLoopSystem& system,
                          " states (limit " + std::to_string(o.dense_limit) + "): use --method bdf");
       return make_exact_integrator(system.A());
     case SimulationMethod::adams:
-      return make_integrator(system.A(), o, IntegrationMethod::adams, !unstable);
-    case SimulationMethod::automatic:  // exact and cheaper below the measured crossover
-      if (system.dim() <= o.auto_expm_states) return make_exact_integrator(system.A());
+      return make_integrator(system, graph, o, IntegrationMethod::adams, !unstable);
+    case SimulationMethod::automatic:  // exact and cheaper below the measured crossover (unless gmres was asked for)
+      if (system.dim() <= o.auto_expm_states && o.linear_solver == LinearSolverKind::klu)
+        return make_exact_integrator(system.A());
       break;
     case SimulationMethod::bdf:
       break;
   }
-  return make_integrator(system.A(), o, IntegrationMethod::bdf, !unstable);
+  return make_integrator(system, graph, o, IntegrationMethod::bdf, !unstable);
 }
 
 /// true when v is a positive integer multiple of T (to 1e-9 in the ratio), or zero.
@@ -195,14 +218,11 @@ std::unique_ptr<Integrator> make_sampled_main_integrator(const Scenario& scenari
                                                          bool unstable) {
   const double T = *o.sample_period;
   const bool exact = o.method == SimulationMethod::expm ||
-                     (o.method == SimulationMethod::automatic && system.dim() <= o.auto_sampled_exact_states);
+                     (o.method == SimulationMethod::automatic && system.dim() <= o.auto_sampled_exact_states &&
+                      o.linear_solver == LinearSolverKind::klu);
   if (exact) return make_sampled_integrator(sampled_transition(scenario, cert.graph, cert.design, system, T), T);
-  CvodeOptions c;
-  c.method = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
-  c.rtol = o.rtol;
-  c.atol = o.atol;
-  c.throw_on_failure = !unstable;
-  return make_sampled_cvode_integrator(scenario, cert.design, system, T, c);
+  const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
+  return make_sampled_cvode_integrator(scenario, cert.design, system, T, cvode_options(system, cert.graph, o, m, !unstable));
 }
 
 /// The exact sampled propagation s(k+1) = Ad s(k) at every output time, dim x n_times.
@@ -333,7 +353,7 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
       physical_run.emplace(physical.dim(), static_cast<Index>(times.size()));
       const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
       auto integ = o.method == SimulationMethod::expm ? make_exact_integrator(physical.A())
-                                                       : make_integrator(physical.A(), o, m, !s.unstable);
+                                                       : make_integrator(physical, cert.graph, o, m, !s.unstable);
       physical_outputs = integ->integrate(physical.initial_state(), times,
                                           [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
                                             physical_run->col(static_cast<Index>(k)) = x;
@@ -361,7 +381,7 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
     s.unstable = !st.stable();
     integrator = make_sampled_main_integrator(scenario, cert, system, o, s.unstable);
   } else {
-    integrator = make_main_integrator(system, o, s.unstable);
+    integrator = make_main_integrator(system, cert.graph, o, s.unstable);
   }
   const VectorXd xi0 = system.initial_state();
   const double divergence_limit = o.divergence_growth * std::max(1.0, xi0.lpNorm<Eigen::Infinity>());
@@ -468,15 +488,15 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
     out << "integrator statistics: sample steps " << st.steps << " (exact one-period transition, one expm)\n";
   } else if (s.sample_period) {
     out << "integrator statistics: sample periods " << st.restarts << " (CVODE re-initialised at each), steps " << st.steps
-        << ", rhs evals " << st.rhs_evals << ", linear setups (KLU refactorisations) " << st.linear_setups
+        << ", rhs evals " << st.rhs_evals << linear_solver_counts(s)
         << ", newton iterations " << st.nonlinear_iterations << ", newton failures " << st.nonlinear_failures
         << ", error test failures " << st.error_test_failures << ", last order " << st.last_order << ", last step "
         << g(st.last_step) << " s\n";
   } else if (s.integrator == "expm") {
     out << "integrator statistics: steps " << st.steps << ", expm evaluations " << st.expm_evaluations << "\n";
   } else {
-    out << "integrator statistics: steps " << st.steps << ", rhs evals " << st.rhs_evals << ", linear setups (KLU refactorisations) "
-        << st.linear_setups << ", newton iterations " << st.nonlinear_iterations << ", newton failures "
+    out << "integrator statistics: steps " << st.steps << ", rhs evals " << st.rhs_evals << linear_solver_counts(s)
+        << ", newton iterations " << st.nonlinear_iterations << ", newton failures "
         << st.nonlinear_failures << ", error test failures " << st.error_test_failures << ", last order "
         << st.last_order << ", last step " << g(st.last_step) << " s\n";
   }

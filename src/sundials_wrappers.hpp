@@ -10,6 +10,7 @@
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_klu.h>
+#include <sunlinsol/sunlinsol_spgmr.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include <cstdlib>
@@ -92,6 +93,10 @@ inline Matrix make_csr_matrix(sunindextype n, sunindextype nnz, const Context& c
 
 inline LinearSolver make_klu(N_Vector y, SUNMatrix A, const Context& ctx) {
   return LinearSolver(check_handle(SUNLinSol_KLU(y, A, ctx.get()), "SUNLinSol_KLU"));
+}
+
+inline LinearSolver make_spgmr(N_Vector y, int max_krylov, const Context& ctx) {
+  return LinearSolver(check_handle(SUNLinSol_SPGMR(y, SUN_PREC_LEFT, max_krylov, ctx.get()), "SUNLinSol_SPGMR"));
 }
 
 inline CvodeMemory make_cvode(int lmm, const Context& ctx) {

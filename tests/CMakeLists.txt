@@ -4,6 +4,8 @@ file(GLOB FORMPURSUIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}
 list(APPEND FORMPURSUIT_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_util.cpp)
 add_executable(formpursuit_tests ${FORMPURSUIT_TEST_SOURCES})
 target_link_libraries(formpursuit_tests PRIVATE formpursuit_lib GTest::gtest_main formpursuit_options)
+# gmres_test reaches the private preconditioner, which includes klu.h.
+target_include_directories(formpursuit_tests PRIVATE ${FORMPURSUIT_KLU_INCLUDE_DIR})
 target_compile_definitions(formpursuit_tests PRIVATE
   FORMPURSUIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FORMPURSUIT_BINARY="$<TARGET_FILE:formpursuit>")

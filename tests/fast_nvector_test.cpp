@@ -102,6 +102,7 @@ TEST_F(FastVectorOps, ElementwiseOpsAreBitwiseIdenticalToSerial) {
 
 TEST_F(FastVectorOps, NormsAreBitwiseIdenticalToSerial) {
   EXPECT_EQ(N_VMaxNorm_Serial(x.ref.get()), x.fast->ops->nvmaxnorm(x.fast.get()));
+  EXPECT_EQ(N_VDotProd_Serial(x.ref.get(), y.ref.get()), x.fast->ops->nvdotprod(x.fast.get(), y.fast.get()));
   EXPECT_EQ(N_VWrmsNorm_Serial(x.ref.get(), y.ref.get()), x.fast->ops->nvwrmsnorm(x.fast.get(), y.fast.get()));
 }
 

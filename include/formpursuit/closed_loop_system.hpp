@@ -79,6 +79,12 @@ struct StateLayout {
                            const NetworkDesign& design);
 };
 
+/// The blocks of the GMRES preconditioner (CvodeOptions::groups): every state gets its
+/// drone's rank in a topological order of the graph's strongly connected components (sources
+/// first; by index inside a component), -1 for the shared exosystem states v0. On an acyclic
+/// graph every coupling then runs from a lower rank to a higher one and nothing is dropped.
+std::vector<int> state_groups(const StateLayout& layout, const GraphAnalysis& graph);
+
 /// Linear maps from the *physical* state to per-drone quantities, each 3N x dim (drone by
 /// drone, x y z; r0 is 3 x dim):
 ///   p_i, v_i, u_i = K_i z_i, e_i = p_i - Pi v0 - phi_i h_i, eta_i,

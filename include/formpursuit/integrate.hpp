@@ -31,6 +31,15 @@ enum class IntegrationMethod {
 /// "bdf" / "adams".
 const char* to_string(IntegrationMethod method);
 
+/// The linear solver of CVODE's Newton iterations.
+enum class LinearSolverKind {
+  klu,    ///< direct: KLU on all of M = I - gamma A (fill-free when the network is acyclic)
+  gmres,  ///< SPGMR, preconditioned by KLU on M's block lower triangular part (CvodeOptions::groups)
+};
+
+/// "klu" / "gmres".
+const char* to_string(LinearSolverKind solver);
+
 /// CVODE configuration. Defaults are those of the contract's `simulate`.
 struct CvodeOptions {
   IntegrationMethod method{IntegrationMethod::bdf};
@@ -49,6 +58,13 @@ struct CvodeOptions {
   /// SUNDIALS is built without optimisation). The kernels reproduce SUNDIALS' arithmetic bit
   /// for bit, so the steps and results are identical either way (docs/performance.md).
   bool fast_vector_ops{true};
+  LinearSolverKind linear_solver{LinearSolverKind::klu};
+  /// gmres only: the group of every state (e.g. its drone, -1 for shared states). The
+  /// preconditioner keeps the couplings into each group from itself, from earlier groups and
+  /// from shared states, and drops those from later groups (the cycles' back edges). Empty:
+  /// one group, the preconditioner is M itself.
+  std::vector<int> groups;
+  int gmres_max_krylov{30};  ///< Krylov subspace dimension (SUNLinSol_SPGMR maxl)
 };
 
 /// Counters of one integration (CVODE's, or the exact propagator's few).
@@ -62,6 +78,8 @@ struct IntegratorStatistics {
   long error_test_failures{0};
   long expm_evaluations{0};      ///< exact propagator: distinct expm(A h) computed
   long restarts{0};              ///< sampled CVODE: re-initialisations (one per sample period)
+  long linear_iterations{0};     ///< gmres: Krylov iterations (CVodeGetNumLinIters)
+  long linear_failures{0};       ///< gmres: linear convergence failures (CVodeGetNumLinConvFails)
   int last_order{0};
   double last_step{0.0};
 };

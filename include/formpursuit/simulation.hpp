@@ -38,6 +38,10 @@ struct SimulationOptions {
   double rtol{1e-10};  ///< CVODE relative tolerance, > 0
   double atol{1e-10};  ///< CVODE absolute tolerance, > 0
   SimulationMethod method{SimulationMethod::automatic};
+  /// CVODE's linear solver (`--linear-solver`): KLU on all of I - gamma A, or GMRES with the
+  /// drone-block preconditioner (for networks with cycles, where KLU fills). gmres makes
+  /// `auto` take CVODE (BDF) at every size.
+  LinearSolverKind linear_solver{LinearSolverKind::klu};
   Coordinates coords{Coordinates::physical};
   /// The law in the loop (`--controller`); feedforward = the baseline of model.md section 8.
   Controller controller{Controller::robust};
@@ -100,7 +104,7 @@ struct SimulationSummary {
   Controller controller{Controller::robust};
   std::optional<double> sample_period;           ///< s, the sampled-data law's T
   std::optional<double> sampled_spectral_radius; ///< of the sampled loop (sampled_stability())
-  std::string integrator;  ///< "cvode-bdf", "cvode-adams", "expm", "sampled-cvode-bdf", "sampled-cvode-adams", "sampled-exact"
+  std::string integrator;  ///< "cvode-bdf", "cvode-adams", "expm", "sampled-cvode-bdf", "sampled-cvode-adams", "sampled-exact"; CVODE ones end in "-gmres" with that solver
   double rtol{0.0}, atol{0.0}, dt{0.0}, t_end{0.0};
   std::size_t outputs{0};     ///< rows computed (and written)
   double t_reached{0.0};      ///< last output time computed

@@ -28,6 +28,7 @@ struct SimulateArguments {
   std::string scenario;
   double t_end{0.0}, dt{0.0}, rtol{0.0}, atol{0.0};
   std::string method{"auto"};
+  std::string linear_solver{"klu"};
   std::string controller{"robust"};
   double sample_period{0.0};
   std::string coords{"physical"};
@@ -189,6 +190,9 @@ SimulationOptions make_options(const SimulateArguments& a, const Scenario& scena
   if (a.rtol_opt->count()) o.rtol = a.rtol;
   if (a.atol_opt->count()) o.atol = a.atol;
   o.method = parse_simulation_method(a.method).value_or(SimulationMethod::automatic);
+  o.linear_solver = a.linear_solver == "gmres" ? LinearSolverKind::gmres : LinearSolverKind::klu;
+  if (o.linear_solver == LinearSolverKind::gmres && o.method == SimulationMethod::expm)
+    throw UsageError("--linear-solver gmres is CVODE's; --method expm has no linear solver (use bdf, adams or auto)");
   o.coords = a.coords == "error" ? Coordinates::error : Coordinates::physical;
   o.controller = a.controller == "feedforward" ? Controller::feedforward : Controller::robust;
   o.verify = a.verify;
@@ -278,6 +282,14 @@ Action register_simulate(CLI::App& app) {
                   "transition up to 1000 states, CVODE above)")
       ->type_name("METHOD")
       ->check(CLI::IsMember({"auto", "expm", "bdf", "adams"}))
+      ->capture_default_str();
+  cmd->add_option("--linear-solver", a->linear_solver,
+                  "CVODE's Newton solver: klu (sparse LU of I - gamma A: no fill on acyclic graphs) or\n"
+                  "gmres (Krylov, preconditioned by KLU on the drone-block lower triangular part: for\n"
+                  "graphs with cycles, e.g. generate --undirected, where the LU fills); gmres makes\n"
+                  "auto take CVODE BDF at every size")
+      ->type_name("SOLVER")
+      ->check(CLI::IsMember({"klu", "gmres"}))
       ->capture_default_str();
   cmd->add_option("--controller", a->controller,
                   "robust: the IMC protocol of the paper; feedforward: the non-robust baseline of\n"
