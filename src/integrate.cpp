@@ -217,6 +217,7 @@ class CvodeSession {
     if (gmres) {
       check_cvls(CVodeSetJacTimes(cv, nullptr, &LinearOde::jtimes), "CVodeSetJacTimes");
       check_cvls(CVodeSetPreconditioner(cv, &LinearOde::psetup, &LinearOde::psolve), "CVodeSetPreconditioner");
+      check_cvls(CVodeSetEpsLin(cv, options_.gmres_eps_lin), "CVodeSetEpsLin");
     } else {
       check_cvls(CVodeSetLinSysFn(cv, &LinearOde::linsys), "CVodeSetLinSysFn");
     }

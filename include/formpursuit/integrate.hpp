@@ -65,6 +65,10 @@ struct CvodeOptions {
   /// one group, the preconditioner is M itself.
   std::vector<int> groups;
   int gmres_max_krylov{30};  ///< Krylov subspace dimension (SUNLinSol_SPGMR maxl)
+  /// GMRES tolerance as a fraction of the Newton tolerance (CVodeSetEpsLin). CVODE's 0.05
+  /// let the inexact solves cost steps here (2066 instead of KLU's 1159 on a 1 000-drone
+  /// undirected lattice); 0.005 takes KLU's step count with fewer Krylov iterations in all.
+  double gmres_eps_lin{0.005};
 };
 
 /// Counters of one integration (CVODE's, or the exact propagator's few).
