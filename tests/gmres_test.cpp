@@ -116,6 +116,21 @@ TEST(GmresSimulation, UndirectedSwarmMatchesTheExactSolution) {
   }
 }
 
+// The sampled-data law re-initialises CVODE at every sample; GMRES goes with it.
+TEST(GmresSimulation, SampledRunMatchesTheExactSampledPropagation) {
+  SimulationOptions o = SimulationOptions::from_settings(paper_scenario().simulation);
+  o.t_end = 2.0;
+  o.sample_period = 0.01;
+  o.method = SimulationMethod::bdf;
+  o.linear_solver = LinearSolverKind::gmres;
+  o.verify = true;
+  const SimulationSummary r = simulate(paper_scenario(), o);
+  EXPECT_EQ(r.integrator, "sampled-cvode-bdf-gmres");
+  ASSERT_TRUE(r.verification.has_value());
+  // rtol 1e-10 over 200 re-initialised periods: ~1e-8 relative, as with KLU (measured 1.1e-8 at 10 s).
+  EXPECT_LT(r.verification->relative_error, 1e-7);
+}
+
 TEST(GmresSimulation, ExpmWithGmresIsAUsageErrorAndAutoTakesCvode) {
   const test::CommandResult bad = test::run_cli("simulate --method expm --linear-solver gmres --t-end 1");
   EXPECT_EQ(bad.exit_code, 2);

@@ -54,7 +54,8 @@ Action register_generate(CLI::App& app) {
   cmd->add_flag("--undirected", args->options.undirected,
                "make every link two-way: the swarm becomes one strongly connected component with a\n"
                "symmetric Laplacian (in-degrees up to about twice the directed ones); analyze then\n"
-               "computes L's spectrum densely, O(N^3): about 15 s at N = 4,000");
+               "computes L's spectrum densely, O(N^3): about 40 s at N = 4,000; simulate such swarms\n"
+               "with --linear-solver gmres (the sparse LU fills)");
   cmd->add_option("--out", args->out, "write the scenario to FILE (atomically) instead of stdout")->type_name("FILE.json");
   return [args] { return run_generate(*args); };
 }
