@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "formpursuit/integrate.hpp"
+#include "shifted_pattern.hpp"
 
 namespace formpursuit::detail {
 
@@ -31,16 +32,16 @@ class BlockPreconditioner {
 
   long factorisations() const { return factorisations_; }
   /// Entries of A dropped from P (0 on an acyclic network).
-  long dropped() const { return dropped_; }
+  long dropped() const { return pattern_.dropped; }
 
  private:
   int n_{0};
-  std::vector<int> row_ptr_, col_idx_, diag_pos_;
-  std::vector<double> a_values_, p_values_;
+  ShiftedPattern<int> pattern_;  ///< I - gamma A_kept
+  std::vector<double> p_values_;
   klu_common common_{};
   klu_symbolic* symbolic_{nullptr};
   klu_numeric* numeric_{nullptr};
-  long factorisations_{0}, dropped_{0};
+  long factorisations_{0};
 };
 
 }  // namespace formpursuit::detail

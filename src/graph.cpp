@@ -98,13 +98,21 @@ Eigen::MatrixXd dense_block(const Eigen::SparseMatrix<double>& M, const std::vec
 // 70x faster than a general solver at n = 1000. Others go to LAPACK's dgeev, whose
 // multishift QR with aggressive early deflation is about 8x faster than Eigen's
 // double-shift QR on a 1024-drone block (docs/performance.md, section 10).
+// Exact symmetry, without the n x n temporary of block == block.transpose() (800 MB at n = 10^4).
+bool is_symmetric(const Eigen::MatrixXd& M) {
+  for (Eigen::Index j = 0; j < M.cols(); ++j)
+    for (Eigen::Index i = j + 1; i < M.rows(); ++i)
+      if (M(i, j) != M(j, i)) return false;
+  return true;
+}
+
 void append_block_eigenvalues(const Eigen::MatrixXd& block, std::vector<std::complex<double>>& eig) {
   const Eigen::Index n = block.rows();
   if (n == 1) {
     eig.emplace_back(block(0, 0), 0.0);
     return;
   }
-  if (block == block.transpose()) {
+  if (is_symmetric(block)) {
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(block, Eigen::EigenvaluesOnly);
     if (solver.info() != Eigen::Success)
       throw NumericalError("graph spectrum: the symmetric eigenvalue iteration did not converge on a " +

@@ -11,6 +11,7 @@
 #include "formpursuit/errors.hpp"
 #include "formpursuit/scenario.hpp"
 #include "block_preconditioner.hpp"
+#include "shifted_pattern.hpp"
 #include "sundials_wrappers.hpp"
 
 namespace formpursuit {
@@ -47,11 +48,7 @@ std::string format_time(double t) {
 /// indices within each row), and the callbacks, whose user data is this object.
 class LinearOde {
  public:
-  LinearOde(const SparseMatrixCSR& A, const char* who) : A_(A) {
-    check_square(A_, who);
-    A_.makeCompressed();
-    build_pattern();
-  }
+  LinearOde(const SparseMatrixCSR& A, const char* who) : A_(checked_compressed(A, who)), pattern_(A_, keep_all) {}
 
   Index dim() const { return A_.rows(); }
 
@@ -73,50 +70,27 @@ class LinearOde {
 
   /// Writes the pattern of M into a CSR SUNMatrix of nonzeros() entries.
   void write_pattern(SUNMatrix M) const {
-    std::copy(row_ptr_.begin(), row_ptr_.end(), SUNSparseMatrix_IndexPointers(M));
-    std::copy(col_idx_.begin(), col_idx_.end(), SUNSparseMatrix_IndexValues(M));
+    std::copy(pattern_.row_ptr.begin(), pattern_.row_ptr.end(), SUNSparseMatrix_IndexPointers(M));
+    std::copy(pattern_.col_idx.begin(), pattern_.col_idx.end(), SUNSparseMatrix_IndexValues(M));
   }
-  sunindextype nonzeros() const { return static_cast<sunindextype>(a_values_.size()); }
+  sunindextype nonzeros() const { return static_cast<sunindextype>(pattern_.nonzeros()); }
 
   long linsys_calls{0};
   std::string last_error;
 
  private:
-  void build_pattern();
+  static bool keep_all(Index, Index) { return true; }
+  static SparseMatrixCSR checked_compressed(const SparseMatrixCSR& A, const char* who) {
+    check_square(A, who);
+    SparseMatrixCSR C = A;
+    C.makeCompressed();
+    return C;
+  }
 
   SparseMatrixCSR A_;
   std::unique_ptr<detail::BlockPreconditioner> preconditioner_;
-  std::vector<sunindextype> row_ptr_, col_idx_, diag_pos_;
-  std::vector<double> a_values_;  ///< A on the pattern of M (0 on the added diagonal)
+  detail::ShiftedPattern<sunindextype> pattern_;  ///< M = I - gamma A on A's pattern + the diagonal
 };
-
-void LinearOde::build_pattern() {
-  const Index n = A_.rows();
-  row_ptr_.assign(static_cast<std::size_t>(n + 1), 0);
-  col_idx_.clear();
-  a_values_.clear();
-  diag_pos_.assign(static_cast<std::size_t>(n), -1);
-  col_idx_.reserve(static_cast<std::size_t>(A_.nonZeros() + n));
-  a_values_.reserve(col_idx_.capacity());
-  for (Index i = 0; i < n; ++i) {
-    bool diag_done = false;
-    auto push = [&](Index j, double v) {
-      if (j == i) diag_pos_[static_cast<std::size_t>(i)] = static_cast<sunindextype>(col_idx_.size());
-      col_idx_.push_back(static_cast<sunindextype>(j));
-      a_values_.push_back(v);
-    };
-    // Eigen keeps compressed inner indices sorted; merge the diagonal in its place.
-    for (SparseMatrixCSR::InnerIterator it(A_, i); it; ++it) {
-      if (!diag_done && it.col() >= i) {
-        if (it.col() > i) push(i, 0.0);
-        diag_done = true;
-      }
-      push(it.col(), it.value());
-    }
-    if (!diag_done) push(i, 0.0);
-    row_ptr_[static_cast<std::size_t>(i + 1)] = static_cast<sunindextype>(col_idx_.size());
-  }
-}
 
 int LinearOde::rhs(sunrealtype, N_Vector y, N_Vector ydot, void* user_data) {
   const auto* self = static_cast<const LinearOde*>(user_data);
@@ -135,10 +109,7 @@ int LinearOde::linsys(sunrealtype, N_Vector, N_Vector, SUNMatrix M, sunbooleanty
   // code paths may call) clears the index arrays too. Copying nnz + n + 1 integers is cheap
   // next to the refactorisation that follows.
   self->write_pattern(M);
-  double* data = SUNSparseMatrix_Data(M);
-  const std::size_t nnz = self->a_values_.size();
-  for (std::size_t k = 0; k < nnz; ++k) data[k] = -gamma * self->a_values_[k];
-  for (sunindextype k : self->diag_pos_) data[k] += 1.0;
+  self->pattern_.shifted_values(gamma, SUNSparseMatrix_Data(M));
   // The Jacobian is A, exact and constant: it is always current, so on a Newton failure
   // CVODE should shrink the step rather than ask for a "fresh" Jacobian.
   *jcur = SUNTRUE;
