@@ -208,6 +208,34 @@ void BM_KluFill(benchmark::State& state) {
 }
 BENCHMARK(BM_KluFill)->ArgsProduct({{500, 1000, 4000}, {0, 1, 2, 3, 4, 5}})->Unit(benchmark::kMillisecond);
 
+/// CVODE BDF with KLU or GMRES on a graph of fill_scenario: 10 s with 0.05 s outputs at
+/// rtol = atol = 1e-8 (docs/simulation.md, "GMRES for graphs with cycles", has 60 s runs).
+/// Args: N, graph variant (fill_scenario; 5 = undirected lattice), solver (0 = klu, 1 = gmres).
+void BM_LinearSolver(benchmark::State& state) {
+  const Scenario s = fill_scenario(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  const GraphAnalysis graph = analyze_graph(s);
+  const ClosedLoopSystem system(s, graph, design_network(s), Coordinates::physical);
+  CvodeOptions o;
+  o.rtol = o.atol = 1e-8;
+  if (state.range(2) == 1) {
+    o.linear_solver = LinearSolverKind::gmres;
+    o.groups = state_groups(system.layout(), graph);
+  }
+  const std::vector<double> times = output_times(10.0, 0.05);
+  IntegratorStatistics stats;
+  for (auto _ : state) {
+    auto integrator = make_cvode_integrator(system.A(), o);
+    stats = integrator->integrate(system.initial_state(), times, [](std::size_t, double, const auto&) { return true; }).stats;
+  }
+  state.counters["states"] = static_cast<double>(system.dim());
+  state.counters["steps"] = static_cast<double>(stats.steps);
+  state.counters["setups"] = static_cast<double>(stats.linear_setups);
+  state.counters["krylov"] = static_cast<double>(stats.linear_iterations);
+}
+BENCHMARK(BM_LinearSolver)
+    ->ArgsProduct({{1000}, {4, 5}, {0, 1}})  // directed and undirected lattice, klu and gmres
+    ->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace formpursuit
 
