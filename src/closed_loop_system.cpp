@@ -44,13 +44,9 @@ std::string_view to_string(Coordinates coords) {
 // Layouts
 
 std::vector<int> state_groups(const StateLayout& layout, const GraphAnalysis& graph) {
-  std::vector<Eigen::Triplet<double>> arcs;  // j -> i wherever L(i, j) = -a_ij < 0
-  for (int j = 0; j < graph.L.outerSize(); ++j)
-    for (Eigen::SparseMatrix<double>::InnerIterator it(graph.L, j); it; ++it)
-      if (it.row() != j && it.value() != 0.0) arcs.emplace_back(static_cast<int>(it.row()), j, 1.0);
   std::vector<int> rank(layout.drones.size(), 0);
   int next = 0;
-  for (const auto& component : strongly_connected_components(graph.n, arcs))
+  for (const auto& component : graph.components)
     for (int i : component) rank[static_cast<std::size_t>(i)] = next++;
   std::vector<int> group(static_cast<std::size_t>(layout.dim), -1);
   auto mark = [&](Eigen::Index offset, Eigen::Index size, int drone) {

@@ -133,19 +133,23 @@ void append_block_eigenvalues(const Eigen::MatrixXd& block, std::vector<std::com
 
 // Spectrum of a square sparse matrix from the dense diagonal blocks of its strongly
 // connected components: after a topological permutation the matrix is block triangular.
-std::vector<std::complex<double>> block_spectrum(const Eigen::SparseMatrix<double>& M) {
-  const int n = static_cast<int>(M.rows());
-  Triplets arcs;
-  for (int j = 0; j < M.outerSize(); ++j)
-    for (Eigen::SparseMatrix<double>::InnerIterator it(M, j); it; ++it)
-      if (it.row() != j && it.value() != 0.0) arcs.emplace_back(static_cast<int>(it.row()), j, it.value());
+std::vector<std::complex<double>> block_spectrum(const Eigen::SparseMatrix<double>& M,
+                                                 const std::vector<std::vector<int>>& components) {
   std::vector<std::complex<double>> eig;
-  for (const auto& component : strongly_connected_components(n, arcs))
-    append_block_eigenvalues(dense_block(M, component), eig);
+  for (const auto& component : components) append_block_eigenvalues(dense_block(M, component), eig);
   std::sort(eig.begin(), eig.end(), [](auto a, auto b) {
     return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag();
   });
   return eig;
+}
+
+// The strongly connected components of a square matrix's off-diagonal pattern.
+std::vector<std::vector<int>> pattern_components(const Eigen::SparseMatrix<double>& M) {
+  Triplets arcs;
+  for (int j = 0; j < M.outerSize(); ++j)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(M, j); it; ++it)
+      if (it.row() != j && it.value() != 0.0) arcs.emplace_back(static_cast<int>(it.row()), j, it.value());
+  return tarjan(static_cast<int>(M.rows()), successors(static_cast<int>(M.rows()), arcs));
 }
 
 Eigen::SparseMatrix<double> submatrix(const Eigen::SparseMatrix<double>& M, const std::vector<int>& rows,
@@ -261,16 +265,16 @@ GraphAnalysis analyze_graph(const Scenario& scenario) {
   g.L2 = submatrix(g.L, g.blind, g.seers);
 
   const auto succ = successors(g.n, arcs);
-  const auto sccs = tarjan(g.n, succ);
-  const auto sources = source_components(sccs, arcs, g.n);
+  g.components = tarjan(g.n, succ);
+  const auto sources = source_components(g.components, arcs, g.n);
   for (const auto& c : sources) g.source_components.push_back(to_ids(scenario, c));
   std::sort(g.source_components.begin(), g.source_components.end());  // by smallest id: stable output
   g.spanning_tree = sources.size() == 1;
   g.unreachable = to_ids(scenario, unreachable_blind(g.n, succ, g.seers, g.blind));
   g.blind_reachable = g.unreachable.empty();
 
-  g.L_eigenvalues = block_spectrum(g.L);
-  g.L1_eigenvalues = block_spectrum(g.L1);
+  g.L_eigenvalues = block_spectrum(g.L, g.components);  // L's off-diagonal pattern is the graph's
+  g.L1_eigenvalues = block_spectrum(g.L1, pattern_components(g.L1));
   g.delta_L1 = g.L1_eigenvalues.empty() ? std::numeric_limits<double>::infinity() : g.L1_eigenvalues.front().real();
   if (g.spanning_tree) {
     // Exactly one eigenvalue of L is zero (the source component's); skip the one of least modulus.

@@ -124,8 +124,7 @@ MatrixXd sampled_transition(const Scenario& scenario, const GraphAnalysis&, cons
 }
 
 SampledStability sampled_stability(const Scenario& scenario, const NetworkCertificate& cert, double T) {
-  if (!(std::isfinite(T) && T >= kMinSamplePeriod))
-  {
+  if (!(std::isfinite(T) && T >= kMinSamplePeriod)) {
     std::ostringstream msg;
     msg << "sample period " << T << " s: expected a finite T >= " << kMinSamplePeriod
         << " s (below it the sampled loop's radii round to 1 and stability cannot be resolved)";

@@ -23,6 +23,9 @@ struct GraphAnalysis {
   std::vector<int> seers;            ///< drone indices of S (ascending)
   Eigen::SparseMatrix<double> L1;    ///< L restricted to B x B
   Eigen::SparseMatrix<double> L2;    ///< L restricted to B x S
+  /// Strongly connected components (drone indices, ascending in each), in a topological
+  /// order: sources first.
+  std::vector<std::vector<int>> components;
   bool spanning_tree{false};         ///< Assumption 1
   std::vector<std::vector<int>> source_components;  ///< ids, one list per source SCC
   bool blind_reachable{false};       ///< Assumption 2
