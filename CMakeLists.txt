@@ -39,12 +39,20 @@ endif()
 
 # The paper scenario is embedded so that the tool runs without data files.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/scenarios/paper-sec4.json FORMPURSUIT_PAPER_SCENARIO)
-configure_file(src/embedded_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_scenario.cpp @ONLY)
+configure_file(src/model/embedded_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_scenario.cpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/scenarios/paper-sec4.json)
 
-file(GLOB FORMPURSUIT_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# The library's layers (docs/architecture.md): one folder each under src/ and include/formpursuit/.
+set(FORMPURSUIT_LAYERS core numerics ode model network design certify loop run batch io)
+set(FORMPURSUIT_LIB_SOURCES)
+foreach(layer IN LISTS FORMPURSUIT_LAYERS)
+  file(GLOB layer_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${layer}/*.cpp)
+  list(APPEND FORMPURSUIT_LIB_SOURCES ${layer_sources})
+endforeach()
 add_library(formpursuit_lib STATIC ${FORMPURSUIT_LIB_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/embedded_scenario.cpp)
 target_include_directories(formpursuit_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Private headers of a layer (src/<layer>/*.hpp) are included as "<layer>/name.hpp".
+target_include_directories(formpursuit_lib PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(formpursuit_lib
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE formpursuit_options

@@ -2,12 +2,15 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 file(GLOB FORMPURSUIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 list(APPEND FORMPURSUIT_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_util.cpp)
+# The layer order for tests/layering_test.cpp, comma separated (a ; would end the shell word).
+string(REPLACE ";" "," FORMPURSUIT_LAYER_LIST "${FORMPURSUIT_LAYERS}")
 add_executable(formpursuit_tests ${FORMPURSUIT_TEST_SOURCES})
 target_link_libraries(formpursuit_tests PRIVATE formpursuit_lib GTest::gtest_main formpursuit_options)
 # gmres_test reaches the private preconditioner, which includes klu.h.
-target_include_directories(formpursuit_tests PRIVATE ${FORMPURSUIT_KLU_INCLUDE_DIR})
+target_include_directories(formpursuit_tests PRIVATE ${FORMPURSUIT_KLU_INCLUDE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(formpursuit_tests PRIVATE
   FORMPURSUIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FORMPURSUIT_LAYERS="${FORMPURSUIT_LAYER_LIST}"
   FORMPURSUIT_BINARY="$<TARGET_FILE:formpursuit>")
 add_dependencies(formpursuit_tests formpursuit)
 # A per-test timeout turns a hang into a failure with a name, instead of a CI run that never ends.

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <unsupported/Eigen/KroneckerProduct>
 
-#include "formpursuit/certification.hpp"
-#include "formpursuit/closed_loop.hpp"
-#include "formpursuit/exosystem.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/design/closed_loop.hpp"
+#include "formpursuit/model/exosystem.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

@@ -12,9 +12,9 @@
 #include <vector>
 #include <unistd.h>
 
-#include "formpursuit/certification.hpp"
-#include "formpursuit/errors.hpp"
-#include "formpursuit/generate.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/model/generate.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

@@ -8,7 +8,7 @@
 #include <regex>
 #include <sstream>
 
-#include "formpursuit/report.hpp"
+#include "formpursuit/io/report.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

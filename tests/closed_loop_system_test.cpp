@@ -9,10 +9,10 @@
 #include <random>
 #include <sstream>
 
-#include "formpursuit/certification.hpp"
-#include "formpursuit/closed_loop.hpp"
-#include "formpursuit/closed_loop_system.hpp"
-#include "formpursuit/exosystem.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/design/closed_loop.hpp"
+#include "formpursuit/loop/closed_loop_system.hpp"
+#include "formpursuit/model/exosystem.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

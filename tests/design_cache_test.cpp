@@ -6,8 +6,8 @@
 #include <cmath>
 #include <set>
 
-#include "formpursuit/design.hpp"
-#include "formpursuit/generate.hpp"
+#include "formpursuit/design/design.hpp"
+#include "formpursuit/model/generate.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

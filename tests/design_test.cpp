@@ -5,9 +5,9 @@
 #include <cmath>
 #include <unsupported/Eigen/KroneckerProduct>
 
-#include "formpursuit/certification.hpp"
-#include "formpursuit/closed_loop.hpp"
-#include "formpursuit/design.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/design/closed_loop.hpp"
+#include "formpursuit/design/design.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

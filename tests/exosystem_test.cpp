@@ -1,4 +1,4 @@
-#include "formpursuit/exosystem.hpp"
+#include "formpursuit/model/exosystem.hpp"
 
 #include <gtest/gtest.h>
 

@@ -14,9 +14,9 @@
 #include <unsupported/Eigen/MatrixFunctions>
 #include <vector>
 
-#include "formpursuit/certification.hpp"
-#include "formpursuit/closed_loop_system.hpp"
-#include "formpursuit/scenario.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/loop/closed_loop_system.hpp"
+#include "formpursuit/model/scenario.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

@@ -9,12 +9,12 @@
 
 #include <memory>
 
-#include "../src/fast_nvector.hpp"
-#include "formpursuit/closed_loop_system.hpp"
-#include "formpursuit/design.hpp"
-#include "formpursuit/generate.hpp"
-#include "formpursuit/graph.hpp"
-#include "formpursuit/integrate.hpp"
+#include "ode/fast_nvector.hpp"
+#include "formpursuit/loop/closed_loop_system.hpp"
+#include "formpursuit/design/design.hpp"
+#include "formpursuit/model/generate.hpp"
+#include "formpursuit/network/graph.hpp"
+#include "formpursuit/ode/integrate.hpp"
 
 namespace formpursuit {
 namespace {

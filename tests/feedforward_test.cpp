@@ -8,13 +8,13 @@
 #include <complex>
 #include <random>
 
-#include "formpursuit/certification.hpp"
-#include "formpursuit/closed_loop_system.hpp"
-#include "formpursuit/errors.hpp"
-#include "formpursuit/exosystem.hpp"
-#include "formpursuit/feedforward.hpp"
-#include "formpursuit/integrate.hpp"
-#include "formpursuit/simulation.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/loop/closed_loop_system.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/model/exosystem.hpp"
+#include "formpursuit/loop/feedforward.hpp"
+#include "formpursuit/ode/integrate.hpp"
+#include "formpursuit/run/simulation.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

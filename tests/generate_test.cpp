@@ -1,7 +1,7 @@
 // Tests of `generate`: determinism, validity (parses, certifies), and the locality and
 // reachability properties the generated graph promises.
 
-#include "formpursuit/generate.hpp"
+#include "formpursuit/model/generate.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <queue>
 
-#include "formpursuit/certification.hpp"
-#include "formpursuit/errors.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/core/errors.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

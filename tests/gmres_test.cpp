@@ -3,11 +3,11 @@
 
 #include <gtest/gtest.h>
 
-#include "../src/block_preconditioner.hpp"
-#include "formpursuit/certification.hpp"
-#include "formpursuit/closed_loop_system.hpp"
-#include "formpursuit/generate.hpp"
-#include "formpursuit/simulation.hpp"
+#include "ode/block_preconditioner.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/loop/closed_loop_system.hpp"
+#include "formpursuit/model/generate.hpp"
+#include "formpursuit/run/simulation.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "formpursuit/graph.hpp"
+#include "formpursuit/network/graph.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

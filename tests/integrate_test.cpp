@@ -5,9 +5,9 @@
 
 #include <cmath>
 
-#include "formpursuit/closed_loop_system.hpp"
-#include "formpursuit/errors.hpp"
-#include "formpursuit/integrate.hpp"
+#include "formpursuit/loop/closed_loop_system.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/ode/integrate.hpp"
 
 namespace formpursuit {
 namespace {

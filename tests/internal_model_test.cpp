@@ -1,4 +1,4 @@
-#include "formpursuit/internal_model.hpp"
+#include "formpursuit/design/internal_model.hpp"
 
 #include <gtest/gtest.h>
 
@@ -6,8 +6,8 @@
 #include <random>
 #include <stdexcept>
 
-#include "formpursuit/errors.hpp"
-#include "formpursuit/exosystem.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/model/exosystem.hpp"
 
 namespace formpursuit {
 namespace {

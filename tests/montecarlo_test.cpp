@@ -10,8 +10,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "formpursuit/errors.hpp"
-#include "formpursuit/montecarlo.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/batch/montecarlo.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

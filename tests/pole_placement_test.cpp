@@ -1,4 +1,4 @@
-#include "formpursuit/pole_placement.hpp"
+#include "formpursuit/design/pole_placement.hpp"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "formpursuit/errors.hpp"
+#include "formpursuit/core/errors.hpp"
 
 namespace formpursuit {
 namespace {

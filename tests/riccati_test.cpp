@@ -1,4 +1,4 @@
-#include "formpursuit/riccati.hpp"
+#include "formpursuit/design/riccati.hpp"
 
 #include <gtest/gtest.h>
 
@@ -6,8 +6,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "formpursuit/errors.hpp"
-#include "formpursuit/exosystem.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/model/exosystem.hpp"
 
 namespace formpursuit {
 namespace {

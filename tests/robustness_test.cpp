@@ -12,10 +12,10 @@
 #include <random>
 #include <sstream>
 
-#include "formpursuit/certification.hpp"
-#include "formpursuit/closed_loop.hpp"
-#include "formpursuit/errors.hpp"
-#include "formpursuit/robustness.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/design/closed_loop.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/certify/robustness.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

@@ -10,13 +10,13 @@
 
 #include <cmath>
 
-#include "formpursuit/certification.hpp"
-#include "formpursuit/closed_loop_system.hpp"
-#include "formpursuit/exosystem.hpp"
-#include "formpursuit/generate.hpp"
-#include "formpursuit/simulation.hpp"
-#include "formpursuit/integrate.hpp"
-#include "formpursuit/sampled_data.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/loop/closed_loop_system.hpp"
+#include "formpursuit/model/exosystem.hpp"
+#include "formpursuit/model/generate.hpp"
+#include "formpursuit/run/simulation.hpp"
+#include "formpursuit/ode/integrate.hpp"
+#include "formpursuit/loop/sampled_data.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {
@@ -50,7 +50,7 @@ TEST(SampledData, ZeroOrderHoldControllerSatisfiesItsDefiningIdentities) {
 VectorXd literal_sampled_run(const Scenario& s, const NetworkCertificate& cert, const ClosedLoopSystem& system,
                              double T, int steps, VectorXd x) {
   const StateLayout& L = system.layout();
-  const SparseMatrixRM& A = system.A();
+  const SparseMatrixCSR& A = system.A();
   const MatrixXd Pi = target_Pi(s.target.order);
   const Index nv = L.v0_dim;
   std::vector<DiscreteController> ctrl;

@@ -2,7 +2,7 @@
 // every class of invalid input is refused with a ScenarioError that names the JSON path
 // of the offending value and says what was expected.
 
-#include "formpursuit/scenario.hpp"
+#include "formpursuit/model/scenario.hpp"
 
 #include <gtest/gtest.h>
 
@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "formpursuit/errors.hpp"
+#include "formpursuit/core/errors.hpp"
 
 namespace formpursuit {
 namespace {

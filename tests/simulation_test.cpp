@@ -9,8 +9,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "formpursuit/generate.hpp"
-#include "formpursuit/simulation.hpp"
+#include "formpursuit/model/generate.hpp"
+#include "formpursuit/run/simulation.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "formpursuit/certification.hpp"
-#include "formpursuit/sampled_data.hpp"
-#include "formpursuit/simulation.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/run/simulation.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {

@@ -4,9 +4,9 @@
 #include <cstdio>
 #include <string>
 
-#include "formpursuit/errors.hpp"
-#include "formpursuit/generate.hpp"
-#include "formpursuit/scenario.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/model/generate.hpp"
+#include "formpursuit/model/scenario.hpp"
 
 namespace formpursuit::test {
 

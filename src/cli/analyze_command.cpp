@@ -12,11 +12,11 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "formpursuit/certification.hpp"
-#include "formpursuit/feedforward.hpp"
-#include "formpursuit/errors.hpp"
-#include "formpursuit/sampled_data.hpp"
-#include "formpursuit/report.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/loop/feedforward.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/io/report.hpp"
 
 namespace formpursuit::cli {
 namespace {

@@ -7,7 +7,7 @@
 #include <functional>
 #include <string>
 
-#include "formpursuit/scenario.hpp"
+#include "formpursuit/model/scenario.hpp"
 
 namespace formpursuit::cli {
 

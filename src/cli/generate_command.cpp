@@ -6,8 +6,8 @@
 #include <string>
 
 #include "commands.hpp"
-#include "formpursuit/generate.hpp"
-#include "formpursuit/report.hpp"
+#include "formpursuit/model/generate.hpp"
+#include "formpursuit/io/report.hpp"
 
 namespace formpursuit::cli {
 namespace {

@@ -6,7 +6,7 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "formpursuit/errors.hpp"
+#include "formpursuit/core/errors.hpp"
 
 namespace {
 

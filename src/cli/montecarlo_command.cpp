@@ -19,8 +19,8 @@
 #include <thread>
 
 #include "commands.hpp"
-#include "formpursuit/errors.hpp"
-#include "formpursuit/montecarlo.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/batch/montecarlo.hpp"
 
 #ifdef FORMPURSUIT_WITH_MPI
 #include <mpi.h>

@@ -8,9 +8,9 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "formpursuit/errors.hpp"
-#include "formpursuit/report.hpp"
-#include "formpursuit/robustness.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/io/report.hpp"
+#include "formpursuit/certify/robustness.hpp"
 
 namespace formpursuit::cli {
 namespace {

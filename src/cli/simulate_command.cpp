@@ -14,12 +14,12 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "formpursuit/certification.hpp"
-#include "formpursuit/closed_loop_system.hpp"
-#include "formpursuit/errors.hpp"
-#include "formpursuit/integrate.hpp"
-#include "formpursuit/report.hpp"
-#include "formpursuit/simulation.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/loop/closed_loop_system.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/ode/integrate.hpp"
+#include "formpursuit/io/report.hpp"
+#include "formpursuit/run/simulation.hpp"
 
 namespace formpursuit::cli {
 namespace {
@@ -82,13 +82,13 @@ struct ExportInfo {
 ExportInfo export_system(const Scenario& scenario, const SimulationOptions& o, const std::filesystem::path& dir) {
   const NetworkCertificate cert = certify_network(scenario);
   const ClosedLoopSystem system(scenario, cert.graph, cert.design, o.coords, o.controller);
-  const SparseMatrixRM& A = system.A();
+  const SparseMatrixCSR& A = system.A();
   ExportInfo info;
   info.dim = system.dim();
 
   std::string entries;
   for (Eigen::Index r = 0; r < A.outerSize(); ++r)
-    for (SparseMatrixRM::InnerIterator it(A, r); it; ++it) {
+    for (SparseMatrixCSR::InnerIterator it(A, r); it; ++it) {
       entries += std::to_string(r + 1) + " " + std::to_string(it.col() + 1) + " ";
       append_exact(entries, it.value());
       entries += "\n";

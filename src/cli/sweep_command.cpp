@@ -12,11 +12,12 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "formpursuit/errors.hpp"
-#include "formpursuit/report.hpp"
-#include "formpursuit/robustness.hpp"
-#include "formpursuit/sampled_data.hpp"
-#include "formpursuit/simulation.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/io/report.hpp"
+#include "formpursuit/batch/simulation_metrics.hpp"
+#include "formpursuit/certify/robustness.hpp"
+#include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/run/simulation.hpp"
 
 namespace formpursuit::cli {
 namespace {

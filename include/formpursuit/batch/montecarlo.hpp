@@ -1,0 +1,188 @@
+#pragma once
+/// @file
+/// Monte Carlo over the uncertain parameters (w_i, mu_eta, mu_theta): distributions,
+/// counter-based random numbers (row k depends only on (seed, k)), the sample evaluation,
+/// the CSV rows, a multi-threaded ordered engine, resuming a file, and the summary
+/// (P(stable) with its Wilson interval, margin quantiles, the worst sample).
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "formpursuit/batch/simulation_metrics.hpp"
+#include "formpursuit/certify/robustness.hpp"
+
+namespace formpursuit {
+
+/// A DIST of the contract: `uniform:LO:HI`, `normal:MEAN:SD`, `fixed:V`, or keep (option omitted:
+/// the scenario's value).
+struct Distribution {
+  enum class Kind { keep, fixed, uniform, normal };
+  Kind kind{Kind::keep};
+  double a{0.0};  ///< fixed: V; uniform: LO; normal: MEAN
+  double b{0.0};  ///< uniform: HI; normal: SD
+
+  /// Parses `text` (an empty text is keep).
+  /// @throws UsageError naming `option` and the accepted forms: unknown kind, wrong number of
+  ///         fields, a field that is not a finite number, LO > HI, SD < 0.
+  static Distribution parse(std::string_view text, std::string_view option);
+  /// A value from two independent uniforms in (0, 1): fixed V; uniform LO + (HI - LO) u1;
+  /// normal MEAN + SD z with z from Box-Muller; keep returns `keep_value`.
+  double draw(double u1, double u2, double keep_value) const;
+  /// The text it was parsed from (normalised), "scenario" for keep.
+  std::string describe() const;
+};
+
+/// SplitMix64's finaliser (a bijection of 64-bit words with good avalanche).
+std::uint64_t splitmix64(std::uint64_t x);
+/// 64 random bits that depend only on (seed, sample, stream, counter): chained SplitMix64.
+std::uint64_t counter_bits(std::uint64_t seed, std::uint64_t sample, std::uint64_t stream, std::uint64_t counter);
+/// A uniform double in the open interval (0, 1): the top 53 bits, offset by half a step.
+double counter_uniform(std::uint64_t seed, std::uint64_t sample, std::uint64_t stream, std::uint64_t counter);
+/// Standard normal by Box-Muller: sqrt(-2 ln u1) cos(2 pi u2), u1, u2 in (0, 1). Our own
+/// transformation (std::normal_distribution's output is implementation-defined).
+double box_muller(double u1, double u2);
+
+/// Random streams: stream 0 draws mu_eta, 1 mu_theta, 2 + i the w of drone index i; each
+/// uses counters 0 and 1 (the two uniforms of a draw).
+inline constexpr std::uint64_t kMuEtaStream = 0;
+inline constexpr std::uint64_t kMuThetaStream = 1;
+inline constexpr std::uint64_t kFirstWStream = 2;
+
+struct MonteCarloSpec {
+  std::uint64_t seed{1};
+  Distribution w;         ///< each drone's w_i, drawn independently (absolute value)
+  Distribution mu_eta;
+  Distribution mu_theta;
+  bool simulate{false};   ///< also simulate each sample (final_error, settling_time, peak_u)
+};
+
+struct SampleParameters {
+  std::vector<double> w;  ///< like Scenario::drones
+  double mu_eta{0.0};
+  double mu_theta{0.0};
+};
+
+struct SampleResult {
+  std::uint64_t index{0};
+  SampleParameters parameters;
+  NetworkAbscissa abscissa;
+  std::optional<SimulationMetrics> simulation;
+};
+
+/// Evaluates samples: draws (seed, k) -> parameters -> network abscissa (+ simulation), and
+/// formats the CSV. What a distribution keeps fixed is computed once. Immutable after
+/// construction: one instance serves every thread.
+class MonteCarloEvaluator {
+ public:
+  /// @throws ScenarioError / DesignError from prepare_network_model.
+  MonteCarloEvaluator(const Scenario& scenario, MonteCarloSpec spec);
+
+  SampleParameters parameters(std::uint64_t k) const;
+  /// Sample k. `cancelled` is handed to the simulation (an interrupted simulation marks the
+  /// result's metrics `interrupted`).
+  SampleResult evaluate(std::uint64_t k, const std::function<bool()>& cancelled = {}) const;
+  /// `sample,w_<id>...,mu_eta,mu_theta,abscissa_<id>...,network_abscissa,stable` (+
+  /// `final_error,settling_time,peak_u` with simulate), with the newline.
+  std::string header() const;
+  std::size_t columns() const;
+  /// One CSV row with the newline; numbers %.17g, stable 1 or 0.
+  std::string row(const SampleResult& result) const;
+  /// Index of the network_abscissa and stable columns.
+  std::size_t network_column() const { return 3 + 2 * model_.size(); }
+  const NetworkModel& model() const { return model_; }
+  const MonteCarloSpec& spec() const { return spec_; }
+
+ private:
+  NetworkModel model_;
+  MonteCarloSpec spec_;
+  std::vector<double> fixed_drone_abscissa_;  ///< when w is not drawn
+  double fixed_theta_error_{0.0};             ///< when mu_theta is not drawn
+};
+
+/// 95 % (by default) Wilson score interval for a binomial proportion successes / n.
+struct WilsonInterval {
+  double lo{0.0};
+  double hi{1.0};
+};
+/// p = s/n, z the normal quantile: centre (p + z^2/(2n)) / (1 + z^2/n), half-width
+/// z sqrt(p(1-p)/n + z^2/(4 n^2)) / (1 + z^2/n); [0, 1] for n = 0.
+WilsonInterval wilson_interval(std::uint64_t successes, std::uint64_t n, double z = 1.959963984540054);
+
+/// Quantile of sorted values by linear interpolation between order statistics (position
+/// p (n - 1), "type 7"); nan for no values.
+double quantile(std::span<const double> sorted, double p);
+
+/// What one finished sample contributes to the summary.
+struct SampleOutcome {
+  std::uint64_t index{0};
+  double network_abscissa{0.0};
+  bool stable{false};
+};
+
+struct MonteCarloSummary {
+  std::uint64_t samples{0};
+  std::uint64_t stable{0};
+  double p_stable{0.0};
+  WilsonInterval interval;
+  /// Quantiles of the network margin -network_abscissa (nan rows left out).
+  double margin_q05{0.0}, margin_q50{0.0}, margin_q95{0.0};
+  std::uint64_t nan_samples{0};
+  std::optional<std::uint64_t> worst;  ///< index of the largest network abscissa
+  double worst_abscissa{0.0};
+};
+
+MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes);
+
+/// A run of consecutive rows, as the engine delivers it.
+struct Chunk {
+  std::uint64_t first{0};
+  std::string text;                    ///< the CSV rows
+  std::vector<SampleOutcome> outcomes;
+  bool complete{true};                 ///< false if a cancelled sample cut it short
+};
+
+struct EngineOptions {
+  std::uint64_t begin{0};
+  std::uint64_t end{0};
+  unsigned threads{1};
+  std::uint64_t chunk_size{256};
+  /// Only chunks j (of [begin, end) cut into chunk_size pieces) with j % stride == offset:
+  /// one MPI rank's share.
+  std::uint64_t stride{1};
+  std::uint64_t offset{0};
+  /// Polled before a chunk is started; true stops the run: no new chunk starts, the chunks
+  /// already started are finished (so the delivered rows stay a gap-free prefix). It is also
+  /// handed to each sample's simulation, which it interrupts (that chunk ends incomplete).
+  std::function<bool()> cancelled;
+  /// Called on the calling thread about ten times a second (progress display).
+  std::function<void(std::uint64_t done)> tick;
+};
+
+/// Evaluates the selected chunks on `threads` std::thread workers and hands them to `sink` in
+/// ascending order, on the calling thread, through a bounded reorder buffer. Returns the
+/// number of samples delivered. Stops at the first incomplete chunk (interrupted simulation).
+std::uint64_t run_chunks(const MonteCarloEvaluator& evaluator, const EngineOptions& options,
+                         const std::function<void(Chunk&&)>& sink);
+
+/// An existing CSV to resume.
+struct ExistingRows {
+  bool exists{false};
+  std::uint64_t rows{0};            ///< complete rows, samples 0 .. rows - 1
+  std::uintmax_t valid_bytes{0};    ///< header and complete rows; a partial last line is beyond
+  std::vector<SampleOutcome> outcomes;
+  std::string first_row, last_row;  ///< with newline, empty if none
+};
+
+/// Reads `path` for --resume. A missing file, or one without a complete header line, has no
+/// rows (exists is true for the latter, valid_bytes 0: it is rewritten).
+/// @throws UsageError if the header differs from `header` or a complete row is malformed or out
+///         of sequence (the file was written by another command, scenario or options).
+ExistingRows read_existing_rows(const std::string& path, const std::string& header, std::size_t columns,
+                                std::size_t network_column);
+
+}  // namespace formpursuit

@@ -1,0 +1,83 @@
+#pragma once
+/// @file
+/// Certification: the checks that make the design trustworthy, per drone (eigenvalues,
+/// regulator equations, output residual) and for the network (theta-error matrix, bias).
+
+#include <Eigen/Dense>
+#include <complex>
+#include <functional>
+#include <vector>
+
+#include "formpursuit/core/parallel.hpp"
+#include "formpursuit/design/design.hpp"
+#include "formpursuit/numerics/spectral.hpp"
+#include "formpursuit/network/graph.hpp"
+
+namespace formpursuit {
+
+/// Solution of the regulator equations Abar [X; Z] - [X; Z] Ups_i = [0; Gin Pi_i].
+struct RegulatorSolution {
+  Eigen::MatrixXd X;            ///< 6 x d
+  Eigen::MatrixXd Z;            ///< (6 + 3m) x d
+  double residual{0.0};         ///< Frobenius norm of the Sylvester residual
+  double output_residual{0.0};  ///< ||C X - Pi_i||_F
+  bool solvable{true};          ///< false when sigma(Abar) meets sigma(Ups_i)
+};
+
+/// Solves the regulator equations for drone design `design` at damping k* + w.
+RegulatorSolution solve_regulator(const DroneDesign& design, double k_nominal, double w);
+
+struct DroneCertificate {
+  int id{0};
+  std::vector<std::complex<double>> eigenvalues_nominal;  ///< of Abar_ci(0)
+  std::vector<std::complex<double>> eigenvalues;          ///< of Abar_ci(w_i)
+  double abscissa_nominal{0.0};
+  double abscissa{0.0};
+  double placement_error{0.0};  ///< max relative distance of eigenvalues_nominal to the requested poles
+  RegulatorSolution regulator;
+  bool robust() const { return abscissa < 0.0; }
+};
+
+DroneCertificate certify_drone(const Scenario& scenario, const DroneDesign& design, std::size_t index);
+
+/// Abscissa of I kron Ups - mu_theta L1 kron F Pi, exactly: max over lambda in sigma(L1) of
+/// the abscissa of the per-axis block J - mu_theta lambda f pi ((n+1) square, complex).
+double theta_error_abscissa(const std::vector<std::complex<double>>& L1_eigenvalues,
+                            const RiccatiSolution& riccati, int target_order, double mu_theta);
+
+/// Spectral radius of I + T (I kron Ups - mu_theta L1 kron F Pi), the theta-error map of the
+/// Euler-sampled estimators, exactly and without an N x N object: max over lambda in sigma(L1)
+/// of the radius of the per-axis block I + T (J - mu_theta lambda f pi). 0 without blind drones.
+double sampled_theta_error_radius(const std::vector<std::complex<double>>& L1_eigenvalues,
+                                  const RiccatiSolution& riccati, int target_order, double mu_theta, double T);
+
+/// Exact threshold: the infimum of mu* such that every mu_theta > mu* makes the theta-error
+/// matrix Hurwitz (0 when every mu_theta > 0 works, +inf when none beyond a point does).
+double mu_theta_threshold(const std::vector<std::complex<double>>& L1_eigenvalues,
+                          const RiccatiSolution& riccati, int target_order);
+
+/// Everything `analyze` reports.
+struct NetworkCertificate {
+  GraphAnalysis graph;
+  NetworkDesign design;
+  std::vector<DroneCertificate> drones;
+  double mu_theta_bound{0.0};      ///< sufficient bound 1 / delta(L1)
+  double mu_theta_threshold{0.0};  ///< exact threshold
+  double theta_error_abscissa{0.0};
+  double consensus_abscissa{0.0};  ///< -mu_eta * smallest nonzero real part of sigma(L)
+  double network_abscissa{0.0};
+  Eigen::Vector3d consensus_bias{Eigen::Vector3d::Zero()};  ///< eta_c* predicted
+  std::vector<std::string> warnings;
+  bool all_robust() const;
+};
+
+/// Runs the whole analysis: graph (Assumptions required), design, per-drone and network
+/// certification. The per-drone certificates (certify_drone) are computed by
+/// min(worker_count(threads), N) std::threads, each drone into its own slot, so the
+/// certificate is bit-identical for every thread count.
+/// @throws DesignError if an assumption fails or a nominal matrix is not Hurwitz; an exception
+///         of a per-drone certification is rethrown, the first by drone index (as the
+///         serial loop would).
+NetworkCertificate certify_network(const Scenario& scenario, unsigned threads = 0);
+
+}  // namespace formpursuit

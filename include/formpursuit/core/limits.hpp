@@ -1,0 +1,15 @@
+#pragma once
+/// @file
+/// Limits: the documented bound of every count a user can ask for, in one place (the CLI's
+/// checks, the scenario parser and the engines all read them from here).
+
+namespace formpursuit {
+
+/// The most output steps (t_end / dt) a run may ask for: every output row is stored, so more
+/// would exhaust memory rather than fail cleanly.
+inline constexpr double kMaxOutputSteps = 1e7;
+
+/// The most worker threads a `threads` option accepts (0 means every core).
+inline constexpr unsigned kMaxThreads = 4096;
+
+}  // namespace formpursuit

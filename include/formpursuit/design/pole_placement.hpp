@@ -1,0 +1,44 @@
+#pragma once
+/// @file
+/// Pole placement: dealing a pole list to the three axes (model.md section 5) and
+/// exact single-input placement for one axis.
+
+#include <Eigen/Dense>
+#include <array>
+#include <complex>
+#include <vector>
+
+#include "formpursuit/model/scenario.hpp"
+
+namespace formpursuit {
+
+using PoleList = std::vector<std::complex<double>>;
+
+/// Deals `spec` to the axes x, y, z with `per_axis` slots each: sort by real part
+/// descending, |imag| ascending, input order; real poles take one slot, conjugate pairs two
+/// (+imag first); round robin from a cursor starting at x, each unit to the first axis from
+/// the cursor with room for the whole unit, the cursor then moving past that axis. A per-axis
+/// spec is checked (per_axis poles on each axis, conjugates on the same axis) and returned as given.
+/// @param path  JSON path of the pole list, prefixed to error paths (`path[k]`, `path.x`).
+/// @throws ScenarioError(path, ...) if the count is not 3 per_axis ("expected N poles (3 axes
+///         x P per axis), got M"), a complex pole lacks its conjugate, a pole has Re >= 0, or a
+///         unit fits nowhere.
+std::array<PoleList, 3> deal_poles(const PoleSpec& spec, int per_axis, const std::string& path);
+
+/// Monic real polynomial coefficients (highest power first) with the given roots
+/// (conjugate pairs multiplied as real quadratics l^2 - 2 Re(p) l + |p|^2).
+/// @throws std::invalid_argument if a complex pole lacks its conjugate.
+Eigen::VectorXd real_polynomial(const PoleList& poles);
+
+/// The row k (1 x n) with eig(A + b k) = poles, for single-input (A, b): Ackermann's
+/// formula k = -e_n^T C^{-1} p(A) with C the controllability matrix (exact for repeated poles),
+/// computed as k = -y^T p(A) with C^T y = e_n. Meant for small n (<= ~12): cond(C) grows
+/// quickly with n.
+/// @throws DesignError if (A, b) is not controllable: the column-equilibrated C has reciprocal
+///         condition number below 1e-14.
+/// @throws std::invalid_argument if the sizes of A, b and poles disagree.
+Eigen::RowVectorXd place_single_input(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                      const Eigen::Ref<const Eigen::VectorXd>& b,
+                                      const PoleList& poles);
+
+}  // namespace formpursuit

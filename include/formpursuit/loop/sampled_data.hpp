@@ -1,0 +1,92 @@
+#pragma once
+/// @file
+/// Sampled data: the HIL discretisation of model.md section 9 with sample period T.
+///
+/// Every measurement is taken at t = kT. The estimators eta_i, theta_b are forward-Euler
+/// discretised; the IMC law is zero-order-hold discretised, z(k+1) = Gc_d z(k) + Gin_d ehat(k),
+/// with [[Gc_d, Gin_d], [0, I]] = expm([[Gc, Gin], [0, 0]] T) (no inversion of a possibly
+/// singular Gc); u(k) = K z(k) is held over [kT, (k+1)T). Drones, target and formation
+/// generators stay continuous.
+///
+/// Because u is constant between samples, the continuous part (x_i, v0, h_i) is propagated
+/// exactly over one period by expm of the continuous block with the held discrete states as
+/// augmented constants. The whole sampled loop is then one linear map of the physical state
+/// (the robust loop's layout), s(k+1) = Ad s(k): the exact discrete-time closed loop.
+///
+/// Its stability, without the exosystem's and the consensus's neutral modes (eigenvalue 1 and
+/// the unit circle), is block triangular like the continuous loop's: the Euler consensus
+/// I - T mu_eta L (nonzero eigenvalues of L), the Euler theta error
+/// I + T (I kron Ups - mu_theta L1 kron F Pi), and per drone the sampled Abar_ci:
+///     x(k+1) = Phi_x x(k) + Gamma K z(k),  z(k+1) = Gin_d C x(k) + Gc_d z(k),
+/// [[Phi_x, Gamma], [0, I]] = expm([[A_i(k_i* + w_i), B_i], [0, 0]] T).
+
+#include <Eigen/Dense>
+#include <memory>
+
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/loop/closed_loop_system.hpp"
+#include "formpursuit/ode/integrate.hpp"
+
+namespace formpursuit {
+
+/// The ZOH-discretised IMC law of one drone.
+struct DiscreteController {
+  Eigen::MatrixXd Gc_d;   ///< (6 + 3m) square
+  Eigen::MatrixXd Gin_d;  ///< (6 + 3m) x 3
+};
+
+/// Gc_d, Gin_d read off expm([[Gc, Gin], [0, 0]] T).
+DiscreteController discretise_controller(const DroneDesign& design, double T);
+
+/// The exact one-period transition Ad (dense, physical robust layout) of the sampled loop.
+/// @throws std::invalid_argument unless T > 0 and the system is the robust loop in physical coordinates.
+Eigen::MatrixXd sampled_transition(const Scenario& scenario, const GraphAnalysis& graph, const NetworkDesign& design,
+                                   const ClosedLoopSystem& system, double T);
+
+/// Spectral radii of the sampled loop's blocks (exosystem and consensus-zero modes excluded).
+struct SampledStability {
+  double T{0.0};
+  double consensus_radius{0.0};  ///< max |1 - T mu_eta lambda|, lambda != 0 in sigma(L)
+  double theta_radius{0.0};      ///< of I + T (I kron Ups - mu_theta L1 kron F Pi); 0 without blind drones
+  std::vector<double> drone_radius;  ///< per drone, of the sampled Abar_ci(w_i)
+  double spectral_radius{0.0};   ///< the largest of all
+  bool stable() const { return spectral_radius < 1.0; }
+};
+
+/// The shortest sample period whose radii are resolved: below it 1 - T |rate| rounds to 1 for
+/// the slow modes, and "stable" could not be told from "neutral".
+inline constexpr double kMinSamplePeriod = 1e-9;  // s
+
+/// @throws UsageError unless kMinSamplePeriod <= T is finite.
+SampledStability sampled_stability(const Scenario& scenario, const NetworkCertificate& certificate, double T);
+
+/// The largest T such that every period in (0, T) gives a stable sampled loop, to relative
+/// precision 1e-6: doubling from 1e-4 s until the loop is unstable, then bisection on the
+/// last bracket (the first crossing of rho = 1 found on that grid).
+/// @returns +inf if no instability is found up to 100 s.
+double largest_stable_period(const Scenario& scenario, const NetworkCertificate& certificate);
+
+/// The sampled loop as an Integrator of the contract: output times must be multiples of T
+/// (to 1e-9 T); each output interval applies Ad that many times. Name "sampled-exact".
+std::unique_ptr<Integrator> make_sampled_integrator(Eigen::MatrixXd Ad, double T);
+
+/// The sampled loop in sparse form (physical robust layout), O(nonzeros of A) to build, no
+/// dense n x n object:
+///   hold     = A with the rows of every discrete state (eta_i, theta_b, z_i) zeroed: the
+///              continuous generator with the held states as augmented constants (sampled_transition's Ac);
+///   update   = the discrete rows of Ad: I + T A_rows (forward Euler) for eta / theta, and
+///              Gin_d ehat_map_i + Gc_d (ZOH) for z_i;
+///   discrete = their state indices, drone by drone (eta_i, theta_i if blind, z_i).
+/// @throws std::invalid_argument unless T > 0 and the system is the robust loop in physical coordinates.
+SampledLinearSystem sampled_system(const Scenario& scenario, const NetworkDesign& design,
+                                   const ClosedLoopSystem& system, double T);
+
+/// The sampled loop integrated by CVODE (make_sampled_cvode_integrator(sampled_system(...))):
+/// the drones, target and formation generators continuous under the held input, re-initialised
+/// at every sample, the estimators and the IMC law updated by the sparse discrete map.
+/// Name "sampled-cvode-bdf" / "sampled-cvode-adams"; output times multiples of T.
+std::unique_ptr<Integrator> make_sampled_cvode_integrator(const Scenario& scenario, const NetworkDesign& design,
+                                                          const ClosedLoopSystem& system, double T,
+                                                          const CvodeOptions& options = {});
+
+}  // namespace formpursuit

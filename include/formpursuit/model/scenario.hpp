@@ -1,0 +1,131 @@
+#pragma once
+/// @file
+/// Scenario: the swarm, target, graph, gains and design choices of one run,
+/// parsed from JSON (with comments) and validated field by field.
+
+#include <Eigen/Dense>
+#include <array>
+#include <complex>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "formpursuit/core/limits.hpp"
+
+namespace formpursuit {
+
+/// A list of poles, either flat (dealt to the axes by model.md section 5) or
+/// given explicitly per axis (x, y, z).
+struct PoleSpec {
+  bool per_axis{false};
+  std::vector<std::complex<double>> flat;                ///< used when !per_axis
+  std::array<std::vector<std::complex<double>>, 3> axes;  ///< used when per_axis
+  /// Total number of poles.
+  std::size_t size() const {
+    return per_axis ? axes[0].size() + axes[1].size() + axes[2].size() : flat.size();
+  }
+};
+
+/// Poles of K_i (controller, 3(2+m) of them) and L_i (observer, 6).
+struct DesignSpec {
+  PoleSpec controller_poles;
+  PoleSpec observer_poles;
+};
+
+/// Local formation generator h' = Phi h, r_f = phi h (model.md section 4).
+/// Empty (0 x 0, 3 x 0, 0) for a drone without formation.
+struct Formation {
+  Eigen::MatrixXd Phi;  ///< n_i x n_i
+  Eigen::MatrixXd phi;  ///< 3 x n_i
+  Eigen::VectorXd h0;   ///< n_i
+  int order() const { return static_cast<int>(h0.size()); }
+};
+
+struct Drone {
+  int id{0};               ///< positive, unique
+  int file_index{0};       ///< position in the file's "drones" array (for messages)
+  double k_nominal{0.0};   ///< k_i*
+  double w{0.0};           ///< uncertainty w_i: true damping k_i = k_i* + w_i
+  bool sees_target{false}; ///< seer (measures p_i - r0) or blind
+  Eigen::Vector3d p0{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d v0{Eigen::Vector3d::Zero()};
+  Formation formation;
+  std::optional<DesignSpec> design;  ///< overrides Scenario::design when present
+  /// `drones[k] (id i)`, the JSON path prefix used in error messages.
+  std::string json_path() const;
+};
+
+/// Directed edge: drone `to` receives from drone `from`, a_{to,from} = weight.
+struct Edge {
+  int from{0};
+  int to{0};
+  double weight{1.0};
+};
+
+/// Polynomial target r0(t) of known order n; state0 = v0(0) = col(r0, r0', ..., r0^(n))
+/// at t = 0 (derivative-major, 3 entries per derivative).
+struct Target {
+  int order{0};
+  Eigen::VectorXd state0;
+};
+
+struct Gains {
+  double mu_eta{0.0};
+  double mu_theta{0.0};
+};
+
+/// Initial value of one estimator/controller state: a scalar filling every entry,
+/// or one vector per drone (indexed like Scenario::drones, i.e. by ascending id).
+struct InitialValues {
+  double fill{0.0};
+  std::vector<Eigen::VectorXd> per_drone;  ///< empty means "use fill"
+  std::vector<std::string> entry_paths;    ///< JSON path of each per_drone entry, for messages
+  /// The initial vector of drone `index` with `size` entries.
+  /// @throws ScenarioError naming the entry's JSON path if a per-drone vector has another size.
+  Eigen::VectorXd value(std::size_t index, Eigen::Index size) const;
+};
+
+struct SimulationSettings {
+  double t_end{60.0};
+  double dt{0.05};
+  double rtol{1e-10};
+  double atol{1e-10};
+};
+
+struct Scenario {
+  std::string name;
+  Target target;
+  std::vector<Drone> drones;  ///< sorted by ascending id
+  std::vector<Edge> edges;
+  Gains gains;
+  DesignSpec design;
+  InitialValues eta;    ///< eta_i(0), 3 entries per drone
+  InitialValues theta;  ///< theta_i(0), 3(n+1) entries per drone
+  InitialValues z;      ///< z_i(0), 6 + 3 m_i entries per drone
+  SimulationSettings simulation;
+
+  /// Index into `drones` of the drone with this id, or -1.
+  int index_of(int id) const;
+  /// The design block that applies to drone `index` (its own or the global one).
+  const DesignSpec& design_for(std::size_t index) const;
+  /// 3(n+1): the target state dimension.
+  int target_dim() const { return 3 * (target.order + 1); }
+};
+
+/// Parses and validates scenario JSON text (comments allowed).
+/// @param source  the file name, used as the prefix of error messages.
+/// @throws ScenarioError naming the JSON path of the first invalid value.
+Scenario parse_scenario(std::string_view text, const std::string& source = "scenario");
+
+/// Reads and parses a scenario file.
+/// @throws ScenarioError if the file is unreadable, empty or invalid.
+Scenario load_scenario(const std::string& path);
+
+/// The paper's Section-4 scenario, identical to data/scenarios/paper-sec4.json.
+std::string_view embedded_paper_scenario();
+
+/// parse_scenario(embedded_paper_scenario()).
+Scenario paper_scenario();
+
+}  // namespace formpursuit

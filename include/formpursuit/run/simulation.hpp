@@ -1,0 +1,154 @@
+#pragma once
+/// @file
+/// Simulation: one run of a scenario's closed loop (design -> ClosedLoopSystem -> integrate),
+/// its CSV trajectory and the summary of the `simulate` command (docs/interface.md).
+///
+/// Definitions (the contract's): max|e|(t) = max_i ||e_i(t)||_inf; settling time = the first
+/// output time after which max|e| stays <= 1 % of max|e|(0); relative error of a trajectory
+/// x against a reference = max_k ||x_k - xref_k||_inf / max_k ||xref_k||_inf, in physical
+/// coordinates.
+
+#include <Eigen/Dense>
+#include <functional>
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "formpursuit/loop/closed_loop_system.hpp"
+#include "formpursuit/ode/integrate.hpp"
+#include "formpursuit/model/scenario.hpp"
+
+namespace formpursuit {
+
+/// `--method`: auto (expm for small systems, bdf above: SimulationOptions::auto_expm_states
+/// and auto_sampled_exact_states), expm (the dense exact propagator), bdf, adams (CVODE).
+enum class SimulationMethod { automatic, expm, bdf, adams };
+
+/// "auto", "expm", "bdf", "adams".
+std::string_view to_string(SimulationMethod method);
+/// The inverse of to_string; nullopt for anything else.
+std::optional<SimulationMethod> parse_simulation_method(std::string_view name);
+
+/// Everything one run needs besides the scenario. Defaults are the contract's.
+struct SimulationOptions {
+  double t_end{60.0};  ///< s, >= 0
+  double dt{0.05};     ///< output interval, s, > 0
+  double rtol{1e-10};  ///< CVODE relative tolerance, > 0
+  double atol{1e-10};  ///< CVODE absolute tolerance, > 0
+  SimulationMethod method{SimulationMethod::automatic};
+  /// CVODE's linear solver (`--linear-solver`): KLU on all of I - gamma A, or GMRES with the
+  /// drone-block preconditioner (for networks with cycles, where KLU fills). gmres makes
+  /// `auto` take CVODE (BDF) at every size.
+  LinearSolverKind linear_solver{LinearSolverKind::klu};
+  Coordinates coords{Coordinates::physical};
+  /// The law in the loop (`--controller`); feedforward = the baseline of model.md section 8.
+  Controller controller{Controller::robust};
+  /// `--sample-period T`: the sampled-data law of model.md section 9 (sampled_data.hpp); dt
+  /// and t_end must be multiples of T. method auto / bdf / adams: CVODE re-initialised at every
+  /// sample (sparse, any size); expm: the dense exact one-period transition Ad.
+  std::optional<double> sample_period;
+  /// Compare with the exact solution expm(A t) x0 (physical coordinates) at every output;
+  /// with sample_period, with the exact sampled propagation Ad^k x0 instead.
+  bool verify{false};
+  /// `--method auto` on the continuous loop: the exact propagator (expm) up to this many
+  /// states, CVODE BDF above. The measured crossover (docs/performance.md section 5) is ~70
+  /// states at rtol 1e-8 and ~100 at the default 1e-10, where CVODE needs twice the steps.
+  Eigen::Index auto_expm_states{100};
+  /// `--method auto` with sample_period: the dense exact sampled transition up to this many
+  /// states, CVODE re-initialised at every sample above (docs/sampled-data.md, measured).
+  Eigen::Index auto_sampled_exact_states{1000};
+  /// Largest physical state dimension --verify and --method expm accept (dense n x n; also
+  /// with sample_period, where the CVODE sampled integrator itself has no limit).
+  Eigen::Index dense_limit{3000};
+  /// Threads for the per-drone certification (certify_network); 0 = every core. Callers that
+  /// already run simulations in parallel (Monte Carlo) pass 1 so as not to oversubscribe.
+  unsigned threads{0};
+  /// Drone ids written to the CSV (ascending order is restored); nullopt = all, {} = none.
+  std::optional<std::vector<int>> drones_out;
+  /// CSV destination; empty = none. Written to a temporary file beside it, then renamed.
+  std::string csv_path;
+  /// The run stops (and reports `diverged`) once ||x(t)||_inf exceeds divergence_growth *
+  /// max(1, ||x(0)||_inf). Why stop: the estimators form differences of the diverging
+  /// positions (eta_j - p_j), whose rounding (eps ||x||) soon exceeds what rtol asks of the
+  /// bounded states (rtol |r0|), and CVODE would then shrink its step without end. A
+  /// million-fold growth is an unambiguous divergence and keeps eps ||x|| below 1e-10 |x(0)|.
+  double divergence_growth{1e6};
+  /// Called at every output time (t, t_end); for a progress display.
+  std::function<void(double, double)> progress;
+  /// Polled at every output time; true stops the run (no CSV is left behind).
+  std::function<bool()> cancelled;
+
+  /// The scenario's `simulation` block as options (everything else at its default).
+  static SimulationOptions from_settings(const SimulationSettings& settings);
+};
+
+/// --verify's findings.
+struct VerificationResult {
+  double relative_error{0.0};        ///< the contract's relative error vs expm (physical; sampled: vs Ad^k x0)
+  double reference_max_norm{0.0};    ///< max_k ||xref_k||_inf
+  double max_abs_e_vs_exact{0.0};    ///< max over times and drones of ||e_i - e_i,exact||_inf (m)
+  /// --coords error only: the same run in physical coordinates (same integrator settings),
+  /// compared with the error-coordinate run mapped back to physical quantities.
+  std::optional<double> max_abs_e_vs_physical_run;   ///< m
+  std::optional<double> relative_error_vs_physical_run;
+};
+
+struct SimulationSummary {
+  std::string scenario;
+  std::size_t drones{0};
+  std::size_t seers{0};
+  Eigen::Index state_dim{0};
+  Coordinates coords{Coordinates::physical};
+  Controller controller{Controller::robust};
+  std::optional<double> sample_period;           ///< s, the sampled-data law's T
+  std::optional<double> sampled_spectral_radius; ///< of the sampled loop (sampled_stability())
+  std::string integrator;  ///< "cvode-bdf", "cvode-adams", "expm", "sampled-cvode-bdf", "sampled-cvode-adams", "sampled-exact"; CVODE ones end in "-gmres" with that solver
+  double rtol{0.0}, atol{0.0}, dt{0.0}, t_end{0.0};
+  std::size_t outputs{0};     ///< rows computed (and written)
+  double t_reached{0.0};      ///< last output time computed
+  double initial_max_error{0.0};
+  double final_max_error{0.0};
+  double peak_max_error{0.0};
+  double peak_time{0.0};
+  std::optional<double> settling_time;  ///< none: max|e| is above 1 % at the last output
+  double peak_input{0.0};               ///< max over time and drones of ||u_i||_inf
+  std::vector<int> ids;                 ///< drone ids (ascending), for bias_found
+  std::vector<Eigen::Vector3d> bias_found;  ///< eta_i - p_i at the last output
+  Eigen::Vector3d bias_predicted{Eigen::Vector3d::Zero()};  ///< eta_c*
+  double bias_deviation{0.0};           ///< max_i ||bias_found_i - eta_c*||_inf
+  /// certify_network's; for the feedforward baseline feedforward_abscissa() instead.
+  double network_abscissa{0.0};
+  bool unstable{false};                 ///< network_abscissa >= 0 (sampled: spectral radius >= 1)
+  bool diverged{false};                 ///< stopped at divergence_growth, or the integrator gave up on an unstable network
+  std::string integrator_failure;       ///< CVODE's message when it gave up on an unstable network
+  bool interrupted{false};              ///< stopped by `cancelled`
+  IntegratorStatistics stats;
+  double wall_seconds{0.0};
+  double integration_seconds{0.0};
+  std::optional<VerificationResult> verification;
+  std::string csv_path;                 ///< written file, empty if none
+  std::size_t csv_drones{0};
+};
+
+/// Runs the scenario: certify_network (design, graph, network abscissa), the closed loop in
+/// `options.coords`, integration over output_times(t_end, dt), outputs, CSV and summary.
+/// A trajectory that diverges (w_i outside its robustness set) is a finding, not an error:
+/// the run stops at divergence_growth, or where CVODE gives up on a network whose abscissa
+/// is >= 0, and the summary says so.
+/// @throws ScenarioError / DesignError from the design (invalid poles, failed assumptions).
+/// @throws UsageError for invalid options (dt <= 0, unknown --drones-out id, --verify or
+///         expm on a system larger than dense_limit).
+/// @throws NumericalError if the integrator fails on a stable network.
+/// @throws std::runtime_error if the CSV cannot be written (no partial file is left).
+SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& options);
+
+/// The summary in the `key: value` lines of docs/simulation.md.
+void print_summary(std::ostream& out, const SimulationSummary& summary);
+
+/// The CSV header for the drones at `indices` (into Scenario::drones): `t`, per drone
+/// p v u e eta rhat (x, y, z each), then r0_x r0_y r0_z.
+std::string csv_header(const Scenario& scenario, const std::vector<std::size_t>& indices);
+
+}  // namespace formpursuit

@@ -1,0 +1,443 @@
+#include "formpursuit/batch/montecarlo.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <charconv>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <numbers>
+#include <system_error>
+#include <thread>
+
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/format.hpp"
+
+namespace formpursuit {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Strict number parsing: the whole field, finite.
+std::optional<double> parse_finite(std::string_view text) {
+  if (text.empty()) return std::nullopt;
+  const std::string s(text);
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (end != s.c_str() + s.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+std::vector<std::string_view> split(std::string_view text, char separator) {
+  std::vector<std::string_view> parts;
+  std::size_t start = 0;
+  for (std::size_t at; (at = text.find(separator, start)) != std::string_view::npos; start = at + 1)
+    parts.push_back(text.substr(start, at - start));
+  parts.push_back(text.substr(start));
+  return parts;
+}
+
+// Shortest round-trip text (for messages and descriptions, not for the CSV).
+std::string shortest(double v) {
+  char buffer[32];
+  const auto r = std::to_chars(buffer, buffer + sizeof buffer, v);
+  return std::string(buffer, r.ptr);
+}
+
+// Appends format_exact(v) without a temporary string per number (the CSV hot path).
+void append_exact(std::string& out, double v) {
+  if (!std::isfinite(v)) {
+    out += format_exact(v);
+    return;
+  }
+  char buffer[32];
+  const int n = std::snprintf(buffer, sizeof buffer, "%.17g", v);
+  out.append(buffer, static_cast<std::size_t>(n));
+}
+
+bool needs_draw(const Distribution& d) {
+  return d.kind == Distribution::Kind::uniform || d.kind == Distribution::Kind::normal;
+}
+
+double draw(const Distribution& d, std::uint64_t seed, std::uint64_t k, std::uint64_t stream, double keep) {
+  if (!needs_draw(d)) return d.draw(0.5, 0.5, keep);
+  return d.draw(counter_uniform(seed, k, stream, 0), counter_uniform(seed, k, stream, 1), keep);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+// Distributions and random numbers
+
+Distribution Distribution::parse(std::string_view text, std::string_view option) {
+  Distribution d;
+  if (text.empty()) return d;
+  const auto fail = [&](const std::string& why) -> Distribution {
+    throw UsageError(std::string(option) + ": " + why + " in '" + std::string(text) +
+                     "'; expected uniform:LO:HI, normal:MEAN:SD or fixed:V");
+  };
+  const auto parts = split(text, ':');
+  std::vector<double> values;
+  for (std::size_t k = 1; k < parts.size(); ++k) {
+    const auto v = parse_finite(parts[k]);
+    if (!v) return fail("'" + std::string(parts[k]) + "' is not a finite number");
+    values.push_back(*v);
+  }
+  const std::string_view kind = parts[0];
+  const std::size_t expected = kind == "fixed" ? 1 : 2;
+  if (kind != "fixed" && kind != "uniform" && kind != "normal") return fail("unknown distribution '" + std::string(kind) + "'");
+  if (values.size() != expected)
+    return fail(std::string(kind) + " takes " + std::to_string(expected) + (expected == 1 ? " number" : " numbers"));
+  d.a = values[0];
+  d.b = expected == 2 ? values[1] : 0.0;
+  if (kind == "fixed") d.kind = Kind::fixed;
+  if (kind == "uniform") {
+    d.kind = Kind::uniform;
+    if (d.a > d.b) return fail("LO > HI");
+  }
+  if (kind == "normal") {
+    d.kind = Kind::normal;
+    if (d.b < 0.0) return fail("SD < 0");
+  }
+  return d;
+}
+
+double Distribution::draw(double u1, double u2, double keep_value) const {
+  switch (kind) {
+    case Kind::keep: return keep_value;
+    case Kind::fixed: return a;
+    case Kind::uniform: return a + (b - a) * u1;
+    case Kind::normal: return a + b * box_muller(u1, u2);
+  }
+  return keep_value;
+}
+
+std::string Distribution::describe() const {
+  switch (kind) {
+    case Kind::keep: return "scenario";
+    case Kind::fixed: return "fixed:" + shortest(a);
+    case Kind::uniform: return "uniform:" + shortest(a) + ":" + shortest(b);
+    case Kind::normal: return "normal:" + shortest(a) + ":" + shortest(b);
+  }
+  return "scenario";
+}
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+std::uint64_t counter_bits(std::uint64_t seed, std::uint64_t sample, std::uint64_t stream, std::uint64_t counter) {
+  // Each stage mixes the next input into a bijective hash of the previous ones; stream and
+  // counter share a word (the odd multiplier keeps (stream, counter in {0, 1}) pairs apart).
+  std::uint64_t h = splitmix64(seed);
+  h = splitmix64(h ^ sample);
+  return splitmix64(h ^ (stream * 0xd1b54a32d192ed03ULL + counter));
+}
+
+double counter_uniform(std::uint64_t seed, std::uint64_t sample, std::uint64_t stream, std::uint64_t counter) {
+  const std::uint64_t top = counter_bits(seed, sample, stream, counter) >> 11;  // 53 bits
+  return (static_cast<double>(top) + 0.5) * 0x1.0p-53;
+}
+
+double box_muller(double u1, double u2) {
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+}
+
+// ---------------------------------------------------------------------------------------
+// Samples
+
+MonteCarloEvaluator::MonteCarloEvaluator(const Scenario& scenario, MonteCarloSpec spec)
+    : model_(prepare_network_model(scenario)), spec_(std::move(spec)) {
+  if (!needs_draw(spec_.w))
+    for (std::size_t i = 0; i < model_.size(); ++i)
+      fixed_drone_abscissa_.push_back(model_.drones[i].abscissa(spec_.w.draw(0.5, 0.5, scenario.drones[i].w)));
+  if (!needs_draw(spec_.mu_theta))
+    fixed_theta_error_ = model_theta_error_abscissa(model_, spec_.mu_theta.draw(0.5, 0.5, scenario.gains.mu_theta));
+}
+
+SampleParameters MonteCarloEvaluator::parameters(std::uint64_t k) const {
+  const Scenario& s = model_.scenario;
+  SampleParameters p;
+  p.w.resize(s.drones.size());
+  for (std::size_t i = 0; i < p.w.size(); ++i) p.w[i] = draw(spec_.w, spec_.seed, k, kFirstWStream + i, s.drones[i].w);
+  p.mu_eta = draw(spec_.mu_eta, spec_.seed, k, kMuEtaStream, s.gains.mu_eta);
+  p.mu_theta = draw(spec_.mu_theta, spec_.seed, k, kMuThetaStream, s.gains.mu_theta);
+  return p;
+}
+
+SampleResult MonteCarloEvaluator::evaluate(std::uint64_t k, const std::function<bool()>& cancelled) const {
+  SampleResult r;
+  r.index = k;
+  r.parameters = parameters(k);
+  std::vector<double> drones = fixed_drone_abscissa_;
+  if (drones.empty())
+    for (std::size_t i = 0; i < model_.size(); ++i) drones.push_back(model_.drones[i].abscissa(r.parameters.w[i]));
+  const double theta =
+      needs_draw(spec_.mu_theta) ? model_theta_error_abscissa(model_, r.parameters.mu_theta) : fixed_theta_error_;
+  r.abscissa = combine_network_abscissa(std::move(drones), theta, model_consensus_abscissa(model_, r.parameters.mu_eta));
+  if (spec_.simulate)
+    r.simulation = simulation_metrics(
+        with_parameters(model_.scenario, r.parameters.w, r.parameters.mu_eta, r.parameters.mu_theta), cancelled);
+  return r;
+}
+
+std::string MonteCarloEvaluator::header() const {
+  std::string h = "sample";
+  for (const auto& d : model_.scenario.drones) h += ",w_" + std::to_string(d.id);
+  h += ",mu_eta,mu_theta";
+  for (const auto& d : model_.scenario.drones) h += ",abscissa_" + std::to_string(d.id);
+  h += ",network_abscissa,stable";
+  if (spec_.simulate) h += ",final_error,settling_time,peak_u";
+  return h + "\n";
+}
+
+std::size_t MonteCarloEvaluator::columns() const { return 5 + 2 * model_.size() + (spec_.simulate ? 3 : 0); }
+
+std::string MonteCarloEvaluator::row(const SampleResult& r) const {
+  std::string out = std::to_string(r.index);
+  out.reserve(32 * columns());
+  auto add = [&out](double v) {
+    out += ',';
+    append_exact(out, v);
+  };
+  for (double w : r.parameters.w) add(w);
+  add(r.parameters.mu_eta);
+  add(r.parameters.mu_theta);
+  for (double a : r.abscissa.drones) add(a);
+  add(r.abscissa.network);
+  out += r.abscissa.stable() ? ",1" : ",0";
+  if (r.simulation) {
+    add(r.simulation->final_error);
+    add(r.simulation->settling_time);
+    add(r.simulation->peak_u);
+  }
+  out += '\n';
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------
+// Statistics
+
+WilsonInterval wilson_interval(std::uint64_t successes, std::uint64_t n, double z) {
+  if (n == 0) return {0.0, 1.0};
+  const double nn = static_cast<double>(n), p = static_cast<double>(successes) / nn, z2 = z * z;
+  const double denominator = 1.0 + z2 / nn;
+  const double centre = (p + z2 / (2.0 * nn)) / denominator;
+  const double half = z * std::sqrt(p * (1.0 - p) / nn + z2 / (4.0 * nn * nn)) / denominator;
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+double quantile(std::span<const double> sorted, double p) {
+  if (sorted.empty()) return kNaN;
+  const double h = p * static_cast<double>(sorted.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(h));
+  if (lo + 1 >= sorted.size()) return sorted.back();
+  return sorted[lo] + (h - static_cast<double>(lo)) * (sorted[lo + 1] - sorted[lo]);
+}
+
+MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes) {
+  MonteCarloSummary s;
+  s.samples = outcomes.size();
+  std::vector<double> margins;
+  margins.reserve(outcomes.size());
+  for (const auto& o : outcomes) {
+    s.stable += o.stable;
+    if (std::isnan(o.network_abscissa)) {
+      ++s.nan_samples;
+      continue;
+    }
+    margins.push_back(-o.network_abscissa);
+    if (!s.worst || o.network_abscissa > s.worst_abscissa) s.worst = o.index, s.worst_abscissa = o.network_abscissa;
+  }
+  s.p_stable = s.samples ? static_cast<double>(s.stable) / static_cast<double>(s.samples) : kNaN;
+  s.interval = wilson_interval(s.stable, s.samples);
+  std::sort(margins.begin(), margins.end());
+  s.margin_q05 = quantile(margins, 0.05);
+  s.margin_q50 = quantile(margins, 0.50);
+  s.margin_q95 = quantile(margins, 0.95);
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------
+// Engine
+
+namespace {
+
+Chunk evaluate_chunk(const MonteCarloEvaluator& ev, std::uint64_t first, std::uint64_t last,
+                     const std::function<bool()>& cancelled) {
+  Chunk c;
+  c.first = first;
+  for (std::uint64_t k = first; k < last; ++k) {
+    const SampleResult r = ev.evaluate(k, cancelled);
+    if (r.simulation && r.simulation->interrupted) {
+      c.complete = false;  // the rows before it are kept, this one and later are not
+      break;
+    }
+    c.text += ev.row(r);
+    c.outcomes.push_back({k, r.abscissa.network, r.abscissa.stable()});
+  }
+  return c;
+}
+
+// The shared state of one run: a bounded reorder buffer keyed by the position of a chunk in
+// this run's sequence.
+struct ReorderBuffer {
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::map<std::uint64_t, Chunk> ready;
+  std::uint64_t next_claim{0};  // position of the next chunk to start
+  std::uint64_t next_write{0};  // position of the next chunk to deliver
+  unsigned running{0};          // workers still alive
+  bool stop{false};
+  std::exception_ptr error;
+};
+
+}  // namespace
+
+std::uint64_t run_chunks(const MonteCarloEvaluator& ev, const EngineOptions& o, const std::function<void(Chunk&&)>& sink) {
+  if (o.end <= o.begin) return 0;
+  const std::uint64_t size = std::max<std::uint64_t>(o.chunk_size, 1), stride = std::max<std::uint64_t>(o.stride, 1);
+  const std::uint64_t total = (o.end - o.begin + size - 1) / size;
+  const std::uint64_t mine = o.offset < total ? (total - o.offset + stride - 1) / stride : 0;
+  const unsigned threads = std::max(1u, o.threads);
+  // Workers may run this far ahead of the writer: bounds the buffer when chunks are uneven.
+  const std::uint64_t window = 4ULL * threads + 4;
+  auto cancelled = [&o] { return o.cancelled && o.cancelled(); };
+
+  ReorderBuffer buf;
+  buf.running = threads;
+  auto worker = [&] {
+    try {
+      for (;;) {
+        std::uint64_t pos = 0;
+        {
+          std::unique_lock lock(buf.mutex);
+          buf.changed.wait(lock, [&] { return buf.stop || buf.next_claim >= mine || buf.next_claim < buf.next_write + window; });
+          if (buf.stop || buf.next_claim >= mine || cancelled()) break;
+          pos = buf.next_claim++;
+        }
+        const std::uint64_t j = o.offset + pos * stride;
+        const std::uint64_t first = o.begin + j * size;
+        Chunk c = evaluate_chunk(ev, first, std::min(first + size, o.end), o.cancelled);
+        std::lock_guard lock(buf.mutex);
+        buf.ready.emplace(pos, std::move(c));
+        buf.changed.notify_all();
+      }
+    } catch (...) {
+      std::lock_guard lock(buf.mutex);
+      if (!buf.error) buf.error = std::current_exception();
+      buf.stop = true;
+    }
+    std::lock_guard lock(buf.mutex);
+    --buf.running;
+    buf.changed.notify_all();
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(threads);
+  try {
+    for (unsigned t = 0; t < threads; ++t) pool.emplace_back(worker);
+  } catch (const std::system_error&) {
+    // The system refused more threads: the started ones do all the work (same rows, same
+    // order); with none started there is nothing to wait for.
+    std::lock_guard lock(buf.mutex);
+    buf.running -= threads - static_cast<unsigned>(pool.size());
+    if (pool.empty()) throw;
+  }
+  auto join_all = [&] {
+    {
+      std::lock_guard lock(buf.mutex);
+      buf.stop = true;
+      buf.changed.notify_all();
+    }
+    for (auto& t : pool)
+      if (t.joinable()) t.join();
+  };
+
+  std::uint64_t delivered = 0;
+  try {
+    std::unique_lock lock(buf.mutex);
+    while (buf.next_write < mine) {
+      buf.changed.wait_for(lock, std::chrono::milliseconds(100),
+                           [&] { return buf.ready.count(buf.next_write) > 0 || buf.running == 0; });
+      if (buf.error) break;
+      const auto it = buf.ready.find(buf.next_write);
+      if (it == buf.ready.end()) {
+        if (buf.running == 0) break;  // cancelled: nothing more will come
+        lock.unlock();
+        if (o.tick) o.tick(delivered);
+        lock.lock();
+        continue;
+      }
+      Chunk c = std::move(it->second);
+      buf.ready.erase(it);
+      const bool complete = c.complete;
+      lock.unlock();
+      delivered += c.outcomes.size();
+      sink(std::move(c));
+      if (o.tick) o.tick(delivered);
+      lock.lock();
+      if (!complete) break;
+      ++buf.next_write;
+      buf.changed.notify_all();
+    }
+  } catch (...) {
+    join_all();
+    throw;
+  }
+  join_all();
+  if (buf.error) std::rethrow_exception(buf.error);
+  return delivered;
+}
+
+// ---------------------------------------------------------------------------------------
+// Resume
+
+ExistingRows read_existing_rows(const std::string& path, const std::string& header, std::size_t columns,
+                                std::size_t network_column) {
+  ExistingRows e;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return e;
+  e.exists = true;
+  const std::string expected = header.substr(0, header.size() - (header.ends_with('\n') ? 1 : 0));
+  std::string line;
+  std::uintmax_t offset = 0;
+  bool have_header = false;
+  for (std::uint64_t line_no = 1; std::getline(in, line); ++line_no) {
+    if (in.eof()) break;  // no newline after it: a partial line, dropped
+    const std::uintmax_t next = offset + line.size() + 1;
+    if (!have_header) {
+      if (line != expected)
+        throw UsageError("--resume: " + path + " has the header '" + line.substr(0, 200) + "', expected '" + expected +
+                         "' (another scenario or other options); rerun without --resume to start over");
+      have_header = true;
+      e.valid_bytes = offset = next;
+      continue;
+    }
+    const auto fields = split(line, ',');
+    const auto where = [&] { return "--resume: " + path + " line " + std::to_string(line_no) + ": "; };
+    if (fields.size() != columns)
+      throw UsageError(where() + "expected " + std::to_string(columns) + " fields, got " + std::to_string(fields.size()));
+    if (fields[0] != std::to_string(e.rows))
+      throw UsageError(where() + "expected sample " + std::to_string(e.rows) + ", got '" + std::string(fields[0]) + "'");
+    const std::string net(fields[network_column]);
+    const std::string_view stable = fields[network_column + 1];
+    if (stable != "0" && stable != "1") throw UsageError(where() + "the stable column must be 0 or 1");
+    e.outcomes.push_back({e.rows, std::strtod(net.c_str(), nullptr), stable == "1"});
+    if (e.rows == 0) e.first_row = line + "\n";
+    e.last_row = line + "\n";
+    ++e.rows;
+    e.valid_bytes = offset = next;
+  }
+  return e;
+}
+
+}  // namespace formpursuit

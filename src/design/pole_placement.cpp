@@ -1,0 +1,196 @@
+#include "formpursuit/design/pole_placement.hpp"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "formpursuit/core/errors.hpp"
+
+namespace formpursuit {
+namespace {
+
+using Complex = std::complex<double>;
+
+constexpr const char* kAxisName[3] = {"x", "y", "z"};
+
+// A conjugate is matched up to rounding of the value as written (JSON decimals parse to the
+// same double for p and its conjugate, so in practice the match is exact).
+constexpr double kConjugateTol = 1e-12;
+
+// The controllability matrix of an uncontrollable pair is singular in exact arithmetic and
+// has sigma_min / sigma_max ~ eps after rounding; below 1e-14 the pair is not controllable
+// to working precision (Ackermann's gain would be dominated by rounding).
+constexpr double kControllabilityRcond = 1e-14;
+
+std::string format_pole(Complex p) {
+  std::ostringstream out;
+  out << p.real();
+  if (p.imag() != 0.0) out << (p.imag() < 0 ? " - " : " + ") << std::abs(p.imag()) << "i";
+  return out.str();
+}
+
+bool is_conjugate(Complex a, Complex b) {
+  return std::abs(a - std::conj(b)) <= kConjugateTol * std::max(1.0, std::abs(a));
+}
+
+/// Re < 0 for every pole; `prefix` names the list ("path" or "path.x").
+void check_stable(const PoleList& poles, const std::string& prefix) {
+  for (std::size_t k = 0; k < poles.size(); ++k) {
+    if (!(poles[k].real() < 0.0)) {
+      throw ScenarioError(prefix + "[" + std::to_string(k) + "]",
+                          "pole " + format_pole(poles[k]) + " has Re >= 0; poles must lie in the open left half-plane");
+    }
+  }
+}
+
+/// A unit is one real pole or a conjugate pair (+imag first). Built from the sorted list;
+/// each complex pole is paired with the first unused conjugate.
+std::vector<PoleList> make_units(const PoleList& sorted, const std::string& prefix) {
+  std::vector<PoleList> units;
+  std::vector<bool> used(sorted.size(), false);
+  for (std::size_t k = 0; k < sorted.size(); ++k) {
+    if (used[k]) continue;
+    used[k] = true;
+    const Complex p = sorted[k];
+    if (p.imag() == 0.0) {
+      units.push_back({p});
+      continue;
+    }
+    std::size_t j = k + 1;
+    while (j < sorted.size() && (used[j] || !is_conjugate(sorted[j], p))) ++j;
+    if (j == sorted.size()) {
+      throw ScenarioError(prefix, "complex pole " + format_pole(p) + " is listed without its conjugate " +
+                                      format_pole(std::conj(p)));
+    }
+    used[j] = true;
+    units.push_back(p.imag() > 0 ? PoleList{p, sorted[j]} : PoleList{sorted[j], p});
+  }
+  return units;
+}
+
+/// Sort by real part descending, then |imag| ascending, then input order (stable sort).
+PoleList sorted_for_dealing(const PoleList& poles) {
+  PoleList sorted = poles;
+  std::stable_sort(sorted.begin(), sorted.end(), [](Complex a, Complex b) {
+    if (a.real() != b.real()) return a.real() > b.real();
+    return std::abs(a.imag()) < std::abs(b.imag());
+  });
+  return sorted;
+}
+
+std::array<PoleList, 3> deal_flat(const PoleList& poles, int per_axis, const std::string& path) {
+  const std::size_t expected = 3 * static_cast<std::size_t>(per_axis);
+  if (poles.size() != expected) {
+    throw ScenarioError(path, "expected " + std::to_string(expected) + " poles (3 axes x " + std::to_string(per_axis) +
+                                  " per axis), got " + std::to_string(poles.size()));
+  }
+  check_stable(poles, path);
+  std::array<PoleList, 3> axes;
+  int cursor = 0;
+  for (const PoleList& unit : make_units(sorted_for_dealing(poles), path)) {
+    int chosen = -1;
+    for (int step = 0; step < 3 && chosen < 0; ++step) {
+      const int axis = (cursor + step) % 3;
+      if (axes[axis].size() + unit.size() <= static_cast<std::size_t>(per_axis)) chosen = axis;
+    }
+    if (chosen < 0) {
+      throw ScenarioError(path, "cannot deal the poles to the axes: the conjugate pair " + format_pole(unit[0]) +
+                                    ", " + format_pole(unit[1]) + " fits on no axis (" + std::to_string(per_axis) +
+                                    " slots each); give the poles per axis as {\"x\": [...], \"y\": [...], \"z\": [...]}");
+    }
+    axes[chosen].insert(axes[chosen].end(), unit.begin(), unit.end());
+    cursor = (chosen + 1) % 3;
+  }
+  return axes;
+}
+
+std::array<PoleList, 3> check_per_axis(const PoleSpec& spec, int per_axis, const std::string& path) {
+  for (int a = 0; a < 3; ++a) {
+    const std::string prefix = path + "." + kAxisName[a];
+    if (spec.axes[a].size() != static_cast<std::size_t>(per_axis)) {
+      throw ScenarioError(prefix, "expected " + std::to_string(per_axis) + " poles for axis " + kAxisName[a] +
+                                      ", got " + std::to_string(spec.axes[a].size()));
+    }
+    check_stable(spec.axes[a], prefix);
+    make_units(sorted_for_dealing(spec.axes[a]), prefix);  // conjugates present on the same axis
+  }
+  return spec.axes;
+}
+
+}  // namespace
+
+std::array<PoleList, 3> deal_poles(const PoleSpec& spec, int per_axis, const std::string& path) {
+  if (per_axis < 0) throw std::invalid_argument("deal_poles: per_axis must be >= 0");
+  return spec.per_axis ? check_per_axis(spec, per_axis, path) : deal_flat(spec.flat, per_axis, path);
+}
+
+Eigen::VectorXd real_polynomial(const PoleList& poles) {
+  // Real factors (l - r) and, per conjugate pair, l^2 - 2 Re(p) l + |p|^2: real arithmetic only.
+  Eigen::VectorXd c = Eigen::VectorXd::Ones(1);
+  auto multiply = [&c](const Eigen::VectorXd& factor) {
+    Eigen::VectorXd out = Eigen::VectorXd::Zero(c.size() + factor.size() - 1);
+    for (Eigen::Index i = 0; i < c.size(); ++i) out.segment(i, factor.size()) += c(i) * factor;
+    c = out;
+  };
+  std::vector<bool> used(poles.size(), false);
+  for (std::size_t k = 0; k < poles.size(); ++k) {
+    if (used[k]) continue;
+    used[k] = true;
+    const Complex p = poles[k];
+    if (p.imag() == 0.0) {
+      multiply(Eigen::Vector2d(1.0, -p.real()));
+      continue;
+    }
+    std::size_t j = k + 1;
+    while (j < poles.size() && (used[j] || !is_conjugate(poles[j], p))) ++j;
+    if (j == poles.size()) throw std::invalid_argument("real_polynomial: pole " + format_pole(p) + " lacks its conjugate");
+    used[j] = true;
+    multiply(Eigen::Vector3d(1.0, -2.0 * p.real(), std::norm(p)));
+  }
+  return c;
+}
+
+Eigen::RowVectorXd place_single_input(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                      const Eigen::Ref<const Eigen::VectorXd>& b,
+                                      const PoleList& poles) {
+  const Eigen::Index n = A.rows();
+  if (A.cols() != n || b.size() != n || static_cast<Eigen::Index>(poles.size()) != n) {
+    throw std::invalid_argument("place_single_input: expected A n x n, b of n entries and n poles, got A " +
+                                std::to_string(A.rows()) + " x " + std::to_string(A.cols()) + ", b of " +
+                                std::to_string(b.size()) + ", " + std::to_string(poles.size()) + " poles");
+  }
+  if (n == 0) return Eigen::RowVectorXd(0);
+  // Controllability matrix with columns scaled to unit norm: the scaling removes the growth
+  // ||A^k b|| ~ ||A||^k from the conditioning test without changing the kernel.
+  Eigen::MatrixXd C(n, n);
+  C.col(0) = b;
+  for (Eigen::Index k = 1; k < n; ++k) C.col(k) = A * C.col(k - 1);
+  const Eigen::VectorXd col_norms = C.colwise().norm().transpose();
+  if (!(col_norms.minCoeff() > 0.0)) throw DesignError("place_single_input: (A, b) is not controllable (some A^k b vanishes)");
+  const Eigen::MatrixXd Cs = C * col_norms.cwiseInverse().asDiagonal();
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Cs.transpose(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  const double rcond = sv(n - 1) / sv(0);
+  if (!(rcond >= kControllabilityRcond)) {
+    std::ostringstream msg;
+    msg << "place_single_input: (A, b) is not controllable: the controllability matrix is numerically singular "
+        << "(reciprocal condition number " << rcond << " < " << kControllabilityRcond << ")";
+    throw DesignError(msg.str());
+  }
+  // Cs = C D^{-1} with D = diag(col_norms): C^T y = e_n  <=>  Cs^T y = e_n / col_norms(n-1);
+  // then k = -y^T p(A) (Ackermann).
+  const Eigen::VectorXd rhs = Eigen::VectorXd::Unit(n, n - 1) / col_norms(n - 1);
+  const Eigen::VectorXd y = svd.solve(rhs);
+  const Eigen::VectorXd p = real_polynomial(poles);
+  Eigen::MatrixXd pA = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index j = 0; j < p.size(); ++j) {
+    pA = pA * A;
+    pA.diagonal().array() += p(j);
+  }
+  return -(y.transpose() * pA);
+}
+
+}  // namespace formpursuit

@@ -1,0 +1,257 @@
+#include "formpursuit/io/report.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <unistd.h>
+
+namespace formpursuit {
+namespace {
+
+using nlohmann::json;
+using Complex = std::complex<double>;
+
+// Tolerances of the PASS lines; docs/report.md says why each is what it is.
+constexpr double kResidualTol = 1e-9;   // residuals of equations solved to machine precision
+constexpr double kPlacementTol = 1e-8;  // relative eigenvalue error of the pole placement
+
+json matrix_json(const Eigen::MatrixXd& M) {
+  json rows = json::array();
+  for (Eigen::Index i = 0; i < M.rows(); ++i) {
+    json row = json::array();
+    for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+json vector_json(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v(i));
+  return a;
+}
+
+json eigen_json(const std::vector<Complex>& eig) {
+  json a = json::array();
+  for (const auto& l : eig) a.push_back({l.real(), l.imag()});
+  return a;
+}
+
+// Non-finite numbers have no JSON spelling: they are written as strings "inf"/"-inf"/"nan".
+json number_json(double x) { return std::isfinite(x) ? json(x) : json(format_exact(x)); }
+
+std::string short_number(double x) {
+  if (!std::isfinite(x)) return format_exact(x);
+  std::ostringstream os;
+  os << std::setprecision(6) << x;
+  return os.str();
+}
+
+std::string complex_text(Complex l) {
+  std::ostringstream os;
+  os << short_number(l.real());
+  if (l.imag() != 0.0) os << (l.imag() > 0 ? " + " : " - ") << short_number(std::abs(l.imag())) << "j";
+  return os.str();
+}
+
+std::string list_text(const std::vector<Complex>& v) {
+  std::vector<std::string> items;
+  for (const Complex& l : v) items.push_back(complex_text(l));
+  return elided_list(items);
+}
+
+std::string ids_text(const std::vector<int>& ids) {
+  std::vector<std::string> items;
+  for (int id : ids) items.push_back(std::to_string(id));
+  return elided_list(items);
+}
+
+std::string polynomial_text(const Eigen::VectorXd& c) {
+  const auto m = c.size() - 1;
+  std::string s;
+  for (Eigen::Index k = 0; k <= m; ++k) {
+    const double a = c(k);
+    if (a == 0.0) continue;
+    const auto power = m - k;
+    const std::string mono = power == 0 ? "" : power == 1 ? "l" : "l^" + std::to_string(power);
+    const std::string mag = (std::abs(a) == 1.0 && power > 0) ? "" : short_number(std::abs(a)) + (power ? " " : "");
+    s += s.empty() ? (a < 0 ? "-" : "") : (a < 0 ? " - " : " + ");
+    s += mag + mono;
+  }
+  return s;
+}
+
+void write_matrix(std::ostream& out, const std::string& title, const Eigen::MatrixXd& M) {
+  out << "  " << title << " (" << M.rows() << " x " << M.cols() << "):\n";
+  for (Eigen::Index i = 0; i < M.rows(); ++i) {
+    out << "   ";
+    for (Eigen::Index j = 0; j < M.cols(); ++j) out << ' ' << std::setw(11) << short_number(M(i, j));
+    out << '\n';
+  }
+}
+
+// One aligned check line: label, value, verdict.
+void check(std::ostream& out, int& failures, const std::string& label, const std::string& value, bool pass,
+           const std::string& note = "") {
+  out << "  " << std::left << std::setw(44) << label << std::setw(26) << value << std::right
+      << (pass ? "PASS" : "FAIL") << (note.empty() ? "" : "  " + note) << '\n';
+  if (!pass) ++failures;
+}
+
+void line(std::ostream& out, const std::string& label, const std::string& value) {
+  out << "  " << std::left << std::setw(44) << label << value << std::right << '\n';
+}
+
+Eigen::MatrixXd per_axis(const Eigen::MatrixXd& M, int order) {
+  Eigen::MatrixXd a(order + 1, M.cols() / 3);
+  for (int i = 0; i <= order; ++i)
+    for (Eigen::Index j = 0; j < a.cols(); ++j) a(i, j) = M(3 * i, 3 * j);
+  return a;
+}
+
+void write_estimator(std::ostream& out, int& failures, const Scenario& s, const NetworkCertificate& c) {
+  const auto& r = c.design.riccati;
+  out << "\nTarget estimator (Riccati equation, eq. 5)\n";
+  write_matrix(out, "Theta per axis (Theta = theta kron I3)", per_axis(r.Theta, s.target.order));
+  write_matrix(out, "F = Theta Pi^T per axis", per_axis(r.F, s.target.order));
+  check(out, failures, "ARE residual ||.||_F", short_number(r.residual), r.residual < kResidualTol);
+  check(out, failures, "Theta positive definite (min eigenvalue)", short_number(r.min_eigenvalue),
+        r.min_eigenvalue > 0.0);
+}
+
+void write_graph(std::ostream& out, int& failures, const Scenario& s, const NetworkCertificate& c) {
+  const auto& g = c.graph;
+  std::vector<int> blind, seers;
+  for (int i : g.blind) blind.push_back(s.drones[static_cast<std::size_t>(i)].id);
+  for (int i : g.seers) seers.push_back(s.drones[static_cast<std::size_t>(i)].id);
+  out << "\nCommunication graph\n";
+  line(out, "drones / edges", std::to_string(s.drones.size()) + " / " + std::to_string(s.edges.size()));
+  line(out, "seers S", ids_text(seers));
+  line(out, "blind B", blind.empty() ? "(none)" : ids_text(blind));
+  std::string sources;
+  for (const auto& comp : g.source_components) {
+    sources += sources.empty() ? "source {" : " {";
+    sources += ids_text(comp);
+    sources += "}";
+  }
+  check(out, failures, "Assumption 1: spanning tree", sources, g.spanning_tree);
+  check(out, failures, "Assumption 2: every blind drone reachable", g.unreachable.empty() ? "yes" : ids_text(g.unreachable),
+        g.blind_reachable);
+  line(out, "eigenvalues of L1", g.L1_eigenvalues.empty() ? "(no blind drone)" : list_text(g.L1_eigenvalues));
+  line(out, "delta(L1)", short_number(g.delta_L1));
+  line(out, "sufficient bound mu_theta > 1/delta(L1)", short_number(c.mu_theta_bound));
+  line(out, "exact threshold mu_theta >", short_number(c.mu_theta_threshold));
+  check(out, failures, "theta-error matrix Hurwitz (abscissa)", short_number(c.theta_error_abscissa),
+        c.theta_error_abscissa < 0.0, "mu_theta = " + short_number(s.gains.mu_theta));
+  check(out, failures, "position consensus (abscissa)", short_number(c.consensus_abscissa), c.consensus_abscissa < 0.0,
+        "mu_eta = " + short_number(s.gains.mu_eta));
+  const auto& b = c.consensus_bias;
+  line(out, "consensus bias eta_c*", "(" + short_number(b.x()) + ", " + short_number(b.y()) + ", " + short_number(b.z()) + ")");
+}
+
+void write_drone(std::ostream& out, int& failures, const Scenario& s, const NetworkCertificate& c, std::size_t i) {
+  const Drone& drone = s.drones[i];
+  const DroneDesign& d = c.design.drones[i];
+  const DroneCertificate& cert = c.drones[i];
+  out << "\nDrone " << drone.id << " (" << (drone.sees_target ? "seer" : "blind") << ", k* = "
+      << short_number(drone.k_nominal) << ", w = " << short_number(drone.w) << ")\n";
+  line(out, "minimal polynomial of Ups_i", polynomial_text(d.imodel.min_poly) + "  (m = " + std::to_string(d.imodel.m) + ")");
+  const char* axis = "xyz";
+  for (int a = 0; a < 3; ++a)
+    line(out, std::string("controller / observer poles, ") + axis[a],
+         list_text(d.controller_poles[static_cast<std::size_t>(a)]) + " / " +
+             list_text(d.observer_poles[static_cast<std::size_t>(a)]));
+  write_matrix(out, "K = [K1, K2]", d.K);
+  write_matrix(out, "L", d.L);
+  check(out, failures, "Abar_ci(0) eigenvalues = requested poles", short_number(cert.placement_error),
+        cert.placement_error < kPlacementTol, "(max relative error)");
+  check(out, failures, "Abar_ci(0) Hurwitz (abscissa)", short_number(cert.abscissa_nominal), cert.abscissa_nominal < 0.0);
+  check(out, failures, "Abar_ci(w_i) Hurwitz (abscissa)", short_number(cert.abscissa), cert.robust(),
+        cert.robust() ? "w_i in W_i" : "w_i outside the robustness set W_i: the loop diverges");
+  const auto& reg = cert.regulator;
+  check(out, failures, "regulator equations residual", short_number(reg.residual),
+        reg.solvable && reg.residual < kResidualTol * std::max(1.0, d.Gin.norm()));
+  check(out, failures, "output residual ||C_i X_i - Pi_i||_F", short_number(reg.output_residual),
+        reg.solvable && reg.output_residual < kResidualTol);
+}
+
+}  // namespace
+
+json report_json(const Scenario& s, const NetworkCertificate& c) {
+  const auto& g = c.graph;
+  json j;
+  j["scenario"] = s.name;
+  j["target_order"] = s.target.order;
+  j["Theta"] = matrix_json(c.design.riccati.Theta);
+  j["F"] = matrix_json(c.design.riccati.F);
+  j["are_residual"] = c.design.riccati.residual;
+  j["assumptions"] = {{"spanning_tree", g.spanning_tree},
+                      {"blind_reachable", g.blind_reachable},
+                      {"source_components", g.source_components},
+                      {"unreachable", g.unreachable}};
+  json lap = json::array();
+  for (int col = 0; col < g.L.outerSize(); ++col)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(g.L, col); it; ++it)
+      if (it.value() != 0.0)
+        lap.push_back({s.drones[static_cast<std::size_t>(it.row())].id, s.drones[static_cast<std::size_t>(col)].id, it.value()});
+  j["laplacian"] = lap;
+  j["L1_eigenvalues"] = eigen_json(g.L1_eigenvalues);
+  j["delta_L1"] = number_json(g.delta_L1);
+  j["mu_theta_bound"] = number_json(c.mu_theta_bound);
+  j["mu_theta_threshold"] = number_json(c.mu_theta_threshold);
+  j["mu_eta"] = s.gains.mu_eta;
+  j["mu_theta"] = s.gains.mu_theta;
+  j["theta_error_abscissa"] = number_json(c.theta_error_abscissa);
+  j["consensus_abscissa"] = number_json(c.consensus_abscissa);
+  j["network_abscissa"] = number_json(c.network_abscissa);
+  j["consensus_bias"] = vector_json(c.consensus_bias);
+  j["all_robust"] = c.all_robust();
+  j["warnings"] = c.warnings;
+  json drones = json::array();
+  for (std::size_t i = 0; i < s.drones.size(); ++i) {
+    const auto& d = c.design.drones[i];
+    const auto& cert = c.drones[i];
+    drones.push_back({{"id", s.drones[i].id},
+                      {"sees_target", s.drones[i].sees_target},
+                      {"k_nominal", s.drones[i].k_nominal},
+                      {"w", s.drones[i].w},
+                      {"min_poly", vector_json(d.imodel.min_poly)},
+                      {"K", matrix_json(d.K)},
+                      {"L", matrix_json(d.L)},
+                      {"G1", matrix_json(d.imodel.G1)},
+                      {"G2", matrix_json(d.imodel.G2)},
+                      {"eigenvalues_nominal", eigen_json(cert.eigenvalues_nominal)},
+                      {"eigenvalues", eigen_json(cert.eigenvalues)},
+                      {"abscissa_nominal", cert.abscissa_nominal},
+                      {"abscissa", cert.abscissa},
+                      {"robust", cert.robust()},
+                      {"placement_error", cert.placement_error},
+                      {"regulator_solvable", cert.regulator.solvable},
+                      {"regulator_residual", number_json(cert.regulator.residual)},
+                      {"output_residual", number_json(cert.regulator.output_residual)}});
+  }
+  j["drones"] = drones;
+  return j;
+}
+
+void write_report_text(std::ostream& out, const Scenario& s, const NetworkCertificate& c) {
+  int failures = 0;
+  out << "formpursuit analyze: scenario \"" << s.name << "\", " << s.drones.size() << " drones ("
+      << c.graph.seers.size() << (c.graph.seers.size() == 1 ? " seer, " : " seers, ") << c.graph.blind.size()
+      << " blind), target order " << s.target.order << '\n';
+  write_estimator(out, failures, s, c);
+  write_graph(out, failures, s, c);
+  for (std::size_t i = 0; i < s.drones.size(); ++i) write_drone(out, failures, s, c, i);
+  out << "\nNetwork\n";
+  check(out, failures, "network abscissa", short_number(c.network_abscissa), c.network_abscissa < 0.0,
+        c.network_abscissa < 0.0 ? "every tracking error converges" : "unstable");
+  for (const auto& w : c.warnings) out << "warning: " << w << '\n';
+  out << "\n" << (failures == 0 ? "All checks PASS" : std::to_string(failures) + " check(s) FAIL") << '\n';
+}
+
+}  // namespace formpursuit

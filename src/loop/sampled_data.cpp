@@ -1,0 +1,251 @@
+#include "formpursuit/loop/sampled_data.hpp"
+
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <tuple>
+#include <vector>
+
+#include "formpursuit/design/design.hpp"
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/model/exosystem.hpp"
+
+namespace formpursuit {
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+/// expm([[A, B], [0, 0]] T) split into (expm(A T), int_0^T expm(A s) ds B).
+std::pair<MatrixXd, MatrixXd> zoh(const MatrixXd& A, const MatrixXd& B, double T) {
+  const Index n = A.rows(), m = B.cols();
+  MatrixXd M = MatrixXd::Zero(n + m, n + m);
+  M.topLeftCorner(n, n) = A * T;
+  M.topRightCorner(n, m) = B * T;
+  const MatrixXd E = M.exp();
+  return {E.topLeftCorner(n, n), E.topRightCorner(n, m)};
+}
+
+double radius(const MatrixXd& M) {
+  if (M.rows() == 0) return 0.0;
+  return Eigen::EigenSolver<MatrixXd>(M, false).eigenvalues().cwiseAbs().maxCoeff();
+}
+
+/// ehat_i (3 x dim) as a map of the physical state: e_i for a seer, eta_i - Pi theta_i - phi_i h_i blind.
+MatrixXd ehat_map(const Scenario& scenario, const StateLayout& s, std::size_t i) {
+  const auto& o = s.drones[i];
+  const MatrixXd Pi = target_Pi(scenario.target.order);
+  MatrixXd E = MatrixXd::Zero(3, s.dim);
+  if (o.theta < 0) {
+    E.block(0, o.x, 3, 3).setIdentity();
+    E.block(0, s.v0, 3, s.v0_dim) = -Pi;
+  } else {
+    E.block(0, o.eta, 3, 3).setIdentity();
+    E.block(0, o.theta, 3, s.v0_dim) = -Pi;
+  }
+  if (o.h_dim > 0) E.block(0, o.h, 3, o.h_dim) = -scenario.drones[i].formation.phi;
+  return E;
+}
+
+/// The sampled-loop integrator: x_{k+1} = Ad^{steps} x_k between output times.
+class SampledIntegrator final : public Integrator {
+ public:
+  SampledIntegrator(MatrixXd Ad, double T) : Ad_(std::move(Ad)), T_(T) {}
+
+  IntegrationResult integrate(const Eigen::Ref<const VectorXd>& x0, const std::vector<double>& times,
+                              const Observer& observer) override {
+    if (x0.size() != Ad_.rows()) throw std::invalid_argument("sampled integrator: state size mismatch");
+    IntegrationResult r;
+    VectorXd x = x0, next(x.size());
+    for (std::size_t k = 0; k < times.size(); ++k) {
+      if (k > 0) {
+        const double steps = (times[k] - times[k - 1]) / T_;
+        const long n = std::lround(steps);
+        if (n <= 0 || std::abs(steps - static_cast<double>(n)) > 1e-9 * std::max(1.0, steps))
+          throw std::invalid_argument("sampled integrator: output times must be increasing multiples of T");
+        for (long j = 0; j < n; ++j) { next.noalias() = Ad_ * x; x.swap(next); }
+        r.stats.steps += n;
+      }
+      r.outputs = k + 1;
+      if (!observer(k, times[k], x)) { r.stopped_early = true; break; }
+    }
+    r.stats.expm_evaluations = 1;
+    r.stats.last_step = T_;
+    return r;
+  }
+  std::string name() const override { return "sampled-exact"; }
+
+ private:
+  MatrixXd Ad_;
+  double T_;
+};
+
+}  // namespace
+
+DiscreteController discretise_controller(const DroneDesign& design, double T) {
+  auto [Gc_d, Gin_d] = zoh(design.Gc, design.Gin, T);
+  return DiscreteController{std::move(Gc_d), std::move(Gin_d)};
+}
+
+MatrixXd sampled_transition(const Scenario& scenario, const GraphAnalysis&, const NetworkDesign& design,
+                            const ClosedLoopSystem& system, double T) {
+  if (!(T > 0.0) || !std::isfinite(T)) throw std::invalid_argument("sampled_transition: T must be positive");
+  if (system.coordinates() != Coordinates::physical || system.controller() != Controller::robust)
+    throw std::invalid_argument("sampled_transition: the robust loop in physical coordinates is needed");
+  const StateLayout& s = system.layout();
+  const MatrixXd A = MatrixXd(system.A());
+  // Discrete states (eta, theta, z) are held over the period: zero rows in the continuous
+  // generator make them augmented constants of the exact propagator of (x_i, v0, h_i).
+  MatrixXd Ac = A;
+  std::vector<std::pair<Index, Index>> euler;  // (offset, size) of eta / theta blocks
+  for (const auto& o : s.drones) {
+    euler.emplace_back(o.eta, 3);
+    if (o.theta >= 0) euler.emplace_back(o.theta, s.v0_dim);
+    Ac.middleRows(o.z, o.z_dim).setZero();
+  }
+  for (auto [off, n] : euler) Ac.middleRows(off, n).setZero();
+  MatrixXd Ad = (Ac * T).exp();
+  for (auto [off, n] : euler) {  // forward Euler: s(k+1) = s(k) + T f(s(k))
+    Ad.middleRows(off, n) = T * A.middleRows(off, n);
+    Ad.block(off, off, n, n) += MatrixXd::Identity(n, n);
+  }
+  for (std::size_t i = 0; i < s.drones.size(); ++i) {  // ZOH IMC law
+    const auto& o = s.drones[i];
+    const DiscreteController c = discretise_controller(design.drones[i], T);
+    Ad.middleRows(o.z, o.z_dim) = c.Gin_d * ehat_map(scenario, s, i);
+    Ad.block(o.z, o.z, o.z_dim, o.z_dim) += c.Gc_d;
+  }
+  return Ad;
+}
+
+SampledStability sampled_stability(const Scenario& scenario, const NetworkCertificate& cert, double T) {
+  if (!(std::isfinite(T) && T >= kMinSamplePeriod)) {
+    std::ostringstream msg;
+    msg << "sample period " << T << " s: expected a finite T >= " << kMinSamplePeriod
+        << " s (below it the sampled loop's radii round to 1 and stability cannot be resolved)";
+    throw UsageError(msg.str());
+  }
+  SampledStability r;
+  r.T = T;
+  // Both network blocks from the graph's spectrum (no N x N matrix): the consensus map
+  // I - T mu_eta L has eigenvalues 1 - T mu_eta lambda, and the theta map splits per
+  // eigenvalue of L1 as the continuous theta-error matrix does.
+  double scale = 1.0;
+  for (const auto& lambda : cert.graph.L_eigenvalues) scale = std::max(scale, std::abs(lambda));
+  for (const auto& lambda : cert.graph.L_eigenvalues)
+    if (std::abs(lambda) > 1e-9 * scale)  // the zero eigenvalue is the neutral consensus mode
+      r.consensus_radius = std::max(r.consensus_radius, std::abs(1.0 - T * scenario.gains.mu_eta * lambda));
+  r.theta_radius = sampled_theta_error_radius(cert.graph.L1_eigenvalues, cert.design.riccati, scenario.target.order,
+                                              scenario.gains.mu_theta, T);
+  r.spectral_radius = std::max(r.consensus_radius, r.theta_radius);
+  for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
+    const Drone& drone = scenario.drones[i];
+    const DroneDesign& dd = cert.design.drones[i];
+    const auto [Phi_x, Gamma] = zoh(drone_A(drone.k_nominal + drone.w), drone_B(), T);
+    const DiscreteController c = discretise_controller(dd, T);
+    const Index nz = dd.controller_dim();
+    MatrixXd M(6 + nz, 6 + nz);
+    M << Phi_x, Gamma * dd.K, c.Gin_d * drone_C(), c.Gc_d;
+    r.drone_radius.push_back(radius(M));
+    r.spectral_radius = std::max(r.spectral_radius, r.drone_radius.back());
+  }
+  return r;
+}
+
+double largest_stable_period(const Scenario& scenario, const NetworkCertificate& cert) {
+  auto stable = [&](double T) { return sampled_stability(scenario, cert, T).stable(); };
+  double lo = 0.0, hi = 1e-4;
+  while (stable(hi)) {
+    lo = hi;
+    hi *= 2.0;
+    if (hi > 100.0) return std::numeric_limits<double>::infinity();
+  }
+  while (hi - lo > 1e-6 * hi) {
+    const double mid = 0.5 * (lo + hi);
+    (stable(mid) ? lo : hi) = mid;
+  }
+  return lo;
+}
+
+SampledLinearSystem sampled_system(const Scenario& scenario, const NetworkDesign& design,
+                                   const ClosedLoopSystem& system, double T) {
+  if (!(T > 0.0) || !std::isfinite(T)) throw std::invalid_argument("sampled_system: T must be positive");
+  if (system.coordinates() != Coordinates::physical || system.controller() != Controller::robust)
+    throw std::invalid_argument("sampled_system: the robust loop in physical coordinates is needed");
+  const StateLayout& s = system.layout();
+  const SparseMatrixCSR& A = system.A();
+  const Index n = s.dim;
+  const MatrixXd Pi = target_Pi(scenario.target.order);
+
+  SampledLinearSystem out;
+  out.period = T;
+  std::vector<char> held(static_cast<std::size_t>(n), 0);
+  std::vector<Eigen::Triplet<double, int>> D;
+  auto add_row = [&](Index state) {
+    held[static_cast<std::size_t>(state)] = 1;
+    out.discrete.push_back(state);
+    return static_cast<int>(out.discrete.size() - 1);
+  };
+  auto euler_rows = [&](Index off, Index size) {  // s(k+1) = s(k) + T f(s(k))
+    for (Index r = off; r < off + size; ++r) {
+      const int row = add_row(r);
+      D.emplace_back(row, static_cast<int>(r), 1.0);
+      for (SparseMatrixCSR::InnerIterator it(A, r); it; ++it) D.emplace_back(row, it.col(), T * it.value());
+    }
+  };
+  for (std::size_t i = 0; i < s.drones.size(); ++i) {
+    const auto& o = s.drones[i];
+    euler_rows(o.eta, 3);
+    if (o.theta >= 0) euler_rows(o.theta, s.v0_dim);
+    // z(k+1) = Gc_d z(k) + Gin_d ehat(k), ehat as (axis, column, value) triplets of ehat_map().
+    std::vector<std::tuple<Index, Index, double>> ehat;
+    const Index pos = o.theta < 0 ? o.x : o.eta;  // p_i (seer) or eta_i (blind)
+    const Index tgt = o.theta < 0 ? s.v0 : o.theta;  // v0 (seer) or theta_i (blind)
+    for (Index a = 0; a < 3; ++a) {
+      ehat.emplace_back(a, pos + a, 1.0);
+      for (Index c = 0; c < s.v0_dim; ++c)
+        if (Pi(a, c) != 0.0) ehat.emplace_back(a, tgt + c, -Pi(a, c));
+      for (Index c = 0; c < o.h_dim; ++c) {
+        const double phi = scenario.drones[i].formation.phi(a, c);
+        if (phi != 0.0) ehat.emplace_back(a, o.h + c, -phi);
+      }
+    }
+    const DiscreteController c = discretise_controller(design.drones[i], T);
+    for (Index r = 0; r < o.z_dim; ++r) {
+      const int row = add_row(o.z + r);
+      for (Index q = 0; q < o.z_dim; ++q)
+        if (c.Gc_d(r, q) != 0.0) D.emplace_back(row, static_cast<int>(o.z + q), c.Gc_d(r, q));
+      for (const auto& [a, col, v] : ehat) D.emplace_back(row, static_cast<int>(col), c.Gin_d(r, a) * v);
+    }
+  }
+  out.update.resize(static_cast<Index>(out.discrete.size()), n);
+  out.update.setFromTriplets(D.begin(), D.end());
+  out.update.makeCompressed();
+
+  std::vector<Eigen::Triplet<double, int>> H;
+  H.reserve(static_cast<std::size_t>(A.nonZeros()));
+  for (Index r = 0; r < n; ++r)
+    if (!held[static_cast<std::size_t>(r)])
+      for (SparseMatrixCSR::InnerIterator it(A, r); it; ++it) H.emplace_back(static_cast<int>(r), it.col(), it.value());
+  out.hold.resize(n, n);
+  out.hold.setFromTriplets(H.begin(), H.end());
+  out.hold.makeCompressed();
+  return out;
+}
+
+std::unique_ptr<Integrator> make_sampled_cvode_integrator(const Scenario& scenario, const NetworkDesign& design,
+                                                          const ClosedLoopSystem& system, double T,
+                                                          const CvodeOptions& options) {
+  return make_sampled_cvode_integrator(sampled_system(scenario, design, system, T), options);
+}
+
+std::unique_ptr<Integrator> make_sampled_integrator(MatrixXd Ad, double T) {
+  return std::make_unique<SampledIntegrator>(std::move(Ad), T);
+}
+
+}  // namespace formpursuit
