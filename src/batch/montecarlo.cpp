@@ -50,17 +50,6 @@ std::string shortest(double v) {
   return std::string(buffer, r.ptr);
 }
 
-// Appends format_exact(v) without a temporary string per number (the CSV hot path).
-void append_exact(std::string& out, double v) {
-  if (!std::isfinite(v)) {
-    out += format_exact(v);
-    return;
-  }
-  char buffer[32];
-  const int n = std::snprintf(buffer, sizeof buffer, "%.17g", v);
-  out.append(buffer, static_cast<std::size_t>(n));
-}
-
 bool needs_draw(const Distribution& d) {
   return d.kind == Distribution::Kind::uniform || d.kind == Distribution::Kind::normal;
 }

@@ -20,7 +20,7 @@ struct GenerateArguments {
 
 int run_generate(const GenerateArguments& args) {
   GenerateOptions options = args.options;
-  options.graph = args.graph == "lattice" ? GeneratedGraph::lattice : GeneratedGraph::window;
+  options.graph = *parse_enum<GeneratedGraph>(args.graph);  // --graph is checked against the same table
   const std::string text = generate_scenario_text(options);
   parse_scenario(text, "generated scenario");  // round-trip check: throws ScenarioError (exit 3) on a bug
   if (args.out.empty()) {
@@ -49,8 +49,8 @@ Action register_generate(CLI::App& app) {
                   "window (default): i hears i - 1 and 1-2 of i - 5 .. i - 2, depth >= (N-1)/5;\n"
                   "lattice: drones on a cube lattice (10 m spacing, the formation offsets), each\n"
                   "hearing its lower x, y and z neighbours, depth <= 3 N^(1/3): settles far sooner")
-      ->check(CLI::IsMember({"window", "lattice"}))
-      ->type_name("window|lattice");
+      ->check(CLI::IsMember(enum_names<GeneratedGraph>()))
+      ->type_name(enum_choices<GeneratedGraph>());
   cmd->add_flag("--undirected", args->options.undirected,
                "make every link two-way: the swarm becomes one strongly connected component with a\n"
                "symmetric Laplacian (in-degrees up to about twice the directed ones); analyze then\n"

@@ -1,16 +1,12 @@
 // `formpursuit robust`: the robustness set W_i = { w : Abar_ci(w) Hurwitz } of every drone as
 // a union of intervals, by the exact crossing method of docs/robustness.md.
 
-#include <cmath>
-#include <cstdio>
 #include <iostream>
 #include <memory>
-#include <sstream>
 
 #include "commands.hpp"
-#include "formpursuit/core/errors.hpp"
-#include "formpursuit/io/report.hpp"
-#include "formpursuit/certify/robustness.hpp"
+#include "formpursuit/core/output_file.hpp"
+#include "formpursuit/io/robust_report.hpp"
 
 namespace formpursuit::cli {
 namespace {
@@ -21,82 +17,23 @@ struct RobustArguments {
   double w_max{100.0};
   std::string out;
   std::string curve;
-  int curve_points{2001};
+  long long curve_points{2001};
 };
 
-std::string fmt(const char* format, double v) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, format, v);
-  return buffer;
-}
-
-std::string endpoint_text(double w, bool at_edge) {
-  return fmt("%.12g", w) + (at_edge ? " (search edge)" : "");
-}
-
-void print_drone(std::ostream& out, const Drone& drone, const AbscissaEvaluator& ev, const RobustnessSet& set) {
-  out << "drone " << drone.id << " (" << (drone.sees_target ? "seer" : "blind") << ", k* = " << drone.k_nominal
-      << "): " << set.cuts.size() << " imaginary-axis crossings in range, " << set.intervals.size()
-      << (set.intervals.size() == 1 ? " interval\n" : " intervals\n");
-  for (const auto& iv : set.intervals) {
-    std::string range = "[" + endpoint_text(iv.lo, iv.lo_at_edge) + ", " + endpoint_text(iv.hi, iv.hi_at_edge) + "]";
-    if (range.size() < 56) range.resize(56, ' ');
-    out << "  W_i  " << range << "  margin " << fmt("%-10.6g", iv.margin) << " at w = " << fmt("%.6g", iv.w_at_margin)
-        << '\n';
-  }
-  if (set.intervals.empty()) out << "  W_i is empty in the search range\n";
-  const double a = ev.abscissa(drone.w);
-  const bool in_range = set.w_min <= drone.w && drone.w <= set.w_max;
-  out << "  scenario w_i = " << drone.w
-      << (set.contains(drone.w) ? " lies INSIDE W_i" : in_range ? " lies OUTSIDE W_i" : " lies outside the search range")
-      << " (abscissa of Abar_ci(w_i) = " << fmt("%.6g", a) << ")\n\n";
-}
-
-std::string intervals_csv(const Scenario& scenario, const std::vector<RobustnessSet>& sets) {
-  std::ostringstream csv;
-  csv << "drone,w_lo,w_hi,margin,w_at_margin\n";
-  for (std::size_t i = 0; i < sets.size(); ++i)
-    for (const auto& iv : sets[i].intervals)
-      csv << scenario.drones[i].id << ',' << format_exact(iv.lo) << ',' << format_exact(iv.hi) << ','
-          << format_exact(iv.margin) << ',' << format_exact(iv.w_at_margin) << '\n';
-  return csv.str();
-}
-
-std::string curve_csv(const NetworkModel& model, double lo, double hi, int points) {
-  std::ostringstream csv;
-  csv << 'w';
-  for (const auto& d : model.scenario.drones) csv << ",abscissa_" << d.id;
-  csv << '\n';
-  for (int k = 0; k < points; ++k) {
-    const double w = k + 1 == points ? hi : lo + (hi - lo) * k / (points - 1);
-    csv << format_exact(w);
-    for (const auto& ev : model.drones) csv << ',' << format_exact(ev.abscissa(w));
-    csv << '\n';
-  }
-  return csv.str();
-}
-
 int run_robust(const RobustArguments& args) {
-  if (args.curve_points < 2) throw UsageError("--curve-points must be at least 2, got " + std::to_string(args.curve_points));
+  check_curve_points(args.curve_points);
   const Scenario scenario = load_scenario_or_default(args.scenario);
-  const NetworkModel model = prepare_network_model(scenario);
   RobustnessOptions options;
   options.w_min = args.w_min;
   options.w_max = args.w_max;
-  std::vector<RobustnessSet> sets;
-  for (const auto& ev : model.drones) sets.push_back(robustness_set(ev, options));
-
-  std::cout << "formpursuit robust: scenario \"" << scenario.name << "\", " << scenario.drones.size()
-            << " drones, w searched in [" << args.w_min << ", " << args.w_max << "]\n"
-            << "W_i = { w : Abar_ci(w) Hurwitz } with true damping k_i = k_i* + w; margin = max of -abscissa on "
-               "the interval\n\n";
-  for (std::size_t i = 0; i < sets.size(); ++i) print_drone(std::cout, scenario.drones[i], model.drones[i], sets[i]);
+  const RobustAnalysis analysis = robust_analysis(scenario, options);
+  write_robust_text(std::cout, scenario, analysis);
   if (!args.out.empty()) {
-    write_file_atomically(args.out, intervals_csv(scenario, sets));
+    write_file_atomically(args.out, robust_intervals_csv(scenario, analysis));
     std::cout << "intervals written to " << args.out << '\n';
   }
   if (!args.curve.empty()) {
-    write_file_atomically(args.curve, curve_csv(model, args.w_min, args.w_max, args.curve_points));
+    write_file_atomically(args.curve, abscissa_curve_csv(scenario, analysis, args.curve_points));
     std::cout << "abscissa curve (" << args.curve_points << " points) written to " << args.curve << '\n';
   }
   return 0;
@@ -127,7 +64,7 @@ Action register_robust(CLI::App& app) {
   cmd->add_option("--out", a->out, "write the intervals as CSV drone,w_lo,w_hi,margin,w_at_margin")->type_name("FILE.csv");
   cmd->add_option("--curve", a->curve, "write the abscissa of every Abar_ci(w) on a grid: w,abscissa_<id>...")
       ->type_name("FILE.csv");
-  cmd->add_option("--curve-points", a->curve_points, "number of grid points of --curve (default 2001)")->type_name("K");
+  cmd->add_option("--curve-points", a->curve_points, "number of grid points of --curve (default 2001, at most 10000000)")->type_name("K");
   return [a] { return run_robust(*a); };
 }
 

@@ -3,14 +3,62 @@
 #include <cmath>
 #include <cstdio>
 
-namespace formpursuit {
+#include <nlohmann/json.hpp>
 
-std::string format_exact(double value) {
+namespace formpursuit {
+namespace {
+
+/// The spelling of a non-finite value, nullptr for a finite one.
+const char* non_finite(double value) {
   if (std::isnan(value)) return "nan";
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  return nullptr;
+}
+
+}  // namespace
+
+std::string format_exact(double value) {
+  if (const char* s = non_finite(value)) return s;
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "%.17g", value);
   return buffer;
+}
+
+void append_exact(std::string& out, double value) {
+  if (const char* s = non_finite(value)) {
+    out += s;
+    return;
+  }
+  char buffer[32];
+  const int length = std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  out.append(buffer, static_cast<std::size_t>(length));
+}
+
+std::string format_shortest(double value) {
+  if (const char* s = non_finite(value)) return s;
+  if (value == std::floor(value) && std::abs(value) < 1e15) return std::to_string(static_cast<long long>(value));
+  return nlohmann::json(value).dump();  // nlohmann's Grisu2: the shortest round-trip text
+}
+
+std::string format_significant(double value, int digits) {
+  if (const char* s = non_finite(value)) return s;
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*g", digits, value);
+  return buffer;
+}
+
+std::string format_padded(double value, int width, int digits) {
+  std::string s = format_significant(value, digits);
+  const std::size_t w = static_cast<std::size_t>(std::abs(width));
+  if (s.size() >= w) return s;
+  return width > 0 ? std::string(w - s.size(), ' ') + s : s + std::string(w - s.size(), ' ');
+}
+
+std::string format_complex(std::complex<double> value, int digits) {
+  std::string s = format_significant(value.real(), digits);
+  if (value.imag() != 0.0)
+    s += (value.imag() > 0 ? " + " : " - ") + format_significant(std::abs(value.imag()), digits) + "j";
+  return s;
 }
 
 std::string elided_list(const std::vector<std::string>& items) {

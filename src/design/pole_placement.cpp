@@ -8,6 +8,7 @@
 #include <string>
 
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/format.hpp"
 
 namespace formpursuit {
 namespace {
@@ -25,13 +26,6 @@ constexpr double kConjugateTol = 1e-12;
 // to working precision (Ackermann's gain would be dominated by rounding).
 constexpr double kControllabilityRcond = 1e-14;
 
-std::string format_pole(Complex p) {
-  std::ostringstream out;
-  out << p.real();
-  if (p.imag() != 0.0) out << (p.imag() < 0 ? " - " : " + ") << std::abs(p.imag()) << "i";
-  return out.str();
-}
-
 bool is_conjugate(Complex a, Complex b) {
   return std::abs(a - std::conj(b)) <= kConjugateTol * std::max(1.0, std::abs(a));
 }
@@ -41,7 +35,7 @@ void check_stable(const PoleList& poles, const std::string& prefix) {
   for (std::size_t k = 0; k < poles.size(); ++k) {
     if (!(poles[k].real() < 0.0)) {
       throw ScenarioError(prefix + "[" + std::to_string(k) + "]",
-                          "pole " + format_pole(poles[k]) + " has Re >= 0; poles must lie in the open left half-plane");
+                          "pole " + format_complex(poles[k]) + " has Re >= 0; poles must lie in the open left half-plane");
     }
   }
 }
@@ -62,8 +56,8 @@ std::vector<PoleList> make_units(const PoleList& sorted, const std::string& pref
     std::size_t j = k + 1;
     while (j < sorted.size() && (used[j] || !is_conjugate(sorted[j], p))) ++j;
     if (j == sorted.size()) {
-      throw ScenarioError(prefix, "complex pole " + format_pole(p) + " is listed without its conjugate " +
-                                      format_pole(std::conj(p)));
+      throw ScenarioError(prefix, "complex pole " + format_complex(p) + " is listed without its conjugate " +
+                                      format_complex(std::conj(p)));
     }
     used[j] = true;
     units.push_back(p.imag() > 0 ? PoleList{p, sorted[j]} : PoleList{sorted[j], p});
@@ -97,8 +91,8 @@ std::array<PoleList, 3> deal_flat(const PoleList& poles, int per_axis, const std
       if (axes[axis].size() + unit.size() <= static_cast<std::size_t>(per_axis)) chosen = axis;
     }
     if (chosen < 0) {
-      throw ScenarioError(path, "cannot deal the poles to the axes: the conjugate pair " + format_pole(unit[0]) +
-                                    ", " + format_pole(unit[1]) + " fits on no axis (" + std::to_string(per_axis) +
+      throw ScenarioError(path, "cannot deal the poles to the axes: the conjugate pair " + format_complex(unit[0]) +
+                                    ", " + format_complex(unit[1]) + " fits on no axis (" + std::to_string(per_axis) +
                                     " slots each); give the poles per axis as {\"x\": [...], \"y\": [...], \"z\": [...]}");
     }
     axes[chosen].insert(axes[chosen].end(), unit.begin(), unit.end());
@@ -146,7 +140,7 @@ Eigen::VectorXd real_polynomial(const PoleList& poles) {
     }
     std::size_t j = k + 1;
     while (j < poles.size() && (used[j] || !is_conjugate(poles[j], p))) ++j;
-    if (j == poles.size()) throw std::invalid_argument("real_polynomial: pole " + format_pole(p) + " lacks its conjugate");
+    if (j == poles.size()) throw std::invalid_argument("real_polynomial: pole " + format_complex(p) + " lacks its conjugate");
     used[j] = true;
     multiply(Eigen::Vector3d(1.0, -2.0 * p.real(), std::norm(p)));
   }

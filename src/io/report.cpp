@@ -45,23 +45,9 @@ json eigen_json(const std::vector<Complex>& eig) {
 // Non-finite numbers have no JSON spelling: they are written as strings "inf"/"-inf"/"nan".
 json number_json(double x) { return std::isfinite(x) ? json(x) : json(format_exact(x)); }
 
-std::string short_number(double x) {
-  if (!std::isfinite(x)) return format_exact(x);
-  std::ostringstream os;
-  os << std::setprecision(6) << x;
-  return os.str();
-}
-
-std::string complex_text(Complex l) {
-  std::ostringstream os;
-  os << short_number(l.real());
-  if (l.imag() != 0.0) os << (l.imag() > 0 ? " + " : " - ") << short_number(std::abs(l.imag())) << "j";
-  return os.str();
-}
-
 std::string list_text(const std::vector<Complex>& v) {
   std::vector<std::string> items;
-  for (const Complex& l : v) items.push_back(complex_text(l));
+  for (const Complex& l : v) items.push_back(format_complex(l));
   return elided_list(items);
 }
 
@@ -79,7 +65,7 @@ std::string polynomial_text(const Eigen::VectorXd& c) {
     if (a == 0.0) continue;
     const auto power = m - k;
     const std::string mono = power == 0 ? "" : power == 1 ? "l" : "l^" + std::to_string(power);
-    const std::string mag = (std::abs(a) == 1.0 && power > 0) ? "" : short_number(std::abs(a)) + (power ? " " : "");
+    const std::string mag = (std::abs(a) == 1.0 && power > 0) ? "" : format_significant(std::abs(a)) + (power ? " " : "");
     s += s.empty() ? (a < 0 ? "-" : "") : (a < 0 ? " - " : " + ");
     s += mag + mono;
   }
@@ -90,7 +76,7 @@ void write_matrix(std::ostream& out, const std::string& title, const Eigen::Matr
   out << "  " << title << " (" << M.rows() << " x " << M.cols() << "):\n";
   for (Eigen::Index i = 0; i < M.rows(); ++i) {
     out << "   ";
-    for (Eigen::Index j = 0; j < M.cols(); ++j) out << ' ' << std::setw(11) << short_number(M(i, j));
+    for (Eigen::Index j = 0; j < M.cols(); ++j) out << ' ' << std::setw(11) << format_significant(M(i, j));
     out << '\n';
   }
 }
@@ -119,8 +105,8 @@ void write_estimator(std::ostream& out, int& failures, const Scenario& s, const 
   out << "\nTarget estimator (Riccati equation, eq. 5)\n";
   write_matrix(out, "Theta per axis (Theta = theta kron I3)", per_axis(r.Theta, s.target.order));
   write_matrix(out, "F = Theta Pi^T per axis", per_axis(r.F, s.target.order));
-  check(out, failures, "ARE residual ||.||_F", short_number(r.residual), r.residual < kResidualTol);
-  check(out, failures, "Theta positive definite (min eigenvalue)", short_number(r.min_eigenvalue),
+  check(out, failures, "ARE residual ||.||_F", format_significant(r.residual), r.residual < kResidualTol);
+  check(out, failures, "Theta positive definite (min eigenvalue)", format_significant(r.min_eigenvalue),
         r.min_eigenvalue > 0.0);
 }
 
@@ -143,15 +129,15 @@ void write_graph(std::ostream& out, int& failures, const Scenario& s, const Netw
   check(out, failures, "Assumption 2: every blind drone reachable", g.unreachable.empty() ? "yes" : ids_text(g.unreachable),
         g.blind_reachable);
   line(out, "eigenvalues of L1", g.L1_eigenvalues.empty() ? "(no blind drone)" : list_text(g.L1_eigenvalues));
-  line(out, "delta(L1)", short_number(g.delta_L1));
-  line(out, "sufficient bound mu_theta > 1/delta(L1)", short_number(c.mu_theta_bound));
-  line(out, "exact threshold mu_theta >", short_number(c.mu_theta_threshold));
-  check(out, failures, "theta-error matrix Hurwitz (abscissa)", short_number(c.theta_error_abscissa),
-        c.theta_error_abscissa < 0.0, "mu_theta = " + short_number(s.gains.mu_theta));
-  check(out, failures, "position consensus (abscissa)", short_number(c.consensus_abscissa), c.consensus_abscissa < 0.0,
-        "mu_eta = " + short_number(s.gains.mu_eta));
+  line(out, "delta(L1)", format_significant(g.delta_L1));
+  line(out, "sufficient bound mu_theta > 1/delta(L1)", format_significant(c.mu_theta_bound));
+  line(out, "exact threshold mu_theta >", format_significant(c.mu_theta_threshold));
+  check(out, failures, "theta-error matrix Hurwitz (abscissa)", format_significant(c.theta_error_abscissa),
+        c.theta_error_abscissa < 0.0, "mu_theta = " + format_significant(s.gains.mu_theta));
+  check(out, failures, "position consensus (abscissa)", format_significant(c.consensus_abscissa), c.consensus_abscissa < 0.0,
+        "mu_eta = " + format_significant(s.gains.mu_eta));
   const auto& b = c.consensus_bias;
-  line(out, "consensus bias eta_c*", "(" + short_number(b.x()) + ", " + short_number(b.y()) + ", " + short_number(b.z()) + ")");
+  line(out, "consensus bias eta_c*", "(" + format_significant(b.x()) + ", " + format_significant(b.y()) + ", " + format_significant(b.z()) + ")");
 }
 
 void write_drone(std::ostream& out, int& failures, const Scenario& s, const NetworkCertificate& c, std::size_t i) {
@@ -159,7 +145,7 @@ void write_drone(std::ostream& out, int& failures, const Scenario& s, const Netw
   const DroneDesign& d = c.design.drones[i];
   const DroneCertificate& cert = c.drones[i];
   out << "\nDrone " << drone.id << " (" << (drone.sees_target ? "seer" : "blind") << ", k* = "
-      << short_number(drone.k_nominal) << ", w = " << short_number(drone.w) << ")\n";
+      << format_significant(drone.k_nominal) << ", w = " << format_significant(drone.w) << ")\n";
   line(out, "minimal polynomial of Ups_i", polynomial_text(d.imodel.min_poly) + "  (m = " + std::to_string(d.imodel.m) + ")");
   const char* axis = "xyz";
   for (int a = 0; a < 3; ++a)
@@ -168,16 +154,56 @@ void write_drone(std::ostream& out, int& failures, const Scenario& s, const Netw
              list_text(d.observer_poles[static_cast<std::size_t>(a)]));
   write_matrix(out, "K = [K1, K2]", d.K);
   write_matrix(out, "L", d.L);
-  check(out, failures, "Abar_ci(0) eigenvalues = requested poles", short_number(cert.placement_error),
+  check(out, failures, "Abar_ci(0) eigenvalues = requested poles", format_significant(cert.placement_error),
         cert.placement_error < kPlacementTol, "(max relative error)");
-  check(out, failures, "Abar_ci(0) Hurwitz (abscissa)", short_number(cert.abscissa_nominal), cert.abscissa_nominal < 0.0);
-  check(out, failures, "Abar_ci(w_i) Hurwitz (abscissa)", short_number(cert.abscissa), cert.robust(),
+  check(out, failures, "Abar_ci(0) Hurwitz (abscissa)", format_significant(cert.abscissa_nominal), cert.abscissa_nominal < 0.0);
+  check(out, failures, "Abar_ci(w_i) Hurwitz (abscissa)", format_significant(cert.abscissa), cert.robust(),
         cert.robust() ? "w_i in W_i" : "w_i outside the robustness set W_i: the loop diverges");
   const auto& reg = cert.regulator;
-  check(out, failures, "regulator equations residual", short_number(reg.residual),
+  check(out, failures, "regulator equations residual", format_significant(reg.residual),
         reg.solvable && reg.residual < kResidualTol * std::max(1.0, d.Gin.norm()));
-  check(out, failures, "output residual ||C_i X_i - Pi_i||_F", short_number(reg.output_residual),
+  check(out, failures, "output residual ||C_i X_i - Pi_i||_F", format_significant(reg.output_residual),
         reg.solvable && reg.output_residual < kResidualTol);
+}
+
+/// --sample-period: the sampled loop's spectral radius at T and the largest stable T.
+json sampled_json(const SampledAnalysis& a) {
+  const SampledStability& st = a.stability;
+  return {{"sample_period", st.T},          {"spectral_radius", st.spectral_radius},
+          {"stable", st.stable()},          {"consensus_radius", st.consensus_radius},
+          {"theta_radius", st.theta_radius}, {"drone_radius", st.drone_radius},
+          {"largest_stable_period", a.largest_stable_period}};
+}
+
+void write_sampled_text(std::ostream& out, const SampledAnalysis& a) {
+  const SampledStability& st = a.stability;
+  out << "\nSampled-data law (model.md section 9), T = " << format_significant(st.T) << " s\n";
+  out << "  spectral radius (exosystem and consensus-zero modes excluded): " << format_significant(st.spectral_radius, 10)
+      << (st.stable() ? " stable" : " unstable") << "\n";
+  std::vector<std::string> drones;
+  for (double r : st.drone_radius) drones.push_back(format_significant(r, 10));
+  out << "  consensus " << format_significant(st.consensus_radius, 10) << ", theta error "
+      << format_significant(st.theta_radius, 10) << ", drones " << elided_list(drones);
+  out << "\n  largest stable sample period: " << format_significant(a.largest_stable_period) << " s\n";
+}
+
+/// The feedforward baseline's predicted steady error (model.md section 8), per drone.
+json baseline_json(const FeedforwardBaseline& b) {
+  json drones = json::array();
+  for (const auto& e : b.drones)
+    drones.push_back({{"id", e.id}, {"steady_error_amplitude", e.amplitude}, {"E", matrix_json(e.E)},
+                      {"regulator_residual", e.residual}});
+  return {{"abscissa", b.abscissa}, {"drones", drones}};
+}
+
+void write_baseline_text(std::ostream& out, const FeedforwardBaseline& b, double t_end) {
+  out << "\nFeedforward baseline (model.md section 8, --controller feedforward)\n";
+  out << "  abscissa (non-exosystem modes): " << format_significant(b.abscissa)
+      << (b.abscissa < 0 ? " stable" : " unstable") << "\n";
+  for (const auto& e : b.drones)
+    out << "  drone " << e.id << ": predicted steady error (C X - Pi_i) varpi_i(t), amplitude over [0, "
+        << format_significant(t_end) << "] s: " << format_significant(e.amplitude) << " m (regulator residual "
+        << format_significant(e.residual, 3) << ")\n";
 }
 
 }  // namespace
@@ -248,10 +274,23 @@ void write_report_text(std::ostream& out, const Scenario& s, const NetworkCertif
   write_graph(out, failures, s, c);
   for (std::size_t i = 0; i < s.drones.size(); ++i) write_drone(out, failures, s, c, i);
   out << "\nNetwork\n";
-  check(out, failures, "network abscissa", short_number(c.network_abscissa), c.network_abscissa < 0.0,
+  check(out, failures, "network abscissa", format_significant(c.network_abscissa), c.network_abscissa < 0.0,
         c.network_abscissa < 0.0 ? "every tracking error converges" : "unstable");
   for (const auto& w : c.warnings) out << "warning: " << w << '\n';
   out << "\n" << (failures == 0 ? "All checks PASS" : std::to_string(failures) + " check(s) FAIL") << '\n';
+}
+
+json report_json(const Scenario& s, const Analysis& a) {
+  json j = report_json(s, a.certificate);
+  j["feedforward_baseline"] = baseline_json(a.baseline);
+  if (a.sampled) j["sampled"] = sampled_json(*a.sampled);
+  return j;
+}
+
+void write_report_text(std::ostream& out, const Scenario& s, const Analysis& a) {
+  write_report_text(out, s, a.certificate);
+  write_baseline_text(out, a.baseline, s.simulation.t_end);
+  if (a.sampled) write_sampled_text(out, *a.sampled);
 }
 
 }  // namespace formpursuit

@@ -135,7 +135,8 @@ const char* kTail =
 
 }  // namespace
 
-const char* to_string(GeneratedGraph graph) { return graph == GeneratedGraph::lattice ? "lattice" : "window"; }
+// The table's names are string literals, so the view is null-terminated.
+const char* to_string(GeneratedGraph graph) { return enum_name(graph).data(); }
 
 std::uint64_t SplitMix64::next() {
   std::uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);

@@ -25,6 +25,7 @@
 #include <utility>
 
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/format.hpp"
 
 namespace formpursuit {
 namespace {
@@ -40,12 +41,7 @@ constexpr int kMaxTargetOrder = 20;
 // ---------------------------------------------------------------- message text
 
 /// A number as a user would write it in the file (integers without ".0").
-std::string fmt(double x) {
-  if (std::isnan(x)) return "nan";
-  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
-  if (x == std::floor(x) && std::abs(x) < 1e15) return std::to_string(static_cast<long long>(x));
-  return json(x).dump();  // shortest round-trip representation
-}
+std::string fmt(double x) { return format_shortest(x); }
 
 std::string fmt(Complex p) {
   if (p.imag() == 0) return fmt(p.real());

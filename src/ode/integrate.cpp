@@ -484,11 +484,10 @@ class ExactIntegrator final : public Integrator {
 
 }  // namespace
 
-const char* to_string(LinearSolverKind solver) { return solver == LinearSolverKind::gmres ? "gmres" : "klu"; }
+// The tables' names are string literals, so their views are null-terminated.
+const char* to_string(LinearSolverKind solver) { return enum_name(solver).data(); }
 
-const char* to_string(IntegrationMethod method) {
-  return method == IntegrationMethod::bdf ? "bdf" : "adams";
-}
+const char* to_string(IntegrationMethod method) { return enum_name(method).data(); }
 
 std::unique_ptr<Integrator> make_cvode_integrator(const SparseMatrixCSR& A, const CvodeOptions& options) {
   return std::make_unique<CvodeIntegrator>(A, options);

@@ -1,9 +1,16 @@
 #pragma once
 /// @file
 /// Format: the one home of number and list formatting for every output of the library
-/// (CSV, JSON fallbacks, text reports). Exact values are round-trip `%.17g`; non-finite values
-/// are written inf, -inf, nan everywhere.
+/// (CSV, JSON fallbacks, text reports, error messages). Every function writes non-finite
+/// values as inf, -inf and nan (never -nan), and complex numbers as `a + bj`.
+///
+/// Which to use:
+///   - format_exact: data meant to be read back (CSV, Matrix Market, JSON fallbacks): %.17g;
+///   - format_shortest: a value quoted back to the user as they would write it in a scenario
+///     file (the shortest text that reads back to the same double; integers without ".0");
+///   - format_significant: a value for reading in a report or summary (%.<digits>g).
 
+#include <complex>
 #include <string>
 #include <vector>
 
@@ -11,6 +18,23 @@ namespace formpursuit {
 
 /// Round-trip exact text of a double (`%.17g`); non-finite values as inf, -inf, nan.
 std::string format_exact(double value);
+
+/// Appends format_exact(value) to `out` without a temporary string (the CSV writers' hot loop).
+void append_exact(std::string& out, double value);
+
+/// The shortest text that reads back to the same double (as JSON writes numbers), integers
+/// below 1e15 without a fraction; non-finite values as inf, -inf, nan.
+std::string format_shortest(double value);
+
+/// `%.<digits>g` (default 6, as C++ streams print); non-finite values as inf, -inf, nan.
+std::string format_significant(double value, int digits = 6);
+
+/// format_significant padded with spaces to `width` characters: right-aligned for width > 0,
+/// left-aligned for width < 0 (printf's `%12.6g` and `%-10.6g`).
+std::string format_padded(double value, int width, int digits = 6);
+
+/// `a`, `a + bj` or `a - bj` with both parts by format_significant(digits).
+std::string format_complex(std::complex<double> value, int digits = 6);
 
 /// Items joined by ", "; a list of more than 24 shows its first 10 and last 4 items and the
 /// count, so that text reports stay readable for swarms of thousands (the JSON keeps all).

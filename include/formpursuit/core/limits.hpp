@@ -9,6 +9,9 @@ namespace formpursuit {
 /// would exhaust memory rather than fail cleanly.
 inline constexpr double kMaxOutputSteps = 1e7;
 
+/// The most grid points of `robust --curve-points` (each row is kept in memory until written).
+inline constexpr long long kMaxCurvePoints = 10000000;
+
 /// The most worker threads a `threads` option accepts (0 means every core).
 inline constexpr unsigned kMaxThreads = 4096;
 

@@ -12,6 +12,7 @@
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/core/output_file.hpp"
 #include "formpursuit/model/scenario.hpp"
+#include "formpursuit/run/analysis.hpp"
 
 namespace formpursuit {
 
@@ -20,5 +21,13 @@ nlohmann::json report_json(const Scenario& scenario, const NetworkCertificate& c
 
 /// The readable report: sections, aligned numbers, one PASS/FAIL line per check, warnings.
 void write_report_text(std::ostream& out, const Scenario& scenario, const NetworkCertificate& certificate);
+
+/// The whole `analyze` JSON: report_json of the certificate plus the keys
+/// `feedforward_baseline` and (with a sample period) `sampled` (docs/report.md).
+nlohmann::json report_json(const Scenario& scenario, const Analysis& analysis);
+
+/// The whole `analyze` text: the certificate's report, then the feedforward baseline's and
+/// the sampled-data law's sections.
+void write_report_text(std::ostream& out, const Scenario& scenario, const Analysis& analysis);
 
 }  // namespace formpursuit

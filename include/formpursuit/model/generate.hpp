@@ -12,15 +12,18 @@
 /// `undirected` every link is two-way: the swarm is one strongly connected component and L
 /// is symmetric (real spectrum, computed densely: the costly case, docs/performance.md).
 
+#include <array>
 #include <cstdint>
 #include <string>
 
+#include "formpursuit/core/enum_names.hpp"
 #include "formpursuit/model/scenario.hpp"
 
 namespace formpursuit {
 
-/// The communication graph of a generated swarm. Both are local, acyclic and rooted at
-/// drone 1; they differ in depth (the longest chain of hops from drone 1), which sets how
+/// The communication graph of a generated swarm. Both are local and rooted at drone 1, and
+/// acyclic unless GenerateOptions::undirected adds every reverse link; they differ in depth
+/// (the longest chain of hops from drone 1), which sets how
 /// long the estimators' cascade takes to settle (docs/performance.md, "Which graphs scale").
 enum class GeneratedGraph {
   /// Drone i > 1 hears i - 1 and 1-2 random drones among i - window .. i - 2: depth >= (N - 1) / window.
@@ -30,6 +33,10 @@ enum class GeneratedGraph {
   /// and its formation offset is its lattice point (centred): depth <= 3 (c - 1).
   lattice,
 };
+
+inline constexpr std::array<EnumName<GeneratedGraph>, 2> kGeneratedGraphNames{
+    {{GeneratedGraph::window, "window"}, {GeneratedGraph::lattice, "lattice"}}};
+constexpr const auto& enum_table(GeneratedGraph) { return kGeneratedGraphNames; }
 
 /// "window" / "lattice".
 const char* to_string(GeneratedGraph graph);

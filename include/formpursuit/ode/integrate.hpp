@@ -13,11 +13,13 @@
 
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
+#include <array>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "formpursuit/core/enum_names.hpp"
 #include "formpursuit/numerics/sparse.hpp"
 
 namespace formpursuit {
@@ -29,6 +31,10 @@ enum class IntegrationMethod {
   adams,  ///< Adams-Moulton orders 1-12 (accurate for the oscillatory target/formation modes)
 };
 
+inline constexpr std::array<EnumName<IntegrationMethod>, 2> kIntegrationMethodNames{
+    {{IntegrationMethod::bdf, "bdf"}, {IntegrationMethod::adams, "adams"}}};
+constexpr const auto& enum_table(IntegrationMethod) { return kIntegrationMethodNames; }
+
 /// "bdf" / "adams".
 const char* to_string(IntegrationMethod method);
 
@@ -37,6 +43,10 @@ enum class LinearSolverKind {
   klu,    ///< direct: KLU on all of M = I - gamma A (fill-free when the network is acyclic)
   gmres,  ///< SPGMR, preconditioned by KLU on M's block lower triangular part (CvodeOptions::groups)
 };
+
+inline constexpr std::array<EnumName<LinearSolverKind>, 2> kLinearSolverNames{
+    {{LinearSolverKind::klu, "klu"}, {LinearSolverKind::gmres, "gmres"}}};
+constexpr const auto& enum_table(LinearSolverKind) { return kLinearSolverNames; }
 
 /// "klu" / "gmres".
 const char* to_string(LinearSolverKind solver);

@@ -1,0 +1,47 @@
+#pragma once
+/// @file
+/// Analysis: everything `analyze` reports, computed once from the scenario: the certificate
+/// (graph facts, design, per-drone and network checks), the feedforward baseline's predicted
+/// steady error (model.md section 8) and, on request, the sampled-data law's stability
+/// (section 9). io/report.hpp writes it as text and JSON.
+
+#include <optional>
+#include <vector>
+
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/loop/feedforward.hpp"
+#include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/model/scenario.hpp"
+
+namespace formpursuit {
+
+/// The baseline law of model.md section 8 on the scenario's design.
+struct FeedforwardBaseline {
+  double abscissa{0.0};                       ///< feedforward_abscissa: < 0 means it converges
+  std::vector<FeedforwardSteadyError> drones;  ///< indexed like Scenario::drones
+};
+
+/// The sampled-data law at one period T.
+struct SampledAnalysis {
+  SampledStability stability;         ///< radii at T
+  double largest_stable_period{0.0};  ///< s; +inf if none is found up to 100 s
+};
+
+struct AnalysisOptions {
+  std::optional<double> sample_period;  ///< T of `--sample-period`; none: no sampled analysis
+  unsigned threads{0};                  ///< per-drone certification workers; 0: every core
+};
+
+struct Analysis {
+  NetworkCertificate certificate;
+  FeedforwardBaseline baseline;
+  std::optional<SampledAnalysis> sampled;
+};
+
+/// Runs `analyze`: certify_network, the feedforward baseline and the sampled analysis.
+/// @throws UsageError if the sample period is not a positive finite number (or below
+///         kMinSamplePeriod, sampled_stability).
+/// @throws ScenarioError, DesignError as certify_network.
+Analysis analyze(const Scenario& scenario, const AnalysisOptions& options = {});
+
+}  // namespace formpursuit

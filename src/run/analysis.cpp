@@ -1,0 +1,21 @@
+#include "formpursuit/run/analysis.hpp"
+
+#include <cmath>
+
+#include "formpursuit/core/errors.hpp"
+
+namespace formpursuit {
+
+Analysis analyze(const Scenario& scenario, const AnalysisOptions& options) {
+  if (options.sample_period && !(std::isfinite(*options.sample_period) && *options.sample_period > 0.0))
+    throw UsageError("--sample-period must be a positive number");
+  Analysis a{certify_network(scenario, options.threads), {}, std::nullopt};
+  a.baseline.drones = feedforward_steady_errors(scenario, a.certificate.design);
+  a.baseline.abscissa = feedforward_abscissa(scenario, a.certificate);
+  if (options.sample_period)
+    a.sampled = SampledAnalysis{sampled_stability(scenario, a.certificate, *options.sample_period),
+                                largest_stable_period(scenario, a.certificate)};
+  return a;
+}
+
+}  // namespace formpursuit

@@ -1,0 +1,183 @@
+// core/format and core/output_file: the one number formatter and the one file writer that
+// every CSV, JSON fallback and report goes through.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "formpursuit/core/format.hpp"
+#include "formpursuit/core/output_file.hpp"
+#include "formpursuit/io/robust_report.hpp"
+#include "formpursuit/core/errors.hpp"
+
+namespace formpursuit {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+TEST(Format, ExactTextReadsBackToTheSameDouble) {
+  // Values that need all 17 digits, subnormals and extremes: strtod must give the bits back.
+  const std::vector<double> values{0.1, 1.0 / 3.0, -2.0 / 7.0, 1e-310, 5e-324, 1.7976931348623157e308,
+                                   std::nextafter(1.0, 2.0), -0.0, 146.0, 3.15396e-07};
+  for (double v : values) {
+    const std::string s = format_exact(v);
+    EXPECT_EQ(std::strtod(s.c_str(), nullptr), v) << s;
+    std::string appended = "x";
+    append_exact(appended, v);
+    EXPECT_EQ(appended, "x" + s);
+  }
+}
+
+TEST(Format, NonFiniteValuesHaveOneSpellingInEveryFormatter) {
+  for (double v : {kInf, -kInf, kNaN, -kNaN}) {
+    const std::string expected = std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf";
+    EXPECT_EQ(format_exact(v), expected);
+    EXPECT_EQ(format_shortest(v), expected);
+    EXPECT_EQ(format_significant(v), expected);
+    EXPECT_EQ(format_significant(v, 10), expected);
+    std::string s;
+    append_exact(s, v);
+    EXPECT_EQ(s, expected);
+  }
+}
+
+TEST(Format, SignificantMatchesCppStreams) {
+  // The reports used std::setprecision(d) before: the same text for the same digits.
+  for (double v : {1472.0403, -0.330233922, 1e-12, 123456789.0, 0.5, 1.0 / 3.0})
+    for (int digits : {3, 6, 10, 12}) {
+      std::ostringstream os;
+      os.precision(digits);
+      os << v;
+      EXPECT_EQ(format_significant(v, digits), os.str());
+    }
+}
+
+TEST(Format, ShortestIsTheShortestRoundTripAndIntegersHaveNoFraction) {
+  EXPECT_EQ(format_shortest(3.0), "3");
+  EXPECT_EQ(format_shortest(-350.0), "-350");
+  EXPECT_EQ(format_shortest(0.1), "0.1");
+  EXPECT_EQ(format_shortest(1e300), "1e+300");
+  EXPECT_EQ(std::strtod(format_shortest(1.0 / 3.0).c_str(), nullptr), 1.0 / 3.0);
+}
+
+TEST(Format, PaddedAlignsLikePrintf) {
+  EXPECT_EQ(format_padded(1.5, 6), "   1.5");
+  EXPECT_EQ(format_padded(1.5, -6), "1.5   ");
+  EXPECT_EQ(format_padded(123456789.0, 4), "1.23457e+08");  // never truncated
+}
+
+TEST(Format, ComplexNumbersUseJ) {
+  EXPECT_EQ(format_complex({-1.0, 0.0}), "-1");
+  EXPECT_EQ(format_complex({-1.0, 2.5}), "-1 + 2.5j");
+  EXPECT_EQ(format_complex({-1.0, -2.5}), "-1 - 2.5j");
+}
+
+TEST(Format, LongListsAreElidedWithTheirCount) {
+  std::vector<std::string> few{"1", "2", "3"};
+  EXPECT_EQ(elided_list(few), "1, 2, 3");
+  std::vector<std::string> many;
+  for (int k = 1; k <= 30; ++k) many.push_back(std::to_string(k));
+  EXPECT_EQ(elided_list(many), "1, 2, 3, 4, 5, 6, 7, 8, 9, 10, ..., 27, 28, 29, 30 (30 in all; the JSON lists every one)");
+  many.resize(24);
+  EXPECT_EQ(elided_list(many).find("..."), std::string::npos);  // 24 items are shown in full
+}
+
+class OutputFile : public ::testing::Test {
+ protected:
+  std::filesystem::path dir_ = std::filesystem::temp_directory_path() /
+                               ("formpursuit-format-test-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+  void SetUp() override { std::filesystem::create_directories(dir_); }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  static std::string read(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+};
+
+TEST_F(OutputFile, AtomicWriteReplacesTheFileAndLeavesNoTemporary) {
+  const auto path = dir_ / "out.csv";
+  write_file_atomically(path.string(), "old\n");
+  write_file_atomically(path.string(), "new\n");
+  EXPECT_EQ(read(path), "new\n");
+  std::size_t files = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir_)) ++files;
+  EXPECT_EQ(files, 1u);
+}
+
+TEST_F(OutputFile, AnUnwritableDirectoryIsAnErrorNamingThePath) {
+  const auto path = dir_ / "no-such-dir" / "out.csv";
+  try {
+    write_file_atomically(path.string(), "x");
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+  }
+}
+
+TEST(RobustReport, CurvePointCountIsBounded) {
+  EXPECT_THROW(check_curve_points(1), UsageError);
+  EXPECT_THROW(check_curve_points(kMaxCurvePoints + 1), UsageError);
+  EXPECT_NO_THROW(check_curve_points(2));
+}
+
+TEST(RobustReport, IntervalsCsvRowsReadBackExactly) {
+  const Scenario scenario = paper_scenario();
+  RobustnessOptions options;
+  options.w_min = -5;
+  options.w_max = 5;
+  const RobustAnalysis a = robust_analysis(scenario, options);
+  std::istringstream csv(robust_intervals_csv(scenario, a));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "drone,w_lo,w_hi,margin,w_at_margin");
+  std::size_t rows = 0;
+  for (std::size_t i = 0; i < a.sets.size(); ++i)
+    for (const auto& iv : a.sets[i].intervals) {
+      ASSERT_TRUE(std::getline(csv, line));
+      std::istringstream fields(line);
+      std::string id, lo, hi;
+      std::getline(fields, id, ',');
+      std::getline(fields, lo, ',');
+      std::getline(fields, hi, ',');
+      EXPECT_EQ(std::stoi(id), scenario.drones[i].id);
+      EXPECT_EQ(std::strtod(lo.c_str(), nullptr), iv.lo);
+      EXPECT_EQ(std::strtod(hi.c_str(), nullptr), iv.hi);
+      ++rows;
+    }
+  EXPECT_GT(rows, 0u);
+  EXPECT_FALSE(std::getline(csv, line));
+}
+
+TEST(RobustReport, CurveCsvHasBothEndsOfTheRange) {
+  const Scenario scenario = paper_scenario();
+  RobustnessOptions options;
+  options.w_min = -1;
+  options.w_max = 2;
+  const RobustAnalysis a = robust_analysis(scenario, options);
+  std::istringstream csv(abscissa_curve_csv(scenario, a, 4));
+  std::string header, first, line, last;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "w,abscissa_1,abscissa_2,abscissa_3,abscissa_4");
+  std::getline(csv, first);
+  int rows = 1;
+  while (std::getline(csv, line)) last = line, ++rows;
+  EXPECT_EQ(rows, 4);
+  EXPECT_EQ(first.substr(0, first.find(',')), "-1");
+  EXPECT_EQ(last.substr(0, last.find(',')), "2");
+  // Column k + 1 is drone k's abscissa at that w, exactly as the evaluator gives it.
+  const std::string a1 = first.substr(first.find(',') + 1, first.find(',', first.find(',') + 1) - first.find(',') - 1);
+  EXPECT_EQ(std::strtod(a1.c_str(), nullptr), a.model.drones[0].abscissa(-1.0));
+}
+
+}  // namespace
+}  // namespace formpursuit
