@@ -13,6 +13,7 @@ endif()
 
 option(FORMPURSUIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FORMPURSUIT_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(FORMPURSUIT_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; scripts/fuzz)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -71,6 +72,10 @@ find_package(MPI COMPONENTS CXX)
 if(MPI_CXX_FOUND)
   target_link_libraries(formpursuit PRIVATE MPI::MPI_CXX)
   target_compile_definitions(formpursuit PRIVATE FORMPURSUIT_WITH_MPI=1)
+endif()
+
+if(FORMPURSUIT_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 if(FORMPURSUIT_BUILD_TESTS)
