@@ -3,9 +3,7 @@
 
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -17,6 +15,7 @@
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/loop/closed_loop_system.hpp"
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/interrupt.hpp"
 #include "formpursuit/ode/integrate.hpp"
 #include "formpursuit/io/report.hpp"
 #include "formpursuit/run/simulation.hpp"
@@ -140,26 +139,6 @@ ExportInfo export_system(const Scenario& scenario, const SimulationOptions& o, c
   return info;
 }
 
-std::atomic<bool> g_interrupted{false};
-extern "C" void on_interrupt(int) { g_interrupted.store(true); }
-
-/// SIGINT sets a flag that the run polls at every output time, so an interrupted run
-/// removes its temporary CSV instead of dying with it on disk. The previous handler is
-/// restored when the run ends.
-class InterruptGuard {
- public:
-  InterruptGuard() {
-    g_interrupted.store(false);
-    previous_ = std::signal(SIGINT, on_interrupt);
-  }
-  ~InterruptGuard() { std::signal(SIGINT, previous_ == SIG_ERR ? SIG_DFL : previous_); }
-  InterruptGuard(const InterruptGuard&) = delete;
-  InterruptGuard& operator=(const InterruptGuard&) = delete;
-
- private:
-  void (*previous_)(int){SIG_DFL};
-};
-
 /// "1,5,9" -> {1, 5, 9}; "none" -> {}.
 std::vector<int> parse_drone_ids(const std::string& text) {
   std::vector<int> ids;
@@ -226,8 +205,10 @@ int run_simulate(const SimulateArguments& args) {
     export_dir = prepare_export_dir(args.export_dir);
   }
   options.progress = terminal_progress();
-  InterruptGuard guard;
-  options.cancelled = [] { return g_interrupted.load(); };
+  // SIGINT is polled at every output time, so an interrupted run removes its temporary CSV
+  // instead of dying with it on disk.
+  const InterruptGuard guard;
+  options.cancelled = [&guard] { return guard.cancelled(); };
   const SimulationSummary summary = simulate(scenario, options);
   if (summary.interrupted) {
     std::cerr << "\nerror: interrupted at t = " << summary.t_reached << " s; no CSV written\n";

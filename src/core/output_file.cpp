@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <utility>
 
 namespace formpursuit {
 
@@ -31,6 +32,32 @@ void write_file_atomically(const std::string& path, const std::string& text) {
     std::filesystem::remove(tmp);
     throw std::runtime_error("cannot rename " + tmp.string() + " to " + path + ": " + ec.message());
   }
+}
+
+AppendedFile::AppendedFile(std::string path, Mode mode) : path_(std::move(path)) {
+  file_ = std::fopen(path_.c_str(), mode == Mode::append ? "ab" : "wb");
+  if (!file_) throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+}
+
+AppendedFile::~AppendedFile() {
+  if (file_) std::fclose(file_);
+}
+
+AppendedFile::AppendedFile(AppendedFile&& other) noexcept
+    : path_(std::move(other.path_)), file_(std::exchange(other.file_, nullptr)) {}
+
+AppendedFile& AppendedFile::operator=(AppendedFile&& other) noexcept {
+  if (this != &other) {
+    if (file_) std::fclose(file_);
+    path_ = std::move(other.path_);
+    file_ = std::exchange(other.file_, nullptr);
+  }
+  return *this;
+}
+
+void AppendedFile::append(std::string_view text) {
+  if (std::fwrite(text.data(), 1, text.size(), file_) != text.size() || std::fflush(file_) != 0)
+    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
 }
 
 }  // namespace formpursuit

@@ -14,6 +14,30 @@ unsigned worker_count(unsigned threads) {
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
+WorkerThreads::WorkerThreads(unsigned count, const std::function<void()>& body) {
+  threads_.reserve(count);
+  try {
+    for (unsigned t = 0; t < count; ++t) threads_.emplace_back(body);
+  } catch (const std::system_error&) {
+    // The system refused another thread: the started ones share all the work (see started()).
+  }
+}
+
+void WorkerThreads::join() {
+  for (auto& t : threads_)
+    if (t.joinable()) t.join();
+}
+
+void run_workers(unsigned count, const std::function<void()>& body) {
+  if (count <= 1) {
+    body();
+    return;
+  }
+  WorkerThreads pool(count, body);
+  if (pool.started() == 0) body();
+  pool.join();
+}
+
 void parallel_for_index(std::size_t n, unsigned threads, const std::function<void(std::size_t)>& body) {
   std::vector<std::exception_ptr> errors(n);
   // Indices are handed out in ascending order (one atomic counter) and no new ones after a
@@ -33,19 +57,7 @@ void parallel_for_index(std::size_t n, unsigned threads, const std::function<voi
       }
     }
   };
-  const auto workers = static_cast<unsigned>(std::min<std::size_t>(worker_count(threads), n));
-  if (workers <= 1) {
-    work();
-  } else {
-    std::vector<std::thread> pool;
-    pool.reserve(workers);
-    try {
-      for (unsigned t = 0; t < workers; ++t) pool.emplace_back(work);
-    } catch (const std::system_error&) {
-      if (pool.empty()) work();  // no thread could be started: run here; otherwise the started ones finish
-    }
-    for (auto& t : pool) t.join();
-  }
+  run_workers(static_cast<unsigned>(std::min<std::size_t>(worker_count(threads), n)), work);
   for (const auto& e : errors)
     if (e) std::rethrow_exception(e);
 }
