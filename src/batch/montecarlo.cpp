@@ -1,20 +1,12 @@
 #include "formpursuit/batch/montecarlo.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <charconv>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
-#include <exception>
-#include <fstream>
 #include <limits>
-#include <map>
-#include <mutex>
 #include <numbers>
-#include <system_error>
-#include <thread>
 
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
@@ -268,12 +260,14 @@ MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes) {
 }
 
 // ---------------------------------------------------------------------------------------
-// Engine
+// The batch
 
 namespace {
 
-Chunk evaluate_chunk(const MonteCarloEvaluator& ev, std::uint64_t first, std::uint64_t last,
-                     const std::function<bool()>& cancelled) {
+constexpr std::size_t kValuesPerSample = 2;  // network abscissa, stable
+
+Chunk evaluate_samples(const MonteCarloEvaluator& ev, std::uint64_t first, std::uint64_t last,
+                       const std::function<bool()>& cancelled) {
   Chunk c;
   c.first = first;
   for (std::uint64_t k = first; k < last; ++k) {
@@ -283,161 +277,65 @@ Chunk evaluate_chunk(const MonteCarloEvaluator& ev, std::uint64_t first, std::ui
       break;
     }
     c.text += ev.row(r);
-    c.outcomes.push_back({k, r.abscissa.network, r.abscissa.stable()});
+    c.values.push_back(r.abscissa.network);
+    c.values.push_back(r.abscissa.stable() ? 1.0 : 0.0);
+    ++c.count;
   }
   return c;
 }
 
-// The shared state of one run: a bounded reorder buffer keyed by the position of a chunk in
-// this run's sequence.
-struct ReorderBuffer {
-  std::mutex mutex;
-  std::condition_variable changed;
-  std::map<std::uint64_t, Chunk> ready;
-  std::uint64_t next_claim{0};  // position of the next chunk to start
-  std::uint64_t next_write{0};  // position of the next chunk to deliver
-  unsigned running{0};          // workers still alive
-  bool stop{false};
-  std::exception_ptr error;
-};
+std::string parse_sample_row(const MonteCarloEvaluator& ev, std::uint64_t k, std::string_view line,
+                             std::vector<double>& values) {
+  const auto fields = split(line, ',');
+  if (fields.size() != ev.columns())
+    return "expected " + std::to_string(ev.columns()) + " fields, got " + std::to_string(fields.size());
+  if (fields[0] != std::to_string(k)) return "expected sample " + std::to_string(k) + ", got '" + std::string(fields[0]) + "'";
+  const std::string net(fields[ev.network_column()]);
+  const std::string_view stable = fields[ev.network_column() + 1];
+  if (stable != "0" && stable != "1") return "the stable column must be 0 or 1";
+  values.push_back(std::strtod(net.c_str(), nullptr));
+  values.push_back(stable == "1" ? 1.0 : 0.0);
+  return {};
+}
 
 }  // namespace
 
-std::uint64_t run_chunks(const MonteCarloEvaluator& ev, const EngineOptions& o, const std::function<void(Chunk&&)>& sink) {
-  if (o.end <= o.begin) return 0;
-  const std::uint64_t size = std::max<std::uint64_t>(o.chunk_size, 1), stride = std::max<std::uint64_t>(o.stride, 1);
-  const std::uint64_t total = (o.end - o.begin + size - 1) / size;
-  const std::uint64_t mine = o.offset < total ? (total - o.offset + stride - 1) / stride : 0;
-  const unsigned threads = std::max(1u, o.threads);
-  // Workers may run this far ahead of the writer: bounds the buffer when chunks are uneven.
-  const std::uint64_t window = 4ULL * threads + 4;
-  auto cancelled = [&o] { return o.cancelled && o.cancelled(); };
-
-  ReorderBuffer buf;
-  buf.running = threads;
-  auto worker = [&] {
-    try {
-      for (;;) {
-        std::uint64_t pos = 0;
-        {
-          std::unique_lock lock(buf.mutex);
-          buf.changed.wait(lock, [&] { return buf.stop || buf.next_claim >= mine || buf.next_claim < buf.next_write + window; });
-          if (buf.stop || buf.next_claim >= mine || cancelled()) break;
-          pos = buf.next_claim++;
-        }
-        const std::uint64_t j = o.offset + pos * stride;
-        const std::uint64_t first = o.begin + j * size;
-        Chunk c = evaluate_chunk(ev, first, std::min(first + size, o.end), o.cancelled);
-        std::lock_guard lock(buf.mutex);
-        buf.ready.emplace(pos, std::move(c));
-        buf.changed.notify_all();
-      }
-    } catch (...) {
-      std::lock_guard lock(buf.mutex);
-      if (!buf.error) buf.error = std::current_exception();
-      buf.stop = true;
-    }
-    std::lock_guard lock(buf.mutex);
-    --buf.running;
-    buf.changed.notify_all();
+BatchJob montecarlo_job(const MonteCarloEvaluator& ev, std::uint64_t samples) {
+  BatchJob job;
+  job.items = samples;
+  job.chunk_size = ev.spec().simulate ? 1 : 256;
+  job.header = ev.header();
+  job.evaluate = [&ev](std::uint64_t first, std::uint64_t last, const std::function<bool()>& cancelled) {
+    return evaluate_samples(ev, first, last, cancelled);
   };
-  std::vector<std::thread> pool;
-  pool.reserve(threads);
-  try {
-    for (unsigned t = 0; t < threads; ++t) pool.emplace_back(worker);
-  } catch (const std::system_error&) {
-    // The system refused more threads: the started ones do all the work (same rows, same
-    // order); with none started there is nothing to wait for.
-    std::lock_guard lock(buf.mutex);
-    buf.running -= threads - static_cast<unsigned>(pool.size());
-    if (pool.empty()) throw;
-  }
-  auto join_all = [&] {
-    {
-      std::lock_guard lock(buf.mutex);
-      buf.stop = true;
-      buf.changed.notify_all();
-    }
-    for (auto& t : pool)
-      if (t.joinable()) t.join();
+  job.parse_row = [&ev](std::uint64_t k, std::string_view line, std::vector<double>& values) {
+    return parse_sample_row(ev, k, line, values);
   };
-
-  std::uint64_t delivered = 0;
-  try {
-    std::unique_lock lock(buf.mutex);
-    while (buf.next_write < mine) {
-      buf.changed.wait_for(lock, std::chrono::milliseconds(100),
-                           [&] { return buf.ready.count(buf.next_write) > 0 || buf.running == 0; });
-      if (buf.error) break;
-      const auto it = buf.ready.find(buf.next_write);
-      if (it == buf.ready.end()) {
-        if (buf.running == 0) break;  // cancelled: nothing more will come
-        lock.unlock();
-        if (o.tick) o.tick(delivered);
-        lock.lock();
-        continue;
-      }
-      Chunk c = std::move(it->second);
-      buf.ready.erase(it);
-      const bool complete = c.complete;
-      lock.unlock();
-      delivered += c.outcomes.size();
-      sink(std::move(c));
-      if (o.tick) o.tick(delivered);
-      lock.lock();
-      if (!complete) break;
-      ++buf.next_write;
-      buf.changed.notify_all();
-    }
-  } catch (...) {
-    join_all();
-    throw;
-  }
-  join_all();
-  if (buf.error) std::rethrow_exception(buf.error);
-  return delivered;
+  job.verify_resumed_ends = !ev.spec().simulate;  // simulated rows are too slow to recompute
+  job.count_option = "--samples";
+  job.row_source = "this seed and these distributions";
+  return job;
 }
 
-// ---------------------------------------------------------------------------------------
-// Resume
-
-ExistingRows read_existing_rows(const std::string& path, const std::string& header, std::size_t columns,
-                                std::size_t network_column) {
-  ExistingRows e;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return e;
-  e.exists = true;
-  const std::string expected = header.substr(0, header.size() - (header.ends_with('\n') ? 1 : 0));
-  std::string line;
-  std::uintmax_t offset = 0;
-  bool have_header = false;
-  for (std::uint64_t line_no = 1; std::getline(in, line); ++line_no) {
-    if (in.eof()) break;  // no newline after it: a partial line, dropped
-    const std::uintmax_t next = offset + line.size() + 1;
-    if (!have_header) {
-      if (line != expected)
-        throw UsageError("--resume: " + path + " has the header '" + line.substr(0, 200) + "', expected '" + expected +
-                         "' (another scenario or other options); rerun without --resume to start over");
-      have_header = true;
-      e.valid_bytes = offset = next;
-      continue;
-    }
-    const auto fields = split(line, ',');
-    const auto where = [&] { return "--resume: " + path + " line " + std::to_string(line_no) + ": "; };
-    if (fields.size() != columns)
-      throw UsageError(where() + "expected " + std::to_string(columns) + " fields, got " + std::to_string(fields.size()));
-    if (fields[0] != std::to_string(e.rows))
-      throw UsageError(where() + "expected sample " + std::to_string(e.rows) + ", got '" + std::string(fields[0]) + "'");
-    const std::string net(fields[network_column]);
-    const std::string_view stable = fields[network_column + 1];
-    if (stable != "0" && stable != "1") throw UsageError(where() + "the stable column must be 0 or 1");
-    e.outcomes.push_back({e.rows, std::strtod(net.c_str(), nullptr), stable == "1"});
-    if (e.rows == 0) e.first_row = line + "\n";
-    e.last_row = line + "\n";
-    ++e.rows;
-    e.valid_bytes = offset = next;
-  }
-  return e;
+MonteCarloRun run_montecarlo(const MonteCarloEvaluator& ev, const MonteCarloRunOptions& o) {
+  std::vector<SampleOutcome> outcomes;
+  if (!o.transport || o.transport->rank() == 0)
+    outcomes.reserve(std::min<std::uint64_t>(o.samples, 1u << 22));  // grows beyond that as needed
+  BatchOptions b;
+  b.threads = o.threads;
+  b.out = o.out;
+  b.resume = o.resume;
+  b.cancelled = o.cancelled;
+  b.progress = o.progress;
+  b.transport = o.transport;
+  MonteCarloRun run;
+  run.batch = run_batch(montecarlo_job(ev, o.samples), b, [&outcomes](const Chunk& c) {
+    for (std::uint64_t i = 0; i < c.count; ++i)
+      outcomes.push_back({c.first + i, c.values[kValuesPerSample * i], c.values[kValuesPerSample * i + 1] != 0.0});
+  });
+  run.complete = run.batch.root && run.batch.rows() == o.samples;
+  if (run.complete) run.summary = summarize(outcomes);
+  return run;
 }
 
 }  // namespace formpursuit

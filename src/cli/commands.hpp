@@ -7,6 +7,7 @@
 #include <functional>
 #include <string>
 
+#include "formpursuit/batch/transport.hpp"
 #include "formpursuit/model/scenario.hpp"
 
 namespace formpursuit::cli {
@@ -22,6 +23,16 @@ Scenario load_scenario_or_default(const std::string& path);
 /// --threads K: digits only, 0 .. 4096 (0: the number of cores). CLI11 alone would wrap
 /// "-1" into a huge unsigned, and thousands of threads fail to start.
 CLI::Validator thread_count();
+
+/// Runs `body` with the ranks of MPI_COMM_WORLD when an MPI launcher started more than one
+/// (src/cli/mpi_transport.cpp; any exception on a rank then aborts the job after one `error:`
+/// line, exit 2 for usage errors), else with nullptr: one process. Without MPI in the build,
+/// always one process.
+int run_with_ranks(const std::function<int(ChunkTransport*)>& body);
+
+/// --samples and other counts: digits only, at least `minimum` (CLI11 would silently wrap
+/// "-5" into a huge unsigned value).
+CLI::Validator whole_number(unsigned minimum);
 
 Action register_analyze(CLI::App& app);
 Action register_simulate(CLI::App& app);

@@ -1,4 +1,4 @@
-// Options shared by several commands: the SCENARIO positional, --threads.
+// Options shared by several commands: the SCENARIO positional, --threads, whole numbers.
 
 #include <algorithm>
 
@@ -26,6 +26,23 @@ CLI::Validator thread_count() {
         return {};
       },
       "", "thread count");
+}
+
+CLI::Validator whole_number(unsigned minimum) {
+  return CLI::Validator(
+      [minimum](std::string& text) -> std::string {
+        bool ok = !text.empty() && text.size() <= 20 &&
+                  std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+        try {
+          ok = ok && std::stoull(text) >= minimum;
+        } catch (const std::out_of_range&) {
+          ok = false;  // beyond 2^64 - 1
+        }
+        if (!ok)
+          return "expected a whole number >= " + std::to_string(minimum) + ", got '" + text + "'";
+        return {};
+      },
+      "", "whole number");
 }
 
 }  // namespace formpursuit::cli

@@ -2,7 +2,7 @@
 /// @file
 /// Monte Carlo over the uncertain parameters (w_i, mu_eta, mu_theta): distributions,
 /// counter-based random numbers (row k depends only on (seed, k)), the sample evaluation,
-/// the CSV rows, a multi-threaded ordered engine, resuming a file, and the summary
+/// the CSV rows, the batch run (threads, ranks, resume: batch_run.hpp) and the summary
 /// (P(stable) with its Wilson interval, margin quantiles, the worst sample).
 
 #include <cstdint>
@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "formpursuit/batch/batch_run.hpp"
 #include "formpursuit/batch/simulation_metrics.hpp"
 #include "formpursuit/certify/robustness.hpp"
 
@@ -138,51 +139,32 @@ struct MonteCarloSummary {
 
 MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes);
 
-/// A run of consecutive rows, as the engine delivers it.
-struct Chunk {
-  std::uint64_t first{0};
-  std::string text;                    ///< the CSV rows
-  std::vector<SampleOutcome> outcomes;
-  bool complete{true};                 ///< false if a cancelled sample cut it short
+/// The Monte-Carlo batch over samples [0, samples) (engine.hpp, batch_run.hpp): chunks of 256
+/// samples (1 with simulate: a simulated sample takes ~0.1 s, so rows keep flowing), the
+/// CSV rows as text and per sample the numbers (network abscissa, stable 1 or 0) as values; a
+/// resumed row must have the columns, the sample number in sequence and a 0/1 stable column,
+/// and the first and last resumed rows are recomputed unless simulate.
+BatchJob montecarlo_job(const MonteCarloEvaluator& evaluator, std::uint64_t samples);
+
+struct MonteCarloRunOptions {
+  std::uint64_t samples{0};
+  unsigned threads{1};  ///< worker threads per rank
+  std::string out;      ///< the CSV, appended and flushed as rows finish; empty: none
+  bool resume{false};   ///< complete an interrupted `out` instead of starting over
+  std::function<bool()> cancelled;  ///< stops the run with a gap-free prefix (not under ranks)
+  std::function<void(std::uint64_t done, std::uint64_t todo)> progress;
+  ChunkTransport* transport{nullptr};  ///< the ranks of a distributed run; null: one process
 };
 
-struct EngineOptions {
-  std::uint64_t begin{0};
-  std::uint64_t end{0};
-  unsigned threads{1};
-  std::uint64_t chunk_size{256};
-  /// Only chunks j (of [begin, end) cut into chunk_size pieces) with j % stride == offset:
-  /// one MPI rank's share.
-  std::uint64_t stride{1};
-  std::uint64_t offset{0};
-  /// Polled before a chunk is started; true stops the run: no new chunk starts, the chunks
-  /// already started are finished (so the delivered rows stay a gap-free prefix). It is also
-  /// handed to each sample's simulation, which it interrupts (that chunk ends incomplete).
-  std::function<bool()> cancelled;
-  /// Called on the calling thread about ten times a second (progress display).
-  std::function<void(std::uint64_t done)> tick;
+struct MonteCarloRun {
+  BatchResult batch;
+  bool complete{false};       ///< rank 0 holds every sample (not interrupted)
+  MonteCarloSummary summary;  ///< over every sample, the resumed ones included; when complete
 };
 
-/// Evaluates the selected chunks on `threads` std::thread workers and hands them to `sink` in
-/// ascending order, on the calling thread, through a bounded reorder buffer. Returns the
-/// number of samples delivered. Stops at the first incomplete chunk (interrupted simulation).
-std::uint64_t run_chunks(const MonteCarloEvaluator& evaluator, const EngineOptions& options,
-                         const std::function<void(Chunk&&)>& sink);
-
-/// An existing CSV to resume.
-struct ExistingRows {
-  bool exists{false};
-  std::uint64_t rows{0};            ///< complete rows, samples 0 .. rows - 1
-  std::uintmax_t valid_bytes{0};    ///< header and complete rows; a partial last line is beyond
-  std::vector<SampleOutcome> outcomes;
-  std::string first_row, last_row;  ///< with newline, empty if none
-};
-
-/// Reads `path` for --resume. A missing file, or one without a complete header line, has no
-/// rows (exists is true for the latter, valid_bytes 0: it is rewritten).
-/// @throws UsageError if the header differs from `header` or a complete row is malformed or out
-///         of sequence (the file was written by another command, scenario or options).
-ExistingRows read_existing_rows(const std::string& path, const std::string& header, std::size_t columns,
-                                std::size_t network_column);
+/// Runs the Monte Carlo (run_batch of montecarlo_job): the file is the same bytes for any
+/// thread count, any rank count and any interruption followed by --resume.
+/// @throws as run_batch (UsageError for a file --resume refuses or --resume without out).
+MonteCarloRun run_montecarlo(const MonteCarloEvaluator& evaluator, const MonteCarloRunOptions& options);
 
 }  // namespace formpursuit

@@ -1,0 +1,302 @@
+// The batch layer as library calls: the one engine (threads, ordered delivery, failures,
+// cancellation), the rank partition over an in-process fake transport, and the Monte-Carlo
+// runs (byte-identical files for any thread and rank count, --resume after a
+// truncation, a refused resume).
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "formpursuit/batch/engine.hpp"
+#include "formpursuit/batch/montecarlo.hpp"
+#include "formpursuit/core/errors.hpp"
+
+namespace formpursuit {
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+/// A per-process file name, removed when the test ends.
+class TempFile {
+ public:
+  explicit TempFile(const std::string& tag)
+      : path_("/tmp/formpursuit-batch-test-" + std::to_string(::getpid()) + "-" + tag + ".csv") {
+    std::filesystem::remove(path_);
+  }
+  ~TempFile() { std::filesystem::remove(path_); }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+// ---------------------------------------------------------------------------------------
+// A fake transport: P ranks on threads of this process, chunks through per-rank queues.
+
+class FakeNetwork {
+ public:
+  explicit FakeNetwork(int size) : inbox_(static_cast<std::size_t>(size)) {}
+  void post(int from, const Chunk& c) {
+    std::lock_guard lock(mutex_);
+    inbox_[static_cast<std::size_t>(from)].push_back(c);
+    changed_.notify_all();
+  }
+  Chunk take(int from) {
+    std::unique_lock lock(mutex_);
+    auto& q = inbox_[static_cast<std::size_t>(from)];
+    changed_.wait(lock, [&] { return !q.empty(); });
+    Chunk c = std::move(q.front());
+    q.pop_front();
+    return c;
+  }
+  std::int64_t broadcast(int rank, std::int64_t value) {
+    std::unique_lock lock(mutex_);
+    if (rank == 0) root_value_ = value, changed_.notify_all();
+    changed_.wait(lock, [&] { return root_value_.has_value(); });
+    return *root_value_;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::vector<std::deque<Chunk>> inbox_;
+  std::optional<std::int64_t> root_value_;
+};
+
+class FakeRank final : public ChunkTransport {
+ public:
+  FakeRank(FakeNetwork& net, int rank, int size) : net_(net), rank_(rank), size_(size) {}
+  int rank() const override { return rank_; }
+  int size() const override { return size_; }
+  void send(const Chunk& c) override { net_.post(rank_, c); }
+  Chunk receive(int from) override { return net_.take(from); }
+  std::int64_t broadcast(std::int64_t value) override { return net_.broadcast(rank_, value); }
+
+ private:
+  FakeNetwork& net_;
+  int rank_, size_;
+};
+
+/// Runs body(transport) on `size` fake ranks (rank 0 on this thread) and rethrows a failure.
+void on_ranks(int size, const std::function<void(ChunkTransport&)>& body) {
+  FakeNetwork net(size);
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(size));
+  std::vector<std::thread> others;
+  for (int r = 1; r < size; ++r)
+    others.emplace_back([&, r] {
+      FakeRank t(net, r, size);
+      try {
+        body(t);
+      } catch (...) {
+        errors[static_cast<std::size_t>(r)] = std::current_exception();
+      }
+    });
+  FakeRank root(net, 0, size);
+  try {
+    body(root);
+  } catch (...) {
+    errors[0] = std::current_exception();
+  }
+  for (auto& t : others) t.join();
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+// ---------------------------------------------------------------------------------------
+// The engine on a toy job: item k is the row "k\n" with the value k * k.
+
+Chunk squares(std::uint64_t first, std::uint64_t last, const std::function<bool()>&) {
+  Chunk c;
+  c.first = first;
+  for (std::uint64_t k = first; k < last; ++k, ++c.count) {
+    c.text += std::to_string(k) + "\n";
+    c.values.push_back(static_cast<double>(k * k));
+  }
+  return c;
+}
+
+std::string expected_rows(std::uint64_t begin, std::uint64_t end) {
+  std::string s;
+  for (std::uint64_t k = begin; k < end; ++k) s += std::to_string(k) + "\n";
+  return s;
+}
+
+TEST(BatchEngine, DeliversEveryChunkInOrderForAnyThreadCount) {
+  for (unsigned threads : {1u, 2u, 5u}) {
+    EngineOptions o;
+    o.begin = 3, o.end = 1000, o.threads = threads, o.chunk_size = 7;
+    std::string text;
+    std::uint64_t next = o.begin;
+    const std::uint64_t n = run_chunks(squares, o, [&](Chunk&& c) {
+      EXPECT_EQ(c.first, next);
+      next += c.count;
+      text += c.text;
+    });
+    EXPECT_EQ(n, 997u);
+    EXPECT_EQ(text, expected_rows(3, 1000)) << threads << " threads";
+  }
+}
+
+TEST(BatchEngine, AFailedChunkIsReportedAfterEveryChunkBeforeIt) {
+  const ChunkEvaluator failing = [](std::uint64_t first, std::uint64_t last, const std::function<bool()>& c) {
+    if (first <= 40 && 40 < last) throw std::runtime_error("item 40");
+    if (first <= 90 && 90 < last) throw std::runtime_error("item 90");
+    return squares(first, last, c);
+  };
+  for (unsigned threads : {1u, 3u}) {
+    EngineOptions o;
+    o.end = 200, o.threads = threads, o.chunk_size = 10;
+    std::string text;
+    try {
+      run_chunks(failing, o, [&](Chunk&& c) { text += c.text; });
+      ADD_FAILURE() << "no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_STREQ(e.what(), "item 40");  // the lowest failure, as a serial loop would see it
+    }
+    EXPECT_EQ(text, expected_rows(0, 40)) << threads << " threads";
+  }
+}
+
+TEST(BatchEngine, CancellingKeepsAGapFreePrefix) {
+  EngineOptions o;
+  o.end = 1000000, o.threads = 2, o.chunk_size = 10;
+  std::atomic<int> polls{0};
+  o.cancelled = [&] { return ++polls > 50; };
+  std::string text;
+  const std::uint64_t n = run_chunks(squares, o, [&](Chunk&& c) { text += c.text; });
+  EXPECT_LT(n, 1000000u);
+  EXPECT_EQ(text, expected_rows(0, n));
+}
+
+TEST(BatchEngine, RanksMergeToTheSingleProcessSequence) {
+  EngineOptions o;
+  o.begin = 5, o.end = 777, o.threads = 2, o.chunk_size = 9;
+  std::string one;
+  run_chunks(squares, o, [&](Chunk&& c) { one += c.text; });
+  for (int size : {1, 2, 3}) {
+    std::string merged;
+    std::vector<double> values;
+    on_ranks(size, [&](ChunkTransport& t) {
+      const std::uint64_t n = run_ranks(squares, o, &t, [&](Chunk&& c) {
+        EXPECT_EQ(t.rank(), 0);
+        merged += c.text;
+        values.insert(values.end(), c.values.begin(), c.values.end());
+      });
+      EXPECT_EQ(n, t.rank() == 0 ? 772u : 0u);
+    });
+    EXPECT_EQ(merged, one) << size << " ranks";
+    ASSERT_EQ(values.size(), 772u);
+    EXPECT_EQ(values.back(), 776.0 * 776.0);
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Monte Carlo as a library call
+
+MonteCarloEvaluator mc_evaluator(std::uint64_t seed = 5) {
+  MonteCarloSpec spec;
+  spec.seed = seed;
+  spec.w = Distribution::parse("uniform:-2:5", "--w-dist");
+  spec.mu_eta = Distribution::parse("normal:3:1", "--mu-eta-dist");
+  return MonteCarloEvaluator(paper_scenario(), spec);
+}
+
+MonteCarloRun mc_run(const MonteCarloEvaluator& ev, const std::string& out, unsigned threads, bool resume = false,
+                     ChunkTransport* ranks = nullptr) {
+  MonteCarloRunOptions o;
+  o.samples = 1500;
+  o.threads = threads;
+  o.out = out;
+  o.resume = resume;
+  o.transport = ranks;
+  return run_montecarlo(ev, o);
+}
+
+TEST(BatchMonteCarlo, SameBytesForOneAndTwoThreadsAndOneToThreeRanks) {
+  const MonteCarloEvaluator ev = mc_evaluator();
+  const TempFile one("mc-1"), two("mc-2");
+  const MonteCarloRun a = mc_run(ev, one.path(), 1);
+  ASSERT_TRUE(a.complete);
+  EXPECT_EQ(a.batch.computed, 1500u);
+  EXPECT_EQ(a.summary.samples, 1500u);
+  const std::string bytes = slurp(one.path());
+  EXPECT_EQ(std::count(bytes.begin(), bytes.end(), '\n'), 1501);
+  const MonteCarloRun b = mc_run(ev, two.path(), 2);
+  EXPECT_EQ(slurp(two.path()), bytes);
+  EXPECT_EQ(b.summary.stable, a.summary.stable);
+  for (int size : {1, 2, 3}) {
+    const TempFile ranked("mc-ranks-" + std::to_string(size));
+    MonteCarloSummary summary;
+    on_ranks(size, [&](ChunkTransport& t) {
+      const MonteCarloRun r = mc_run(ev, ranked.path(), 1, false, &t);
+      EXPECT_EQ(r.batch.root, t.rank() == 0);
+      if (r.batch.root) summary = r.summary;
+    });
+    EXPECT_EQ(slurp(ranked.path()), bytes) << size << " ranks";
+    EXPECT_EQ(summary.stable, a.summary.stable);
+    EXPECT_EQ(summary.worst, a.summary.worst);
+    EXPECT_EQ(summary.margin_q50, a.summary.margin_q50);
+  }
+}
+
+TEST(BatchMonteCarlo, ResumeAfterATruncationGivesTheUninterruptedBytes) {
+  const MonteCarloEvaluator ev = mc_evaluator();
+  const TempFile full("mc-full"), cut("mc-cut");
+  const MonteCarloRun reference = mc_run(ev, full.path(), 2);
+  const std::string bytes = slurp(full.path());
+  for (std::size_t at : {bytes.size() / 3, bytes.find('\n', bytes.size() / 2) + 1, std::size_t{10}}) {
+    for (int size : {1, 2}) {
+      std::ofstream(cut.path(), std::ios::binary) << bytes.substr(0, at);
+      MonteCarloRun r;
+      on_ranks(size, [&](ChunkTransport& t) {
+        const MonteCarloRun mine = mc_run(ev, cut.path(), 2, true, &t);
+        if (mine.batch.root) r = mine;
+      });
+      EXPECT_EQ(slurp(cut.path()), bytes) << "cut at " << at << ", " << size << " ranks";
+      ASSERT_TRUE(r.complete);
+      EXPECT_EQ(r.batch.rows(), 1500u);
+      EXPECT_GT(r.batch.computed, 0u);
+      EXPECT_EQ(r.summary.stable, reference.summary.stable);  // the resumed rows count too
+      EXPECT_EQ(r.summary.worst, reference.summary.worst);
+    }
+  }
+}
+
+TEST(BatchMonteCarlo, ResumeRefusesAMismatchingHeaderOrOtherOptions) {
+  const MonteCarloEvaluator ev = mc_evaluator();
+  const TempFile file("mc-other");
+  mc_run(ev, file.path(), 1);
+  const std::string bytes = slurp(file.path());
+  std::filesystem::resize_file(file.path(), bytes.size() / 2);
+  MonteCarloSpec simulate = ev.spec();
+  simulate.simulate = true;  // another header
+  try {
+    mc_run(MonteCarloEvaluator(paper_scenario(), simulate), file.path(), 1, true);
+    ADD_FAILURE() << "resumed a file with another header";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("has the header"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(mc_run(mc_evaluator(6), file.path(), 1, true), UsageError);  // another seed
+  EXPECT_EQ(std::filesystem::file_size(file.path()), bytes.size() / 2) << "a refused file is left alone";
+  EXPECT_THROW(mc_run(ev, "", 1, true), UsageError);  // nothing to resume
+}
+
+}  // namespace
+}  // namespace formpursuit
