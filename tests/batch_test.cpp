@@ -1,6 +1,6 @@
 // The batch layer as library calls: the one engine (threads, ordered delivery, failures,
 // cancellation), the rank partition over an in-process fake transport, and the Monte-Carlo
-// runs (byte-identical files for any thread and rank count, --resume after a
+// and sweep runs (byte-identical files for any thread and rank count, --resume after a
 // truncation, a refused resume).
 
 #include <gtest/gtest.h>
@@ -21,6 +21,7 @@
 
 #include "formpursuit/batch/engine.hpp"
 #include "formpursuit/batch/montecarlo.hpp"
+#include "formpursuit/batch/sweep.hpp"
 #include "formpursuit/core/errors.hpp"
 
 namespace formpursuit {
@@ -296,6 +297,106 @@ TEST(BatchMonteCarlo, ResumeRefusesAMismatchingHeaderOrOtherOptions) {
   EXPECT_THROW(mc_run(mc_evaluator(6), file.path(), 1, true), UsageError);  // another seed
   EXPECT_EQ(std::filesystem::file_size(file.path()), bytes.size() / 2) << "a refused file is left alone";
   EXPECT_THROW(mc_run(ev, "", 1, true), UsageError);  // nothing to resume
+}
+
+// ---------------------------------------------------------------------------------------
+// Sweep as a library call
+
+SweepEvaluator sweep_evaluator(const std::string& param, double from, double to, int count, bool simulate = false) {
+  return SweepEvaluator(paper_scenario(), SweepSpec{param, from, to, count, simulate});
+}
+
+/// Runs the sweep into `out` on `size` fake ranks (none for 0) and returns rank 0's points.
+std::vector<std::vector<double>> sweep_points(const SweepEvaluator& ev, const std::string& out, int size,
+                                              unsigned threads = 1, bool resume = false) {
+  std::vector<std::vector<double>> points;
+  auto run = [&](ChunkTransport* t) {
+    SweepRunOptions o;
+    o.out = out, o.threads = threads, o.resume = resume, o.transport = t;
+    o.on_point = [&](const SweepPoint& p) { points.push_back(ev.numbers(p)); };
+    const SweepRun r = run_sweep(ev, o);
+    if (r.batch.root) {
+      EXPECT_TRUE(r.complete);
+      EXPECT_EQ(r.stable_points, static_cast<std::uint64_t>(std::count_if(
+                                     points.begin(), points.end(), [&](const auto& v) { return v[ev.model().size() + 2] == 1.0; })));
+    }
+  };
+  if (size == 0) run(nullptr);
+  else on_ranks(size, [&](ChunkTransport& t) { run(&t); });
+  return points;
+}
+
+TEST(BatchSweep, RowsAreTheEvaluatorsAndTheSameForAnyThreadOrRankCount) {
+  const SweepEvaluator ev = sweep_evaluator("mu_theta", 0.0, 2.0, 11);
+  const TempFile one("sw-1");
+  const auto points = sweep_points(ev, one.path(), 0);
+  ASSERT_EQ(points.size(), 11u);
+  const std::string bytes = slurp(one.path());
+  std::string expected = ev.header();
+  for (std::uint64_t k = 0; k < ev.points(); ++k) expected += ev.row(ev.evaluate(k));
+  EXPECT_EQ(bytes, expected);
+  EXPECT_EQ(bytes.rfind("value,abscissa_1,abscissa_2,abscissa_3,abscissa_4,network_abscissa,stable\n0,", 0), 0u);
+  EXPECT_EQ(points[5][0], 1.0);  // mu_theta = 0 + 2 * 5 / 10
+  const TempFile two("sw-2");
+  EXPECT_EQ(sweep_points(ev, two.path(), 0, 2), points);
+  EXPECT_EQ(slurp(two.path()), bytes);
+  for (int size : {2, 3}) {
+    const TempFile ranked("sw-ranks-" + std::to_string(size));
+    EXPECT_EQ(sweep_points(ev, ranked.path(), size), points) << size << " ranks";
+    EXPECT_EQ(slurp(ranked.path()), bytes) << size << " ranks";
+  }
+}
+
+TEST(BatchSweep, SamplePeriodRowsDecodeToTheirPoints) {
+  const SweepEvaluator ev = sweep_evaluator("T", 0.01, 0.04, 4);
+  const SweepPoint p = ev.evaluate(2);
+  ASSERT_TRUE(p.radii.has_value());
+  EXPECT_EQ(ev.numbers(ev.point(ev.numbers(p))), ev.numbers(p));
+  EXPECT_EQ(ev.numbers(p).size(), ev.columns());
+  EXPECT_FALSE(p.stable);  // 0.03 s is beyond the largest stable period, 0.0291 s
+}
+
+TEST(BatchSweep, ResumeAfterATruncationGivesTheUninterruptedBytesAndPoints) {
+  const SweepEvaluator ev = sweep_evaluator("w_3", -3.0, 6.0, 19);
+  const TempFile full("sw-full"), cut("sw-cut");
+  const auto points = sweep_points(ev, full.path(), 0);
+  const std::string bytes = slurp(full.path());
+  for (std::size_t at : {bytes.size() / 2, bytes.find('\n', bytes.size() / 3) + 1, std::size_t{20}, std::size_t{0}}) {
+    for (int size : {0, 2}) {
+      std::ofstream(cut.path(), std::ios::binary) << bytes.substr(0, at);
+      EXPECT_EQ(sweep_points(ev, cut.path(), size, 1, true), points) << "cut at " << at;
+      EXPECT_EQ(slurp(cut.path()), bytes) << "cut at " << at << ", " << size << " ranks";
+    }
+  }
+}
+
+TEST(BatchSweep, ResumeRefusesAMismatchingHeaderOrOtherValues) {
+  const TempFile file("sw-other");
+  sweep_points(sweep_evaluator("mu_theta", 0.0, 2.0, 11), file.path(), 0);
+  const std::string bytes = slurp(file.path());
+  std::filesystem::resize_file(file.path(), bytes.size() / 2);
+  auto resume = [&](const SweepEvaluator& ev) { sweep_points(ev, file.path(), 0, 1, true); };
+  try {
+    resume(sweep_evaluator("T", 0.01, 0.02, 11));  // the radii columns: another header
+    ADD_FAILURE() << "resumed a file with another header";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("has the header"), std::string::npos) << e.what();
+  }
+  try {
+    resume(sweep_evaluator("mu_theta", 0.0, 4.0, 11));  // same header, other values
+    ADD_FAILURE() << "resumed a file with other values";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("expected the value"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(resume(sweep_evaluator("w", 0.0, 2.0, 11)), UsageError);  // same values, other parameter
+  EXPECT_EQ(std::filesystem::file_size(file.path()), bytes.size() / 2);
+}
+
+TEST(BatchSweep, UsageErrorsComeFromTheEvaluator) {
+  EXPECT_THROW(sweep_evaluator("w_9", 0, 1, 3), UsageError);
+  EXPECT_THROW(sweep_evaluator("mu_theta", 0, 1, 0), UsageError);
+  EXPECT_THROW(sweep_evaluator("T", 0, 0.02, 3), UsageError);
+  EXPECT_THROW(sweep_evaluator("T", 0.01, 0.03, 3, true), UsageError);  // 0.02 does not divide dt = 0.05
 }
 
 }  // namespace

@@ -1,0 +1,130 @@
+#pragma once
+/// @file
+/// Sweep: one parameter (w_<id>, w, mu_eta, mu_theta, or the sample period T) over equally
+/// spaced values, with at each point every drone's abscissa, the network abscissa and
+/// stable = (network abscissa < 0), optionally a simulation; run as a batch (batch_run.hpp:
+/// the CSV appended as points finish, --resume, ranks), one point per chunk.
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "formpursuit/batch/batch_run.hpp"
+#include "formpursuit/batch/simulation_metrics.hpp"
+#include "formpursuit/certify/certification.hpp"
+#include "formpursuit/certify/robustness.hpp"
+
+namespace formpursuit {
+
+/// The swept quantity: every w_i, one drone's w_i, mu_eta, mu_theta or the sample period.
+struct SweepParameter {
+  enum class Kind { all_w, one_w, mu_eta, mu_theta, sample_period } kind{Kind::all_w};
+  std::size_t drone{0};  ///< index into Scenario::drones for one_w
+
+  /// `w`, `w_<id>`, `mu_eta`, `mu_theta` or `T`.
+  /// @throws UsageError naming --param: unknown name, malformed id, or no drone with that id.
+  static SweepParameter parse(const std::string& name, const Scenario& scenario);
+};
+
+struct SweepSpec {
+  std::string param;  ///< as SweepParameter::parse takes it
+  double from{0.0};
+  double to{0.0};
+  int count{0};       ///< values from `from` to `to`, both included (1: `from` alone)
+  bool simulate{false};
+};
+
+/// --param T: the spectral radii of the sampled loop's blocks at one period.
+struct SweepRadii {
+  double spectral{0.0};   ///< rho, the largest (neutral modes excluded)
+  double consensus{0.0};  ///< of I - T mu_eta L
+  double theta{0.0};      ///< of the Euler theta error
+  std::vector<double> drones;
+};
+
+/// One point of the sweep: the numbers of its CSV row.
+struct SweepPoint {
+  double value{0.0};
+  /// Each drone's abscissa of Abar_ci(w_i); for T the equivalent ln(radius) / T, so that
+  /// stable still means network < 0.
+  std::vector<double> drone_abscissa;
+  double network_abscissa{0.0};
+  bool stable{false};
+  std::optional<SimulationMetrics> simulation;  ///< with simulate
+  std::optional<SweepRadii> radii;              ///< --param T
+};
+
+/// Evaluates the points of a sweep; the design (and for T the certificate) is computed once.
+/// Immutable after construction: one instance serves every thread.
+class SweepEvaluator {
+ public:
+  /// Checks, in this order: the parameter, count >= 1, finite from and to, and for T every
+  /// period >= kMinSamplePeriod and, with simulate, a divisor of the scenario's dt and t_end.
+  /// @throws UsageError for those; ScenarioError / DesignError from the nominal design.
+  SweepEvaluator(const Scenario& scenario, SweepSpec spec);
+
+  std::uint64_t points() const { return values_.size(); }
+  /// Value k: `from` + (to - from) k / (count - 1), exactly `to` for the last.
+  double value(std::uint64_t k) const { return values_.at(k); }
+  /// Point k. `cancelled` is handed to the simulation (an interrupted one marks its metrics).
+  SweepPoint evaluate(std::uint64_t k, const std::function<bool()>& cancelled = {}) const;
+
+  /// `value,abscissa_<id>...,network_abscissa,stable` (+ `final_error,settling_time,peak_u`
+  /// with simulate, + `spectral_radius,consensus_radius,theta_radius,radius_<id>...` for T),
+  /// with the newline.
+  std::string header() const;
+  std::size_t columns() const;
+  /// The row's numbers in column order (stable as 1 or 0).
+  std::vector<double> numbers(const SweepPoint& point) const;
+  /// The point whose numbers these are (the inverse of numbers()).
+  SweepPoint point(std::span<const double> numbers) const;
+  /// The CSV row with the newline: every number %.17g (format_exact), stable 1 or 0.
+  std::string row(const SweepPoint& point) const;
+
+  bool sampled() const { return parameter_.kind == SweepParameter::Kind::sample_period; }
+  const SweepSpec& spec() const { return spec_; }
+  const NetworkModel& model() const { return model_; }
+  /// --param T: the largest stable sample period (+inf if none up to 100 s is found).
+  /// @throws std::logic_error for the other parameters.
+  double largest_stable_period() const;
+
+ private:
+  SweepSpec spec_;
+  SweepParameter parameter_;
+  std::vector<double> values_;
+  NetworkModel model_;
+  std::optional<NetworkCertificate> certificate_;  ///< --param T
+};
+
+/// The sweep as a batch of one point per chunk: the rows as text, their numbers as values; a
+/// resumed row must have the columns, the value of its position (format_exact) and a 0/1
+/// stable column; the first and last resumed rows are recomputed unless simulate.
+BatchJob sweep_job(const SweepEvaluator& evaluator);
+
+struct SweepRunOptions {
+  unsigned threads{1};  ///< worker threads per rank
+  std::string out;      ///< the CSV, appended and flushed as points finish; empty: none
+  bool resume{false};   ///< complete an interrupted `out` instead of starting over
+  std::function<bool()> cancelled;     ///< stops with a gap-free prefix (not under ranks)
+  ChunkTransport* transport{nullptr};  ///< the ranks of a distributed run; null: one process
+  std::function<void()> on_start;      ///< see BatchOptions
+  /// Rank 0: every point in order, the resumed ones (decoded from the file) first.
+  std::function<void(const SweepPoint&)> on_point;
+};
+
+struct SweepRun {
+  BatchResult batch;
+  bool complete{false};  ///< rank 0 has every point (not interrupted)
+  std::uint64_t stable_points{0};
+  std::optional<double> largest_stable_period;  ///< --param T, when complete
+};
+
+/// Runs the sweep (run_batch of sweep_job): the file is the same bytes for any thread or rank
+/// count and after an interruption completed by --resume.
+/// @throws as run_batch.
+SweepRun run_sweep(const SweepEvaluator& evaluator, const SweepRunOptions& options);
+
+}  // namespace formpursuit

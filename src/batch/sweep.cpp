@@ -1,0 +1,297 @@
+#include "formpursuit/batch/sweep.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+
+#include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/format.hpp"
+#include "formpursuit/loop/sampled_data.hpp"
+
+namespace formpursuit {
+namespace {
+
+/// The parameter values of one point.
+struct Parameters {
+  std::vector<double> w;
+  double mu_eta{0.0};
+  double mu_theta{0.0};
+};
+
+Parameters parameters_at(const SweepParameter& p, const Scenario& scenario, double value) {
+  Parameters pt{{}, scenario.gains.mu_eta, scenario.gains.mu_theta};
+  for (const auto& d : scenario.drones) pt.w.push_back(d.w);
+  switch (p.kind) {
+    case SweepParameter::Kind::all_w:
+      for (double& w : pt.w) w = value;
+      break;
+    case SweepParameter::Kind::one_w: pt.w[p.drone] = value; break;
+    case SweepParameter::Kind::mu_eta: pt.mu_eta = value; break;
+    case SweepParameter::Kind::mu_theta: pt.mu_theta = value; break;
+    case SweepParameter::Kind::sample_period: break;  // the sampled loop: see sampled_point()
+  }
+  return pt;
+}
+
+std::string short_number(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.10g", v);
+  return buffer;
+}
+
+/// true when v is zero or an integer multiple of T (to 1e-9 in the ratio), as simulate wants.
+bool multiple_of(double v, double T) {
+  const double r = v / T;
+  return std::abs(r - std::round(r)) <= 1e-9 * std::max(1.0, r);
+}
+
+/// --param T: every T >= kMinSamplePeriod; with simulate every T must divide dt and t_end.
+void validate_periods(const Scenario& scenario, const std::vector<double>& values, bool simulate) {
+  if (!std::all_of(values.begin(), values.end(), [](double T) { return std::isfinite(T) && T >= kMinSamplePeriod; }))
+    throw UsageError("--param T: sample periods must be at least 1e-9 s (shorter ones round the radii to 1): "
+                     "--from and --to must both be >= 1e-9");
+  if (!simulate) return;
+  const SimulationSettings& sim = scenario.simulation;
+  for (double T : values)
+    if (!multiple_of(sim.dt, T) || !multiple_of(sim.t_end, T))
+      throw UsageError("--param T --simulate: T = " + short_number(T) + " does not divide the scenario's simulation dt (" +
+                       short_number(sim.dt) + " s) and t_end (" + short_number(sim.t_end) +
+                       " s); every output must be a sampling instant: choose --from/--to/--count so that it does");
+}
+
+/// The swept values, checked: --count equally spaced from --from to --to, both included.
+std::vector<double> sweep_values(const SweepSpec& s, const SweepParameter& p, const Scenario& scenario) {
+  if (s.count < 1) throw UsageError("--count must be at least 1, got " + std::to_string(s.count));
+  if (!std::isfinite(s.from) || !std::isfinite(s.to)) throw UsageError("--from and --to must be finite numbers");
+  std::vector<double> v;
+  for (int k = 0; k < s.count; ++k)
+    v.push_back(s.count == 1       ? s.from
+                : k + 1 == s.count ? s.to
+                                   : s.from + (s.to - s.from) * k / (s.count - 1));
+  if (p.kind == SweepParameter::Kind::sample_period) validate_periods(scenario, v, s.simulate);
+  return v;
+}
+
+/// --param T: the sampled loop's radii as equivalent continuous abscissae ln(rho) / T, so that
+/// stable = (network < 0) = (rho < 1) as for the other parameters (docs/sampled-data.md).
+void sampled_point(const SampledStability& st, SweepPoint& p) {
+  const double T = st.T;
+  NetworkAbscissa a;
+  for (double r : st.drone_radius) a.drones.push_back(std::log(r) / T);
+  a.theta_error = st.theta_radius > 0.0 ? std::log(st.theta_radius) / T : -INFINITY;
+  a.consensus = st.consensus_radius > 0.0 ? std::log(st.consensus_radius) / T : -INFINITY;
+  a.network = std::log(st.spectral_radius) / T;
+  p.drone_abscissa = a.drones;
+  p.network_abscissa = a.network;
+  p.stable = a.stable();
+  p.radii = SweepRadii{st.spectral_radius, st.consensus_radius, st.theta_radius, st.drone_radius};
+}
+
+/// The whole field as a number (inf, -inf and nan included), or nullopt.
+std::optional<double> parse_number(std::string_view text) {
+  const std::string s(text);
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || end != s.c_str() + s.size()) return std::nullopt;
+  return v;
+}
+
+std::vector<std::string_view> split_fields(std::string_view line) {
+  std::vector<std::string_view> fields;
+  std::size_t start = 0;
+  for (std::size_t at; (at = line.find(',', start)) != std::string_view::npos; start = at + 1)
+    fields.push_back(line.substr(start, at - start));
+  fields.push_back(line.substr(start));
+  return fields;
+}
+
+std::string parse_point_row(const SweepEvaluator& ev, std::uint64_t k, std::string_view line, std::vector<double>& values) {
+  const auto fields = split_fields(line);
+  if (fields.size() != ev.columns())
+    return "expected " + std::to_string(ev.columns()) + " fields, got " + std::to_string(fields.size());
+  const std::string expected = format_exact(ev.value(k));
+  if (fields[0] != expected) return "expected the value " + expected + ", got '" + std::string(fields[0]) + "'";
+  const std::size_t stable = ev.model().size() + 2;
+  if (fields[stable] != "0" && fields[stable] != "1") return "the stable column must be 0 or 1";
+  std::vector<double> numbers;
+  for (const auto field : fields) {
+    const auto v = parse_number(field);
+    if (!v) return "'" + std::string(field) + "' is not a number";
+    numbers.push_back(*v);
+  }
+  values.insert(values.end(), numbers.begin(), numbers.end());
+  return {};
+}
+
+}  // namespace
+
+SweepParameter SweepParameter::parse(const std::string& name, const Scenario& scenario) {
+  if (name == "w") return {Kind::all_w};
+  if (name == "mu_eta") return {Kind::mu_eta};
+  if (name == "mu_theta") return {Kind::mu_theta};
+  if (name == "T") return {Kind::sample_period};
+  if (name.rfind("w_", 0) == 0) {
+    std::size_t used = 0;
+    int id = 0;
+    try {
+      id = std::stoi(name.substr(2), &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != name.size() - 2)
+      throw UsageError("--param " + name + ": expected w_<id> with a drone id, e.g. w_1");
+    const int index = scenario.index_of(id);
+    if (index < 0) throw UsageError("--param " + name + ": no drone with id " + std::to_string(id) + " in the scenario");
+    return {Kind::one_w, static_cast<std::size_t>(index)};
+  }
+  throw UsageError("--param " + name +
+                   ": unknown parameter; expected w_<id> (one drone), w (every drone), mu_eta, mu_theta, T");
+}
+
+SweepEvaluator::SweepEvaluator(const Scenario& scenario, SweepSpec spec)
+    : spec_(std::move(spec)),
+      parameter_(SweepParameter::parse(spec_.param, scenario)),
+      values_(sweep_values(spec_, parameter_, scenario)),
+      model_(prepare_network_model(scenario)) {
+  if (sampled()) certificate_ = certify_network(scenario);
+}
+
+SweepPoint SweepEvaluator::evaluate(std::uint64_t k, const std::function<bool()>& cancelled) const {
+  const Scenario& scenario = model_.scenario;
+  SweepPoint p;
+  p.value = value(k);
+  const Parameters pt = parameters_at(parameter_, scenario, p.value);
+  if (sampled()) {
+    sampled_point(sampled_stability(scenario, *certificate_, p.value), p);
+  } else {
+    const NetworkAbscissa a = network_abscissa(model_, pt.w, pt.mu_eta, pt.mu_theta);
+    p.drone_abscissa = a.drones;
+    p.network_abscissa = a.network;
+    p.stable = a.stable();
+  }
+  if (spec_.simulate)
+    p.simulation = sampled() ? simulation_metrics(scenario, cancelled, p.value)
+                             : simulation_metrics(with_parameters(scenario, pt.w, pt.mu_eta, pt.mu_theta), cancelled);
+  return p;
+}
+
+std::string SweepEvaluator::header() const {
+  const Scenario& scenario = model_.scenario;
+  std::string h = "value";
+  for (const auto& d : scenario.drones) h += ",abscissa_" + std::to_string(d.id);
+  h += ",network_abscissa,stable";
+  if (spec_.simulate) h += ",final_error,settling_time,peak_u";
+  // The sampled loop's radii come after the contract's columns so that their positions do not move.
+  if (sampled()) {
+    h += ",spectral_radius,consensus_radius,theta_radius";
+    for (const auto& d : scenario.drones) h += ",radius_" + std::to_string(d.id);
+  }
+  return h + "\n";
+}
+
+std::size_t SweepEvaluator::columns() const {
+  const std::size_t n = model_.size();
+  return 3 + n + (spec_.simulate ? 3 : 0) + (sampled() ? 3 + n : 0);
+}
+
+std::vector<double> SweepEvaluator::numbers(const SweepPoint& p) const {
+  std::vector<double> v{p.value};
+  v.insert(v.end(), p.drone_abscissa.begin(), p.drone_abscissa.end());
+  v.push_back(p.network_abscissa);
+  v.push_back(p.stable ? 1.0 : 0.0);
+  if (p.simulation) v.insert(v.end(), {p.simulation->final_error, p.simulation->settling_time, p.simulation->peak_u});
+  if (p.radii) {
+    v.insert(v.end(), {p.radii->spectral, p.radii->consensus, p.radii->theta});
+    v.insert(v.end(), p.radii->drones.begin(), p.radii->drones.end());
+  }
+  return v;
+}
+
+SweepPoint SweepEvaluator::point(std::span<const double> v) const {
+  if (v.size() != columns()) throw std::invalid_argument("SweepEvaluator::point: wrong number of values");
+  const std::size_t n = model_.size();
+  SweepPoint p;
+  p.value = v[0];
+  p.drone_abscissa.assign(v.begin() + 1, v.begin() + 1 + static_cast<std::ptrdiff_t>(n));
+  p.network_abscissa = v[n + 1];
+  p.stable = v[n + 2] != 0.0;
+  std::size_t at = n + 3;
+  if (spec_.simulate) {
+    p.simulation = SimulationMetrics{v[at], v[at + 1], v[at + 2], false};
+    at += 3;
+  }
+  if (sampled())
+    p.radii = SweepRadii{v[at], v[at + 1], v[at + 2],
+                         std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(at + 3), v.end())};
+  return p;
+}
+
+std::string SweepEvaluator::row(const SweepPoint& p) const {
+  std::string out;
+  for (const double x : numbers(p)) {
+    if (!out.empty()) out += ',';
+    out += format_exact(x);
+  }
+  return out + "\n";
+}
+
+double SweepEvaluator::largest_stable_period() const {
+  if (!certificate_) throw std::logic_error("largest_stable_period: the sweep is not over T");
+  return formpursuit::largest_stable_period(model_.scenario, *certificate_);
+}
+
+BatchJob sweep_job(const SweepEvaluator& ev) {
+  BatchJob job;
+  job.items = ev.points();
+  job.chunk_size = 1;  // points are few and may be slow (a simulation each): rows keep flowing
+  job.header = ev.header();
+  job.evaluate = [&ev](std::uint64_t first, std::uint64_t last, const std::function<bool()>& cancelled) {
+    Chunk c;
+    c.first = first;
+    for (std::uint64_t k = first; k < last; ++k) {
+      const SweepPoint p = ev.evaluate(k, cancelled);
+      if (p.simulation && p.simulation->interrupted) {
+        c.complete = false;  // the points before it are kept, this one is not
+        break;
+      }
+      c.text += ev.row(p);
+      const std::vector<double> numbers = ev.numbers(p);
+      c.values.insert(c.values.end(), numbers.begin(), numbers.end());
+      ++c.count;
+    }
+    return c;
+  };
+  job.parse_row = [&ev](std::uint64_t k, std::string_view line, std::vector<double>& values) {
+    return parse_point_row(ev, k, line, values);
+  };
+  job.verify_resumed_ends = !ev.spec().simulate;  // a simulated point is too slow to recompute
+  job.count_option = "--count";
+  job.row_source = "these options";
+  return job;
+}
+
+SweepRun run_sweep(const SweepEvaluator& ev, const SweepRunOptions& o) {
+  BatchOptions b;
+  b.threads = o.threads;
+  b.out = o.out;
+  b.resume = o.resume;
+  b.cancelled = o.cancelled;
+  b.transport = o.transport;
+  b.on_start = o.on_start;
+  SweepRun run;
+  const std::size_t width = ev.columns();
+  run.batch = run_batch(sweep_job(ev), b, [&](const Chunk& c) {
+    for (std::uint64_t i = 0; i < c.count; ++i) {
+      const SweepPoint p = ev.point(std::span<const double>(c.values).subspan(i * width, width));
+      run.stable_points += p.stable;
+      if (o.on_point) o.on_point(p);
+    }
+  });
+  run.complete = run.batch.root && run.batch.rows() == ev.points();
+  if (run.complete && ev.sampled()) run.largest_stable_period = ev.largest_stable_period();
+  return run;
+}
+
+}  // namespace formpursuit
