@@ -208,6 +208,11 @@ TEST(BatchEngine, RanksMergeToTheSingleProcessSequence) {
   }
 }
 
+TEST(BatchRun, CsvFieldsKeepEmptyFields) {
+  EXPECT_EQ(csv_fields("1,,inf,"), (std::vector<std::string_view>{"1", "", "inf", ""}));
+  EXPECT_EQ(csv_fields(""), (std::vector<std::string_view>{""}));
+}
+
 // ---------------------------------------------------------------------------------------
 // Monte Carlo as a library call
 

@@ -286,7 +286,7 @@ Chunk evaluate_samples(const MonteCarloEvaluator& ev, std::uint64_t first, std::
 
 std::string parse_sample_row(const MonteCarloEvaluator& ev, std::uint64_t k, std::string_view line,
                              std::vector<double>& values) {
-  const auto fields = split(line, ',');
+  const auto fields = csv_fields(line);
   if (fields.size() != ev.columns())
     return "expected " + std::to_string(ev.columns()) + " fields, got " + std::to_string(fields.size());
   if (fields[0] != std::to_string(k)) return "expected sample " + std::to_string(k) + ", got '" + std::string(fields[0]) + "'";

@@ -98,17 +98,8 @@ std::optional<double> parse_number(std::string_view text) {
   return v;
 }
 
-std::vector<std::string_view> split_fields(std::string_view line) {
-  std::vector<std::string_view> fields;
-  std::size_t start = 0;
-  for (std::size_t at; (at = line.find(',', start)) != std::string_view::npos; start = at + 1)
-    fields.push_back(line.substr(start, at - start));
-  fields.push_back(line.substr(start));
-  return fields;
-}
-
 std::string parse_point_row(const SweepEvaluator& ev, std::uint64_t k, std::string_view line, std::vector<double>& values) {
-  const auto fields = split_fields(line);
+  const auto fields = csv_fields(line);
   if (fields.size() != ev.columns())
     return "expected " + std::to_string(ev.columns()) + " fields, got " + std::to_string(fields.size());
   const std::string expected = format_exact(ev.value(k));

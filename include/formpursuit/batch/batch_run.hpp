@@ -21,6 +21,9 @@ namespace formpursuit {
 /// Returns "" if the row is acceptable, else the reason (e.g. "expected 7 fields, got 6").
 using RowParser = std::function<std::string(std::uint64_t index, std::string_view row, std::vector<double>& values)>;
 
+/// The comma-separated fields of one row (the batch files quote nothing), empty ones included.
+std::vector<std::string_view> csv_fields(std::string_view row);
+
 /// What the batch computes and how its file looks.
 struct BatchJob {
   std::uint64_t items{0};
