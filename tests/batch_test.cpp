@@ -59,10 +59,17 @@ class FakeNetwork {
     inbox_[static_cast<std::size_t>(from)].push_back(c);
     changed_.notify_all();
   }
+  /// A rank failed: blocked and later receives throw instead of waiting forever (MPI would abort).
+  void fail() {
+    std::lock_guard lock(mutex_);
+    failed_ = true;
+    changed_.notify_all();
+  }
   Chunk take(int from) {
     std::unique_lock lock(mutex_);
     auto& q = inbox_[static_cast<std::size_t>(from)];
-    changed_.wait(lock, [&] { return !q.empty(); });
+    changed_.wait(lock, [&] { return !q.empty() || failed_; });
+    if (q.empty()) throw std::runtime_error("fake transport: rank " + std::to_string(from) + " failed");
     Chunk c = std::move(q.front());
     q.pop_front();
     return c;
@@ -70,7 +77,8 @@ class FakeNetwork {
   std::int64_t broadcast(int rank, std::int64_t value) {
     std::unique_lock lock(mutex_);
     if (rank == 0) root_value_ = value, changed_.notify_all();
-    changed_.wait(lock, [&] { return root_value_.has_value(); });
+    changed_.wait(lock, [&] { return root_value_.has_value() || failed_; });
+    if (!root_value_) throw std::runtime_error("fake transport: rank 0 failed");
     return *root_value_;
   }
 
@@ -79,6 +87,7 @@ class FakeNetwork {
   std::condition_variable changed_;
   std::vector<std::deque<Chunk>> inbox_;
   std::optional<std::int64_t> root_value_;
+  bool failed_{false};
 };
 
 class FakeRank final : public ChunkTransport {
@@ -107,6 +116,7 @@ void on_ranks(int size, const std::function<void(ChunkTransport&)>& body) {
         body(t);
       } catch (...) {
         errors[static_cast<std::size_t>(r)] = std::current_exception();
+        net.fail();
       }
     });
   FakeRank root(net, 0, size);
@@ -114,6 +124,7 @@ void on_ranks(int size, const std::function<void(ChunkTransport&)>& body) {
     body(root);
   } catch (...) {
     errors[0] = std::current_exception();
+    net.fail();
   }
   for (auto& t : others) t.join();
   for (const auto& e : errors)
@@ -211,6 +222,19 @@ TEST(BatchEngine, RanksMergeToTheSingleProcessSequence) {
 TEST(BatchRun, CsvFieldsKeepEmptyFields) {
   EXPECT_EQ(csv_fields("1,,inf,"), (std::vector<std::string_view>{"1", "", "inf", ""}));
   EXPECT_EQ(csv_fields(""), (std::vector<std::string_view>{""}));
+}
+
+TEST(BatchEngine, AFailureOnAnotherRankStopsRankZero) {
+  const ChunkEvaluator failing_on_rank_one = [](std::uint64_t first, std::uint64_t last, const std::function<bool()>& c) {
+    if (first == 10) throw std::runtime_error("chunk 1 failed");  // chunk 1 of size 10: rank 1's
+    return squares(first, last, c);
+  };
+  EngineOptions o;
+  o.end = 100, o.chunk_size = 10;
+  std::string delivered;
+  EXPECT_THROW(on_ranks(2, [&](ChunkTransport& t) { run_ranks(failing_on_rank_one, o, &t, [&](Chunk&& c) { delivered += c.text; }); }),
+               std::runtime_error);
+  EXPECT_EQ(delivered, expected_rows(0, 10));  // only what precedes the failed chunk
 }
 
 // ---------------------------------------------------------------------------------------
