@@ -304,6 +304,24 @@ TEST(ScenarioParse, ConjugatePairsAndPerAxisPolesAreAccepted) {
   EXPECT_EQ(poles.axes[2][0], std::complex<double>(-2, 0));
 }
 
+TEST(ScenarioParse, ADroneDesignBlockMayGiveOnlyOneList) {
+  // A drone whose minimal polynomial differs needs only its own controller poles; the list it
+  // leaves out is the top-level block's, exactly as if it had been copied into the file.
+  std::string only_controller = kMinimal, both = kMinimal;
+  const std::string own = R"("design": {"controller_poles": [-7, -8]},)";
+  const std::string copied = R"("design": {"controller_poles": [-7, -8], "observer_poles": [-1, -2, -3, -4, -5, -6]},)";
+  const std::string anchor = R"("id": 2,)";
+  only_controller.replace(only_controller.find(anchor), anchor.size(), anchor + own);
+  both.replace(both.find(anchor), anchor.size(), anchor + copied);
+  const Scenario a = parse_scenario(only_controller), b = parse_scenario(both);
+  const std::size_t i = static_cast<std::size_t>(a.index_of(2));
+  ASSERT_TRUE(a.drones[i].design.has_value());
+  EXPECT_EQ(a.drones[i].design->controller_poles.flat, b.drones[i].design->controller_poles.flat);
+  EXPECT_EQ(a.drones[i].design->observer_poles.flat, a.design.observer_poles.flat);
+  EXPECT_EQ(a.drones[i].design->observer_poles.flat, b.drones[i].design->observer_poles.flat);
+  EXPECT_FALSE(a.drones[static_cast<std::size_t>(a.index_of(1))].design.has_value());  // no block: the global one
+}
+
 TEST(ScenarioParse, PoleCountsAreLeftToTheDesignStage) {
   // kMinimal's 3 controller poles are too few for any drone; parsing must still succeed.
   EXPECT_EQ(parse_scenario(kMinimal).design.controller_poles.size(), 3u);
@@ -413,7 +431,7 @@ const InvalidCase kInvalidCases[] = {
   {"conjugate-in-other-axis", "drones[0] (id 1).design.controller_poles.x[0]", "complex pole -1+1j has no conjugate"},
   {"pole-not-hurwitz", "design.observer_poles[2]", "pole 0.5 has real part >= 0; the closed loop must be Hurwitz"},
   {"pole-on-imaginary-axis", "drones[0] (id 1).design.controller_poles[0]", "pole 0+1j has real part >= 0"},
-  {"drone-design-missing-observer", "drones[0] (id 1).design.observer_poles", "required field missing"},
+  {"drone-design-empty", "drones[0] (id 1).design", "expected \"controller_poles\" and/or \"observer_poles\""},
   {"negative-mu-theta", "gains.mu_theta", "expected a positive number (> 0), got -20"},
   {"missing-gains", "gains", "required field missing"},
   {"initial-eta-wrong-count", "initial.eta", "expected one entry per drone (2, in the order of the \"drones\" array), got 1 entry"},

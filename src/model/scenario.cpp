@@ -376,7 +376,30 @@ DesignSpec read_design(const Field& f) {
   return design;
 }
 
-Drone read_drone(const Field& f, int file_index) {
+/// A drone's own design block: each pole list may be omitted, the top-level block's then applies.
+struct DroneDesignBlock {
+  int id{0};
+  std::optional<PoleSpec> controller_poles, observer_poles;
+};
+
+DroneDesignBlock read_drone_design(const Field& f, int id) {
+  const Object o = read_object(f, {"controller_poles", "observer_poles"});
+  DroneDesignBlock block{id, std::nullopt, std::nullopt};
+  if (const auto c = o.get("controller_poles")) block.controller_poles = read_poles(*c);
+  if (const auto l = o.get("observer_poles")) block.observer_poles = read_poles(*l);
+  if (!block.controller_poles && !block.observer_poles)
+    f.fail("expected \"controller_poles\" and/or \"observer_poles\" (a list left out is the top-level design's), "
+           "got an empty object");
+  return block;
+}
+
+/// The drone's design: its own lists, the top-level block's where it gives none.
+DesignSpec complete_design(const DroneDesignBlock& block, const DesignSpec& global) {
+  return DesignSpec{block.controller_poles.value_or(global.controller_poles),
+                    block.observer_poles.value_or(global.observer_poles)};
+}
+
+Drone read_drone(const Field& f, int file_index, std::vector<DroneDesignBlock>& designs) {
   const Keys keys = {"id", "k_nominal", "w", "sees_target", "p0", "v0", "formation", "design"};
   if (!f.value.is_object()) f.fail("expected a drone object, got " + describe(f.value));
   // The id goes into every later path ("drones[2] (id 3).formation.Phi"), so it is read
@@ -397,17 +420,19 @@ Drone read_drone(const Field& f, int file_index) {
   } else {
     d.formation.phi = Eigen::MatrixXd(3, 0);  // r_f = 0: a rigid pursuit
   }
-  if (const auto design = o.get("design")) d.design = read_design(*design);
+  if (const auto design = o.get("design")) designs.push_back(read_drone_design(*design, d.id));
   return d;
 }
 
-std::vector<Drone> read_drones(const Field& f) {
+/// The drones sorted by id; `designs` receives their own design blocks (completed once the
+/// top-level block is read).
+std::vector<Drone> read_drones(const Field& f, std::vector<DroneDesignBlock>& designs) {
   if (!f.value.is_array()) f.fail("expected an array of drones, got " + describe(f.value));
   if (f.value.empty()) f.fail("expected at least one drone, got an empty array");
   std::vector<Drone> drones;
   std::map<int, int> file_index_of_id;
   for (std::size_t k = 0; k < f.value.size(); ++k) {
-    Drone d = read_drone(f.at(k), static_cast<int>(k));
+    Drone d = read_drone(f.at(k), static_cast<int>(k), designs);
     const auto [it, fresh] = file_index_of_id.emplace(d.id, d.file_index);
     if (!fresh)
       throw ScenarioError(d.json_path() + ".id", "duplicate id " + std::to_string(d.id) + ", also used by drones[" +
@@ -581,10 +606,13 @@ Scenario parse_scenario(std::string_view text, const std::string& source) {
   const auto name = o.get("name");
   s.name = name ? read_name(*name) : default_name(source);
   s.target = read_target(o.required("target", "an object {\"order\": n, \"state0\": [...]}"));
-  s.drones = read_drones(o.required("drones", "a non-empty array of drones"));
+  std::vector<DroneDesignBlock> drone_designs;
+  s.drones = read_drones(o.required("drones", "a non-empty array of drones"), drone_designs);
   s.edges = read_edges(o.required("edges", "an array of edges {\"from\": j, \"to\": i, \"weight\": a}"), s);
   s.gains = read_gains(o.required("gains", "an object {\"mu_eta\": ..., \"mu_theta\": ...}"));
   s.design = read_design(o.required("design", "an object {\"controller_poles\": [...], \"observer_poles\": [...]}"));
+  for (const DroneDesignBlock& block : drone_designs)
+    s.drones[static_cast<std::size_t>(s.index_of(block.id))].design = complete_design(block, s.design);
   if (const auto initial = o.get("initial")) read_initial(*initial, s);
   if (const auto simulation = o.get("simulation")) s.simulation = read_simulation(*simulation);
   return s;
