@@ -1,5 +1,7 @@
 #include "formpursuit/batch/batch_run.hpp"
 
+#include "formpursuit/core/format.hpp"
+
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -50,14 +52,7 @@ OpenedOutput open_output(const BatchJob& job, const BatchOptions& o) {
 
 }  // namespace
 
-std::vector<std::string_view> csv_fields(std::string_view row) {
-  std::vector<std::string_view> fields;
-  std::size_t start = 0;
-  for (std::size_t at; (at = row.find(',', start)) != std::string_view::npos; start = at + 1)
-    fields.push_back(row.substr(start, at - start));
-  fields.push_back(row.substr(start));
-  return fields;
-}
+std::vector<std::string_view> csv_fields(std::string_view row) { return split_text(row, ','); }
 
 void require_resume_target(bool resume, const std::string& out) {
   if (resume && out.empty()) throw UsageError("--resume needs --out FILE (the file to complete)");

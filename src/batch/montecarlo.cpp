@@ -26,22 +26,6 @@ std::optional<double> parse_finite(std::string_view text) {
   return v;
 }
 
-std::vector<std::string_view> split(std::string_view text, char separator) {
-  std::vector<std::string_view> parts;
-  std::size_t start = 0;
-  for (std::size_t at; (at = text.find(separator, start)) != std::string_view::npos; start = at + 1)
-    parts.push_back(text.substr(start, at - start));
-  parts.push_back(text.substr(start));
-  return parts;
-}
-
-// Shortest round-trip text (for messages and descriptions, not for the CSV).
-std::string shortest(double v) {
-  char buffer[32];
-  const auto r = std::to_chars(buffer, buffer + sizeof buffer, v);
-  return std::string(buffer, r.ptr);
-}
-
 bool needs_draw(const Distribution& d) {
   return d.kind == Distribution::Kind::uniform || d.kind == Distribution::Kind::normal;
 }
@@ -63,7 +47,7 @@ Distribution Distribution::parse(std::string_view text, std::string_view option)
     throw UsageError(std::string(option) + ": " + why + " in '" + std::string(text) +
                      "'; expected uniform:LO:HI, normal:MEAN:SD or fixed:V");
   };
-  const auto parts = split(text, ':');
+  const auto parts = split_text(text, ':');
   std::vector<double> values;
   for (std::size_t k = 1; k < parts.size(); ++k) {
     const auto v = parse_finite(parts[k]);
@@ -102,35 +86,11 @@ double Distribution::draw(double u1, double u2, double keep_value) const {
 std::string Distribution::describe() const {
   switch (kind) {
     case Kind::keep: return "scenario";
-    case Kind::fixed: return "fixed:" + shortest(a);
-    case Kind::uniform: return "uniform:" + shortest(a) + ":" + shortest(b);
-    case Kind::normal: return "normal:" + shortest(a) + ":" + shortest(b);
+    case Kind::fixed: return "fixed:" + format_shortest(a);
+    case Kind::uniform: return "uniform:" + format_shortest(a) + ":" + format_shortest(b);
+    case Kind::normal: return "normal:" + format_shortest(a) + ":" + format_shortest(b);
   }
   return "scenario";
-}
-
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
-
-std::uint64_t counter_bits(std::uint64_t seed, std::uint64_t sample, std::uint64_t stream, std::uint64_t counter) {
-  // Each stage mixes the next input into a bijective hash of the previous ones; stream and
-  // counter share a word (the odd multiplier keeps (stream, counter in {0, 1}) pairs apart).
-  std::uint64_t h = splitmix64(seed);
-  h = splitmix64(h ^ sample);
-  return splitmix64(h ^ (stream * 0xd1b54a32d192ed03ULL + counter));
-}
-
-double counter_uniform(std::uint64_t seed, std::uint64_t sample, std::uint64_t stream, std::uint64_t counter) {
-  const std::uint64_t top = counter_bits(seed, sample, stream, counter) >> 11;  // 53 bits
-  return (static_cast<double>(top) + 0.5) * 0x1.0p-53;
-}
-
-double box_muller(double u1, double u2) {
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
 }
 
 // ---------------------------------------------------------------------------------------

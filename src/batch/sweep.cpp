@@ -35,11 +35,7 @@ Parameters parameters_at(const SweepParameter& p, const Scenario& scenario, doub
   return pt;
 }
 
-std::string short_number(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.10g", v);
-  return buffer;
-}
+std::string short_number(double v) { return format_significant(v, 10); }
 
 /// true when v is zero or an integer multiple of T (to 1e-9 in the ratio), as simulate wants.
 bool multiple_of(double v, double T) {

@@ -15,6 +15,7 @@
 #include "commands.hpp"
 #include "formpursuit/batch/montecarlo.hpp"
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/format.hpp"
 #include "formpursuit/core/interrupt.hpp"
 #include "formpursuit/core/parallel.hpp"
 
@@ -66,37 +67,33 @@ MonteCarloSpec make_spec(const MonteCarloArguments& a) {
 }
 
 std::string vector_text(const std::vector<double>& v) {
-  std::ostringstream s;
-  s << '(';
-  for (std::size_t i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v[i];
-  s << ')';
-  return s.str();
+  std::string s = "(";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + format_significant(v[i]);
+  return s + ')';
 }
 
 void print_statistics(const MonteCarloEvaluator& ev, const MonteCarloSummary& s) {
   const MonteCarloSpec& spec = ev.spec();
   const Scenario& sc = ev.model().scenario;
   auto kept = [](const Distribution& d, double value) {
-    std::ostringstream text;
-    if (d.kind == Distribution::Kind::keep) text << "scenario (" << value << ")";
-    else text << d.describe();
-    return text.str();
+    return d.kind == Distribution::Kind::keep ? "scenario (" + format_significant(value) + ")" : d.describe();
   };
   std::cout << "formpursuit montecarlo: scenario \"" << sc.name << "\", " << s.samples << " samples, seed " << spec.seed
             << '\n'
             << "  w_i:      " << (spec.w.kind == Distribution::Kind::keep ? "scenario values" : spec.w.describe() + " (each drone independently)")
             << "\n  mu_eta:   " << kept(spec.mu_eta, sc.gains.mu_eta) << "\n  mu_theta: " << kept(spec.mu_theta, sc.gains.mu_theta)
             << '\n';
-  std::printf("P(stable) = %.6g (%llu of %llu), 95 %% Wilson interval [%.6g, %.6g]\n", s.p_stable,
-              static_cast<unsigned long long>(s.stable), static_cast<unsigned long long>(s.samples), s.interval.lo,
-              s.interval.hi);
-  std::printf("network margin (-network abscissa) quantiles: 5 %% %.6g, 50 %% %.6g, 95 %% %.6g\n", s.margin_q05,
-              s.margin_q50, s.margin_q95);
+  std::cout << "P(stable) = " << format_significant(s.p_stable) << " (" << s.stable << " of " << s.samples
+            << "), 95 % Wilson interval [" << format_significant(s.interval.lo) << ", "
+            << format_significant(s.interval.hi) << "]\n"
+            << "network margin (-network abscissa) quantiles: 5 % " << format_significant(s.margin_q05) << ", 50 % "
+            << format_significant(s.margin_q50) << ", 95 % " << format_significant(s.margin_q95) << '\n';
   if (s.nan_samples) std::printf("samples with a nan abscissa (counted unstable): %llu\n", static_cast<unsigned long long>(s.nan_samples));
   if (s.worst) {
     const SampleParameters p = ev.parameters(*s.worst);
-    std::cout << "worst sample: " << *s.worst << " (network abscissa " << s.worst_abscissa << "; w = " << vector_text(p.w)
-              << ", mu_eta = " << p.mu_eta << ", mu_theta = " << p.mu_theta << ")\n";
+    std::cout << "worst sample: " << *s.worst << " (network abscissa " << format_significant(s.worst_abscissa)
+              << "; w = " << vector_text(p.w) << ", mu_eta = " << format_significant(p.mu_eta)
+              << ", mu_theta = " << format_significant(p.mu_theta) << ")\n";
   }
 }
 

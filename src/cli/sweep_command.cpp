@@ -28,11 +28,7 @@ struct SweepArguments {
   bool resume{false};
 };
 
-std::string fmt(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%12.6g", v);
-  return buffer;
-}
+std::string fmt(double v) { return format_padded(v, 12); }
 
 std::string right(const std::string& text, std::size_t width = 12) {
   return std::string(text.size() < width ? width - text.size() : 0, ' ') + text;

@@ -1,9 +1,9 @@
 #include "formpursuit/core/format.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 
-#include <nlohmann/json.hpp>
 
 namespace formpursuit {
 namespace {
@@ -37,7 +37,9 @@ void append_exact(std::string& out, double value) {
 std::string format_shortest(double value) {
   if (const char* s = non_finite(value)) return s;
   if (value == std::floor(value) && std::abs(value) < 1e15) return std::to_string(static_cast<long long>(value));
-  return nlohmann::json(value).dump();  // nlohmann's Grisu2: the shortest round-trip text
+  char buffer[32];
+  const auto end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;  // shortest round trip
+  return std::string(buffer, end);
 }
 
 std::string format_significant(double value, int digits) {
@@ -59,6 +61,15 @@ std::string format_complex(std::complex<double> value, int digits) {
   if (value.imag() != 0.0)
     s += (value.imag() > 0 ? " + " : " - ") + format_significant(std::abs(value.imag()), digits) + "j";
   return s;
+}
+
+std::vector<std::string_view> split_text(std::string_view text, char separator) {
+  std::vector<std::string_view> parts;
+  std::size_t start = 0;
+  for (std::size_t at; (at = text.find(separator, start)) != std::string_view::npos; start = at + 1)
+    parts.push_back(text.substr(start, at - start));
+  parts.push_back(text.substr(start));
+  return parts;
 }
 
 std::string elided_list(const std::vector<std::string>& items) {

@@ -138,19 +138,6 @@ const char* kTail =
 // The table's names are string literals, so the view is null-terminated.
 const char* to_string(GeneratedGraph graph) { return enum_name(graph).data(); }
 
-std::uint64_t SplitMix64::next() {
-  std::uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
-double SplitMix64::uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-
-std::uint64_t SplitMix64::below(std::uint64_t n) {
-  return static_cast<std::uint64_t>((static_cast<unsigned __int128>(next()) * n) >> 64);
-}
-
 std::string generate_scenario_text(const GenerateOptions& options) {
   validate(options);
   const int n = options.drones;

@@ -15,6 +15,7 @@
 
 #include "formpursuit/batch/batch_run.hpp"
 #include "formpursuit/batch/simulation_metrics.hpp"
+#include "formpursuit/core/rng.hpp"
 #include "formpursuit/certify/robustness.hpp"
 
 namespace formpursuit {
@@ -37,16 +38,6 @@ struct Distribution {
   /// The text it was parsed from (normalised), "scenario" for keep.
   std::string describe() const;
 };
-
-/// SplitMix64's finaliser (a bijection of 64-bit words with good avalanche).
-std::uint64_t splitmix64(std::uint64_t x);
-/// 64 random bits that depend only on (seed, sample, stream, counter): chained SplitMix64.
-std::uint64_t counter_bits(std::uint64_t seed, std::uint64_t sample, std::uint64_t stream, std::uint64_t counter);
-/// A uniform double in the open interval (0, 1): the top 53 bits, offset by half a step.
-double counter_uniform(std::uint64_t seed, std::uint64_t sample, std::uint64_t stream, std::uint64_t counter);
-/// Standard normal by Box-Muller: sqrt(-2 ln u1) cos(2 pi u2), u1, u2 in (0, 1). Our own
-/// transformation (std::normal_distribution's output is implementation-defined).
-double box_muller(double u1, double u2);
 
 /// Random streams: stream 0 draws mu_eta, 1 mu_theta, 2 + i the w of drone index i; each
 /// uses counters 0 and 1 (the two uniforms of a draw).

@@ -12,6 +12,7 @@
 
 #include <complex>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace formpursuit {
@@ -22,8 +23,8 @@ std::string format_exact(double value);
 /// Appends format_exact(value) to `out` without a temporary string (the CSV writers' hot loop).
 void append_exact(std::string& out, double value);
 
-/// The shortest text that reads back to the same double (as JSON writes numbers), integers
-/// below 1e15 without a fraction; non-finite values as inf, -inf, nan.
+/// The shortest text that reads back to the same double (std::to_chars), integers below 1e15
+/// written out in full (100000, not 1e+05); non-finite values as inf, -inf, nan.
 std::string format_shortest(double value);
 
 /// `%.<digits>g` (default 6, as C++ streams print); non-finite values as inf, -inf, nan.
@@ -35,6 +36,9 @@ std::string format_padded(double value, int width, int digits = 6);
 
 /// `a`, `a + bj` or `a - bj` with both parts by format_significant(digits).
 std::string format_complex(std::complex<double> value, int digits = 6);
+
+/// The fields of `text` between `separator`s, empty ones included ("a::b" has three).
+std::vector<std::string_view> split_text(std::string_view text, char separator);
 
 /// Items joined by ", "; a list of more than 24 shows its first 10 and last 4 items and the
 /// count, so that text reports stay readable for swarms of thousands (the JSON keeps all).

@@ -17,6 +17,7 @@
 #include <string>
 
 #include "formpursuit/core/enum_names.hpp"
+#include "formpursuit/core/rng.hpp"
 #include "formpursuit/model/scenario.hpp"
 
 namespace formpursuit {
@@ -54,24 +55,6 @@ struct GenerateOptions {
   double w_fraction{0.2};    ///< |w_i| <= w_fraction * k_i*
   GeneratedGraph graph{GeneratedGraph::window};
   bool undirected{false};    ///< every arc j -> i also as i -> j (same weight 1)
-};
-
-/// SplitMix64 (Steele, Lea, Flood 2014): a counter-based 64-bit generator, identical on
-/// every platform (no std distributions are used anywhere in generation).
-class SplitMix64 {
- public:
-  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
-  /// The next 64 random bits.
-  std::uint64_t next();
-  /// Uniform in [0, 1) with 53 random bits.
-  double uniform();
-  /// Uniform in [lo, hi).
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  /// Uniform integer in [0, n) (n >= 1), by multiply-shift (bias < n / 2^64).
-  std::uint64_t below(std::uint64_t n);
-
- private:
-  std::uint64_t state_;
 };
 
 /// The scenario JSON text (the format of docs/scenario-format.md), one drone per line.
