@@ -15,3 +15,9 @@ target_compile_definitions(formpursuit_tests PRIVATE
 add_dependencies(formpursuit_tests formpursuit)
 # A per-test timeout turns a hang into a failure with a name, instead of a CI run that never ends.
 gtest_discover_tests(formpursuit_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
+
+# The paper's Section-4 numbers: reruns studies/paper-sec4 without figures and checks SUMMARY.md
+# and the numbers README.md and the docs quote against the runs (bash + python3, no test binary).
+add_test(NAME paper_summary
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paper_summary_test.sh $<TARGET_FILE:formpursuit> ${PROJECT_SOURCE_DIR})
+set_tests_properties(paper_summary PROPERTIES TIMEOUT 300)
