@@ -119,7 +119,8 @@ def main():
     res_rows = [l.split() for l in read(p("paper-sec4-sampled-proxy-residual.txt")).splitlines()[1:] if l.strip()]
     res = {int(r[0]): [float(x) for x in r[1:4]] for r in res_rows}
     res_max = max(max(v) for v in res.values())
-    res_where = [(d, "xyz"[a]) for d, v in res.items() for a in range(3) if v[a] >= 0.5 * res_max]
+    res_drones = [d for d, v in sorted(res.items()) if max(v) >= 0.01 * res_max]
+    res_axes = "".join(a for k, a in enumerate("xyz") if any(res[d][k] >= 0.01 * res_max for d in res_drones))
     res_T = {T: sim_summary(p(f"paper-sec4-sampled-proxy-T{T}.txt"))["final"] for T in ("0.005", "0.01", "0.02")}
     # the digraph: L1 of the scenario's edges against the paper's printed (sign-less) L1
     sys.path.insert(0, here)
@@ -170,7 +171,7 @@ def main():
 
     # --- SUMMARY.md
     ok = lambda c: "reproduced" if c else "**not reproduced**"
-    res_where_txt = ", ".join(f"drone {d} {a}" for d, a in res_where)
+    res_where_txt = f"drones {', '.join(map(str, res_drones))}, axes {', '.join(res_axes)}; the others below 1 % of it"
     rows = [
         ("Fig. 2, Assumptions 1-2", "digraph with node 0 the target; \"both Assumptions 1 and 2 are fulfilled\"; only drone 1 sees the target",
          f"edges {edges} give L1 = {L1_text} (matches the printed L1 up to the lost signs: {'yes' if L1_match else 'NO'}); seers {seers}; Assumption 1 and 2 PASS: {'yes' if assum else 'NO'}",
@@ -202,13 +203,13 @@ def main():
         ("Sec. 4.2.1 (T = 0.01 s)", "the law discretised with T = 0.01 s (no stability statement)",
          f"spectral radius {smp['rho']:.5f} (stable); largest stable T = {tmax:.4f} s (Euler theta estimator)", ok(smp["rho"] < 1),
          "paper-sec4-sampled-proxy-radius-vs-T.png"),
-        ("Fig. 9 (HIL inputs)", "inputs on the PX4 board (HIL)",
+        ("Fig. 9 (HIL inputs)", "\"the control inputs of the four drones in each dimension\" on the PX4 board (HIL)",
          f"sampled-data proxy, not HIL: held inputs, peak |u| = {smp['peak_u']:.2f} m/s^2", "proxy only (no flight board)",
          "paper-sec4-fig9-sampled-proxy-inputs{,-zoom}.png"),
-        ("Fig. 10 (HIL errors)", "the protocol \"effectively addresses the formation pursuit problem\"",
+        ("Fig. 10 (HIL errors)", "tracking errors per axis; the protocol \"effectively addresses the formation pursuit problem\"",
          f"sampled-data proxy: settling {settle(smp)}, max|e| at 60 s {smp['final']:.3f} m (a residual of order T: {res_T['0.005']:.3g} / {res_T['0.01']:.3g} / {res_T['0.02']:.3g} m at T = 0.005 / 0.01 / 0.02 s; largest over [50, 60] s {res_max:.3f} m, at {res_where_txt})",
          "reproduced up to an O(T) residual (proxy)", "paper-sec4-fig10-sampled-proxy-errors.png, -residual-vs-T.png"),
-        ("Fig. 11 (HIL trajectories)", "positions of the drones during the HIL run",
+        ("Fig. 11 (HIL trajectories)", "\"the position information of the drones during the entire simulation\"",
          f"sampled-data proxy: |p_i - r0| at t = 60 s from {min(rad_s):.3f} to {max(rad_s):.3f} m", "proxy only (no flight board)",
          "paper-sec4-fig11-sampled-proxy-trajectories.png"),
     ]
