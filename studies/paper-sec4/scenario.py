@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Helpers of the paper-sec4 study (python3 standard library only).
 
-  scenario.py variant IN.json OUT.json [--w W] [--split swap-xz|obs-nested]
+  scenario.py variant IN.json OUT.json [--w W] [--split swap-xz|obs-nested|contiguous]
       writes a copy of the scenario with every w_i = W and/or the second pole assignment
       (--split swap-xz): the same controller and observer poles, dealt round robin as in
       model.md section 5 (real poles only), but with the x and z axes' lists exchanged
@@ -9,6 +9,7 @@
       docs/scenario-format.md. --split obs-nested: the controller poles as given, the six
       observer poles paired from the outside in (x: the slowest and the fastest, -1 -4;
       y: -2 -3.5; z: -2.5 -3) instead of the round robin's x -1 -3, y -2 -3.5, z -2.5 -4.
+      --split contiguous: the slowest third of each list to x, the next to y, the fastest to z.
   scenario.py digraph IN.json PREFIX
       writes PREFIX-nodes.dat (x y label kind) and PREFIX-edges.dat (x0 y0 dx dy kind) of the
       communication digraph for gnuplot: node 0 = the target, one node per drone, an arrow
@@ -59,6 +60,15 @@ def deal_swap_xz(poles):
     return {"x": s[2::3], "y": s[1::3], "z": s[0::3]}
 
 
+def deal_contiguous(poles):
+    """Real poles sorted by real part descending: the first third to x, then y, then z."""
+    if isinstance(poles, dict) or any(not isinstance(p, (int, float)) for p in poles):
+        sys.exit("scenario.py: --split contiguous needs a flat list of real poles")
+    s = sorted(poles, key=lambda p: -p)
+    k = len(s) // 3
+    return {"x": s[:k], "y": s[k:2 * k], "z": s[2 * k:]}
+
+
 def deal_nested(poles):
     """Six real poles, sorted by real part descending, paired from the outside in."""
     if isinstance(poles, dict) or len(poles) != 6 or any(not isinstance(p, (int, float)) for p in poles):
@@ -79,6 +89,10 @@ def variant(args):
             des = sc["design"]
             des["controller_poles"] = deal_swap_xz(des["controller_poles"])
             des["observer_poles"] = deal_swap_xz(des["observer_poles"])
+        elif opt == '--split' and val == 'contiguous':
+            des = sc["design"]
+            des["controller_poles"] = deal_contiguous(des["controller_poles"])
+            des["observer_poles"] = deal_contiguous(des["observer_poles"])
         elif opt == '--split' and val == 'obs-nested':
             sc["design"]["observer_poles"] = deal_nested(sc["design"]["observer_poles"])
         else:
