@@ -200,6 +200,17 @@ def main():
         ("docs/simulation.md", r"predicted amplitude \*\*(\S+) m\*\*", ff_amp),
         ("docs/simulation.md", r"peak \|u\|: (\S+) m/s\^2", rob["peak_u"]),
     ]
+    # docs/robustness.md's table of W_i and margins, studies/robustness/README.md's W_1 and W_4
+    with open(p("paper-sec4-sens-nominal-W.csv")) as f:
+        W = {int(r[0]): [float(x) for x in r[1:5]] for r in list(csv.reader(f))[1:]}
+    for d, (lo, hi, margin, at) in W.items():
+        row = rf"^\| {d} \| \d+ \| \[(\S+), \S+\] \|"
+        quotes += [("docs/robustness.md", row, lo),
+                   ("docs/robustness.md", rf"^\| {d} \| \d+ \| \[\S+, (\S+)\] \|", hi),
+                   ("docs/robustness.md", rf"^\| {d} \| \d+ \| \[\S+, \S+\] \| \[\S+, \S+\] \| (\S+) \|", margin)]
+    for d in (1, 4):
+        quotes += [("studies/robustness/README.md", rf"W_{d} = \[(\S+),", W[d][0]),
+                   ("studies/robustness/README.md", rf"W_{d} = \[\S+,\s+(\S+)\]", W[d][1])]
     for f, pat, value in quotes:
         m = re.search(pat, read(S(f)), re.M)
         if not m:
