@@ -16,6 +16,13 @@ axes() {
       echo "set key bottom right"
       echo "set label 9 '${AXES_YNOTE:-}' at graph 0.98, graph 0.55 right front"
     fi
+    # AXES_MARK="AXIS T VALUE TEXT": a marked point with a label in that axis's panel
+    if [[ -n "${AXES_MARK:-}" && "${AXES_MARK%% *}" == "$axis" ]]; then
+      local mt mv mtext
+      read -r _ mt mv mtext <<< "$AXES_MARK"
+      echo "set object 8 circle at $mt, $mv size graph 0.012 fillcolor rgb '#000000' fillstyle empty border lw 2 front"
+      echo "set label 8 '$mtext' at $mt, $mv offset 2,-1.6 front"
+    fi
     echo -n "plot "
     for d in 0 1 2 3; do
       lw=1.5 dt=1
@@ -24,7 +31,7 @@ axes() {
       [[ $d -lt 3 ]] && echo -n ", "
     done
     echo
-    echo "unset label 9"
+    echo "unset label 9; unset label 8; unset object 8"
   done
 }
 
