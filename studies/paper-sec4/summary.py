@@ -263,7 +263,11 @@ def main():
     same_W = lambda v: sens[v]["W"] == nom["W"]
     L.append("What changes: W_i with the observer split (" + ("unchanged" if same_W("obs-nested") else "shifted") +
              "), not with w_i (a set in w) and not with the x/z exchange (" + ("unchanged: the per-axis blocks are alike" if same_W("swap-xz") else "changed") +
-             "); the peak input and the settling time with every variant. What does not change: the robust law converges in every"
+             "); the peak input and the settling time: " + ", ".join(
+                 f"{v} {s['robust']['peak_u']:.0f} m/s^2 / {settle(s['robust'])}" for v, s in sens.items()) +
+             " (" + ("each variant differs from the paper's" if all(
+                 (s["robust"]["peak_u"], s["robust"]["settling"]) != (nom["robust"]["peak_u"], nom["robust"]["settling"])
+                 for v, s in sens.items() if v != "nominal") else "some variants equal the paper's") + "). What does not change: the robust law converges in every"
              " variant (" + ", ".join(f"{v}: {'yes' if s['robust']['converged'] else 'NO'}" for v, s in sens.items()) +
              ") and the baseline keeps a persistent error whenever w_i != 0 (" +
              ", ".join(f"{v}: {s['baseline']['final']:.1f} m" for v, s in sens.items()) + ").")
