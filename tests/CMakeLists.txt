@@ -18,6 +18,10 @@ gtest_discover_tests(formpursuit_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 
 
 # The paper's Section-4 numbers: reruns studies/paper-sec4 without figures and checks SUMMARY.md
 # and the numbers README.md and the docs quote against the runs (bash + python3, no test binary).
-add_test(NAME paper_summary
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paper_summary_test.sh $<TARGET_FILE:formpursuit> ${PROJECT_SOURCE_DIR})
-set_tests_properties(paper_summary PROPERTIES TIMEOUT 300)
+# Release build only: the runs' numbers are the same under the sanitizers, which would only
+# multiply the time of some twenty full simulations (the GoogleTest suite covers them there).
+if(NOT FORMPURSUIT_SANITIZE)
+  add_test(NAME paper_summary
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paper_summary_test.sh $<TARGET_FILE:formpursuit> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(paper_summary PROPERTIES TIMEOUT 300)
+endif()
