@@ -304,6 +304,24 @@ TEST(ScenarioParse, ConjugatePairsAndPerAxisPolesAreAccepted) {
   EXPECT_EQ(poles.axes[2][0], std::complex<double>(-2, 0));
 }
 
+TEST(ScenarioParse, NamesWithControlCharactersAreRefused) {
+  // A newline or an escape in the name would let a crafted file forge an `error:` line.
+  for (const std::string bad : {"a\\nerror: fake", "\\u001b[31mred", "tab\\there"}) {
+    const ScenarioError e = error_of([&] { (void)parse_scenario(minimal_with("\"name\": \"" + bad + "\"")); });
+    EXPECT_EQ(e.path(), "name");
+    EXPECT_NE(std::string(e.what()).find("control characters"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(parse_scenario(kMinimal, "dir/we\nird.json").name, "we?ird");
+  EXPECT_EQ(parse_scenario(minimal_with(R"("name": "ok name")")).name, "ok name");
+}
+
+TEST(ScenarioParse, IdsAboveTheIntRangeNameTheLimit) {
+  std::string text = kMinimal;
+  text.replace(text.find(R"("id": 2,)"), 8, R"("id": 2147483648,)");
+  const ScenarioError e = error_of([&] { (void)parse_scenario(text); });
+  EXPECT_NE(std::string(e.what()).find("of at most 2147483647, got 2147483648"), std::string::npos) << e.what();
+}
+
 TEST(ScenarioParse, ADroneDesignBlockMayGiveOnlyOneList) {
   // A drone whose minimal polynomial differs needs only its own controller poles; the list it
   // leaves out is the top-level block's, exactly as if it had been copied into the file.

@@ -150,7 +150,8 @@ int read_int(const Field& f, int min, std::string_view expected) {
   const std::string message = "expected " + std::string(expected) + ", got " + describe(j);
   if (!j.is_number()) f.fail(message);
   const double x = j.get<double>();
-  if (!std::isfinite(x) || x != std::floor(x) || x < min || x > INT_MAX) f.fail(message);
+  if (!std::isfinite(x) || x != std::floor(x) || x < min) f.fail(message);
+  if (x > INT_MAX) f.fail("expected " + std::string(expected) + " of at most " + std::to_string(INT_MAX) + ", got " + describe(j));
   return static_cast<int>(x);
 }
 
@@ -552,14 +553,24 @@ SimulationSettings read_simulation(const Field& f) {
   return s;
 }
 
+bool is_control(char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; }
+
+/// The name is printed in every report and summary: a control character (a newline, an escape
+/// sequence) could forge an `error:` line or repaint the terminal, so it is refused.
 std::string read_name(const Field& f) {
   if (!f.value.is_string() || f.value.get<std::string>().empty())
     f.fail("expected a non-empty string, got " + describe(f.value));
-  return f.value.get<std::string>();
+  const std::string name = f.value.get<std::string>();
+  if (std::any_of(name.begin(), name.end(), is_control))
+    f.fail("expected a name without control characters (newline, tab, escape), got one with " +
+           std::to_string(std::count_if(name.begin(), name.end(), is_control)));
+  return name;
 }
 
+/// The file's stem, its control characters (possible in file names) replaced by '?'.
 std::string default_name(const std::string& source) {
-  const std::string stem = std::filesystem::path(source).stem().string();
+  std::string stem = std::filesystem::path(source).stem().string();
+  std::replace_if(stem.begin(), stem.end(), is_control, '?');
   return stem.empty() ? "scenario" : stem;
 }
 
