@@ -109,11 +109,11 @@ TEST(Robustness, FastAbscissaAgreesWithEigenOnDroneBlocksAndRandomRankOneFamilie
 
 TEST(Robustness, CrossingsIncludeRealZeroAndImaginaryPairCrossings) {
   // [[w - 2]] crosses at w = 2 through 0; [[w, 1], [-1, w]] (eigenvalues w +- j) at w = 0 as a pair.
-  const auto real = imaginary_axis_crossings({Eigen::MatrixXd::Constant(1, 1, -2.0), Eigen::MatrixXd::Identity(1, 1)});
+  const auto real = imaginary_axis_crossings(AffineFamily{Eigen::MatrixXd::Constant(1, 1, -2.0), Eigen::MatrixXd::Identity(1, 1)});
   ASSERT_FALSE(real.empty());
   EXPECT_NEAR(real.front(), 2.0, 1e-14);
   const Eigen::Matrix2d A0{{0.0, 1.0}, {-1.0, 0.0}};
-  const auto pair = imaginary_axis_crossings({A0, Eigen::MatrixXd::Identity(2, 2)});
+  const auto pair = imaginary_axis_crossings(AffineFamily{A0, Eigen::MatrixXd::Identity(2, 2)});
   EXPECT_TRUE(std::any_of(pair.begin(), pair.end(), [](double w) { return std::abs(w) < 1e-14; }));
 }
 

@@ -1,7 +1,5 @@
 #include "formpursuit/certify/certification.hpp"
 
-#include <lapacke.h>
-
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <atomic>
@@ -14,6 +12,8 @@
 
 #include "formpursuit/design/closed_loop.hpp"
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/numerics/affine_family.hpp"
+#include "formpursuit/numerics/sylvester.hpp"
 
 namespace formpursuit {
 namespace {
@@ -21,29 +21,6 @@ namespace {
 using Complex = std::complex<double>;
 using CMatrix = Eigen::MatrixXcd;
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// Bartels-Stewart on complex Schur forms: A S - S U = R with A = Q T Q^*, U = V W V^*.
-// Column k of Y = Q^* S V solves (T - W_kk I) y_k = (Q^* R V)_k + sum_{j<k} W_jk y_j.
-// Returns the smallest |T_ii - W_kk| (the separation that decides solvability).
-double solve_sylvester(const Eigen::MatrixXd& A, const Eigen::MatrixXd& U, const Eigen::MatrixXd& R,
-                       Eigen::MatrixXd& S) {
-  Eigen::ComplexSchur<CMatrix> sa(A.cast<Complex>()), su(U.cast<Complex>());
-  const CMatrix& T = sa.matrixT();
-  const CMatrix& W = su.matrixT();
-  const CMatrix F = sa.matrixU().adjoint() * R.cast<Complex>() * su.matrixU();
-  CMatrix Y(A.rows(), U.rows());
-  double separation = kInf;
-  for (Eigen::Index k = 0; k < U.rows(); ++k) {
-    Eigen::VectorXcd rhs = F.col(k);
-    for (Eigen::Index j = 0; j < k; ++j) rhs += W(j, k) * Y.col(j);
-    CMatrix Tk = T;
-    Tk.diagonal().array() -= W(k, k);
-    separation = std::min(separation, Tk.diagonal().cwiseAbs().minCoeff());
-    Y.col(k) = Tk.triangularView<Eigen::Upper>().solve(rhs);
-  }
-  S = (sa.matrixU() * Y * su.matrixU().adjoint()).real();
-  return separation;
-}
 
 // Greedy nearest matching of computed eigenvalues to requested poles: the largest
 // relative distance |lambda - p| / |p| over the requested poles.
@@ -80,43 +57,16 @@ CMatrix theta_block(const Eigen::VectorXd& f, Complex lambda, double mu) {
   return M;
 }
 
-// Real positive mu at which J - mu lambda f e1^T has an eigenvalue on the imaginary axis:
-// then M (+) conj(M) = K0 + mu K1 is singular, a generalised eigenvalue of (K0, -K1).
-std::vector<double> imaginary_axis_crossings(const Eigen::VectorXd& f, Complex lambda) {
-  const auto n = f.size();
+// Real positive mu at which J - mu lambda f e1^T has an eigenvalue on the imaginary axis: the
+// crossings of the complex family theta_block(mu) = A0 + mu E (mu = 0, where the block is the
+// nilpotent J, bounds the domain mu_theta > 0 and is not a crossing inside it).
+std::vector<double> positive_crossings(const Eigen::VectorXd& f, Complex lambda) {
   const CMatrix A0 = theta_block(f, lambda, 0.0);
   const CMatrix E = theta_block(f, lambda, 1.0) - A0;
-  const CMatrix I = CMatrix::Identity(n, n);
-  auto ksum = [&](const CMatrix& X) {
-    CMatrix K(n * n, n * n);
-    for (Eigen::Index i = 0; i < n; ++i)
-      for (Eigen::Index j = 0; j < n; ++j) {
-        K.block(i * n, j * n, n, n) = X(i, j) * I;
-        if (i == j) K.block(i * n, j * n, n, n) += X.conjugate();
-      }
-    return K;
-  };
-  CMatrix K0 = ksum(A0), K1 = -ksum(E);
-  const auto N = static_cast<lapack_int>(n * n);
-  Eigen::VectorXcd alpha(N), beta(N);
-  const lapack_int info = LAPACKE_zggev(LAPACK_COL_MAJOR, 'N', 'N', N, reinterpret_cast<lapack_complex_double*>(K0.data()), N,
-                                        reinterpret_cast<lapack_complex_double*>(K1.data()), N,
-                                        reinterpret_cast<lapack_complex_double*>(alpha.data()),
-                                        reinterpret_cast<lapack_complex_double*>(beta.data()), nullptr, N, nullptr, N);
-  if (info != 0) throw NumericalError("LAPACKE_zggev failed (info " + std::to_string(info) + ") in the mu_theta threshold");
   std::vector<double> mus;
-  for (lapack_int k = 0; k < N; ++k) {
-    if (std::abs(beta(k)) < 1e-300) continue;  // infinite eigenvalue: no finite crossing
-    const Complex mu = alpha(k) / beta(k);
-    // Crossings are real: keep those whose imaginary part is rounding (relative 1e-8).
-    if (mu.real() > 1e-12 && std::abs(mu.imag()) <= 1e-8 * std::abs(mu)) mus.push_back(mu.real());
-  }
+  for (double mu : imaginary_axis_crossings(ComplexAffineFamily{A0, E}))
+    if (mu > 1e-12) mus.push_back(mu);
   return mus;
-}
-
-std::vector<Complex> complex_eigenvalues(const CMatrix& M) {
-  Eigen::ComplexEigenSolver<CMatrix> solver(M, false);
-  return {solver.eigenvalues().data(), solver.eigenvalues().data() + solver.eigenvalues().size()};
 }
 
 }  // namespace
@@ -127,15 +77,14 @@ RegulatorSolution solve_regulator(const DroneDesign& design, double k_nominal, d
   const auto d = U.rows();
   Eigen::MatrixXd R = Eigen::MatrixXd::Zero(A.rows(), d);
   R.bottomRows(design.controller_dim()) = design.Gin * design.leader.Pi_i;
-  Eigen::MatrixXd S;
-  const double separation = solve_sylvester(A, U, R, S);
+  const SylvesterSolution S = solve_sylvester(A, U, R);
   RegulatorSolution sol;
   // sigma(Abar) and sigma(Ups_i) must be disjoint; closer than 1e-10 (relative to the
   // matrix scale) the solution is meaningless: report it as not solvable.
-  sol.solvable = separation > 1e-10 * std::max(1.0, A.norm());
-  sol.X = S.topRows(6);
-  sol.Z = S.bottomRows(design.controller_dim());
-  sol.residual = (A * S - S * U - R).norm();
+  sol.solvable = S.separation > 1e-10 * std::max(1.0, A.norm());
+  sol.X = S.S.topRows(6);
+  sol.Z = S.S.bottomRows(design.controller_dim());
+  sol.residual = S.residual;
   sol.output_residual = (drone_C() * sol.X - design.leader.Pi_i).norm();
   return sol;
 }
@@ -180,7 +129,7 @@ double mu_theta_threshold(const std::vector<Complex>& L1_eigenvalues, const Ricc
   const Eigen::VectorXd f = axis_gain(riccati, target_order);
   std::vector<double> cuts;
   for (const Complex& lambda : L1_eigenvalues) {
-    const auto mus = imaginary_axis_crossings(f, lambda);
+    const auto mus = positive_crossings(f, lambda);
     cuts.insert(cuts.end(), mus.begin(), mus.end());
   }
   std::sort(cuts.begin(), cuts.end());
@@ -194,6 +143,12 @@ double mu_theta_threshold(const std::vector<Complex>& L1_eigenvalues, const Ricc
     if (!stable(below)) return cuts[k];
   }
   return 0.0;
+}
+
+void require_nominal_hurwitz(const Drone& drone, double abscissa_nominal) {
+  if (!is_hurwitz(abscissa_nominal))
+    throw DesignError(drone.json_path() + ": Abar_ci(0) is not Hurwitz (abscissa " + std::to_string(abscissa_nominal) +
+                      ")");
 }
 
 bool NetworkCertificate::all_robust() const {
@@ -211,9 +166,7 @@ NetworkCertificate certify_network(const Scenario& scenario, unsigned threads) {
   // count or the schedule, and the first failure by drone index is the one reported.
   parallel_for_index(scenario.drones.size(), threads, [&](std::size_t i) {
     net.drones[i] = certify_drone(scenario, net.design.drones[i], i);
-    if (net.drones[i].abscissa_nominal >= 0.0)
-      throw DesignError(scenario.drones[i].json_path() + ": Abar_ci(0) is not Hurwitz (abscissa " +
-                        std::to_string(net.drones[i].abscissa_nominal) + ")");
+    require_nominal_hurwitz(scenario.drones[i], net.drones[i].abscissa_nominal);
   });
   const double mu = scenario.gains.mu_theta;
   net.mu_theta_bound = 1.0 / net.graph.delta_L1;
@@ -231,13 +184,11 @@ NetworkCertificate certify_network(const Scenario& scenario, unsigned threads) {
        << " but the theta-error matrix is still Hurwitz (exact threshold " << net.mu_theta_threshold << ")";
     net.warnings.push_back(os.str());
   }
-  net.consensus_abscissa = -scenario.gains.mu_eta * net.graph.L_min_nonzero_real;
-  net.network_abscissa = std::max(net.theta_error_abscissa, net.consensus_abscissa);
-  for (const auto& d : net.drones) net.network_abscissa = std::max(net.network_abscissa, d.abscissa);
-  for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
-    const Eigen::Vector3d eta_bar0 = scenario.eta.value(i, 3) - scenario.drones[i].p0;
-    net.consensus_bias += net.graph.nu(static_cast<Eigen::Index>(i)) * eta_bar0;
-  }
+  net.consensus_abscissa = consensus_abscissa(net.graph, scenario.gains.mu_eta);
+  std::vector<double> blocks{net.theta_error_abscissa, net.consensus_abscissa};
+  for (const auto& d : net.drones) blocks.push_back(d.abscissa);
+  net.network_abscissa = max_abscissa(blocks);
+  net.consensus_bias = consensus_bias(net.graph, scenario);
   return net;
 }
 

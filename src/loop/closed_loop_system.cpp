@@ -186,8 +186,7 @@ VectorXd ErrorCoordinateMap::to_error(const Eigen::Ref<const VectorXd>& x) const
   for (std::size_t i = 0; i < P.drones.size(); ++i) {
     const auto& op = P.drones[i];
     const auto& oe = E.drones[i];
-    VectorXd varpi(op.h_dim + P.v0_dim);
-    varpi << x.segment(op.h, op.h_dim), v0;
+    const VectorXd varpi = stack_virtual_leader(x.segment(op.h, op.h_dim), v0);
     xi.segment<3>(oe.eta) = x.segment<3>(op.eta) - x.segment<3>(op.x) - bias_;
     if (oe.theta >= 0) xi.segment(oe.theta, P.v0_dim) = x.segment(op.theta, P.v0_dim) - vhat0;
     xi.segment(oe.x, 6) = x.segment(op.x, 6) - X_[i] * varpi;
@@ -218,8 +217,7 @@ VectorXd ErrorCoordinateMap::to_physical(const Eigen::Ref<const VectorXd>& xi, d
   for (std::size_t i = 0; i < P.drones.size(); ++i) {
     const auto& op = P.drones[i];
     const auto& oe = E.drones[i];
-    VectorXd varpi(op.h_dim + P.v0_dim);
-    varpi << x.segment(op.h, op.h_dim), v0;
+    const VectorXd varpi = stack_virtual_leader(x.segment(op.h, op.h_dim), v0);
     x.segment(op.x, 6) = xi.segment(oe.x, 6) + X_[i] * varpi;
     x.segment(op.z, op.z_dim) = xi.segment(oe.z, oe.z_dim) + Z_[i] * varpi;
     x.segment<3>(op.eta) = xi.segment<3>(oe.eta) + x.segment<3>(op.x) + bias_;

@@ -8,6 +8,8 @@
 
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/model/exosystem.hpp"
+#include "formpursuit/numerics/spectral.hpp"
+#include "formpursuit/numerics/sylvester.hpp"
 #include "formpursuit/ode/integrate.hpp"
 #include "loop/assembly.hpp"
 
@@ -20,11 +22,6 @@ using Eigen::VectorXd;
 
 using detail::blind_flags;
 using Triplets = detail::TripletBuilder;
-
-double abscissa_of(const MatrixXd& M) {
-  if (M.rows() == 0) return -std::numeric_limits<double>::infinity();
-  return Eigen::EigenSolver<MatrixXd>(M, false).eigenvalues().real().maxCoeff();
-}
 
 /// The u_i row of drone i: Kx_p eta_i + Kx_v v_i + M_h h_i + M_theta theta_i.
 void add_feedforward_input(Triplets& t, Index row, const DroneOffsets& o, const FeedforwardGains& g,
@@ -126,22 +123,13 @@ double feedforward_abscissa(const Scenario& scenario, const NetworkCertificate& 
   const MatrixXd Ups = target_Ups(scenario.target.order);
   const MatrixXd Pi = target_Pi(scenario.target.order);
   if (!cert.graph.seers.empty())
-    a = std::max(a, abscissa_of(Ups - scenario.gains.mu_theta * cert.design.riccati.F * Pi));
+    a = std::max(a, matrix_abscissa(Ups - scenario.gains.mu_theta * cert.design.riccati.F * Pi));
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
     const Drone& d = scenario.drones[i];
     const FeedforwardGains g = design_feedforward(cert.design.drones[i], d.k_nominal);
-    a = std::max(a, abscissa_of(drone_A(d.k_nominal + d.w) + drone_B() * g.Kx));
+    a = std::max(a, matrix_abscissa(drone_A(d.k_nominal + d.w) + drone_B() * g.Kx));
   }
   return a;
-}
-
-VectorXd virtual_leader_state(const Scenario& scenario, std::size_t index, double t) {
-  const Formation& f = scenario.drones[index].formation;
-  const Index nh = f.order();
-  VectorXd varpi(nh + scenario.target_dim());
-  if (nh > 0) varpi.head(nh) = (f.Phi * t).exp() * f.h0;
-  varpi.tail(scenario.target_dim()) = target_state(scenario.target, t);
-  return varpi;
 }
 
 std::vector<FeedforwardSteadyError> feedforward_steady_errors(const Scenario& scenario, const NetworkDesign& design) {
@@ -153,19 +141,13 @@ std::vector<FeedforwardSteadyError> feedforward_steady_errors(const Scenario& sc
     const FeedforwardGains g = design_feedforward(dd, d.k_nominal);
     const MatrixXd Acl = drone_A(d.k_nominal + d.w) + drone_B() * g.Kx;
     const MatrixXd& U = dd.leader.Ups_i;
-    const Index n = Acl.rows(), m = U.rows();
-    // vec(Acl X - X U) = (I_m kron Acl - U^T kron I_n) vec(X) = vec(-B M): small (6 d square).
-    MatrixXd S = MatrixXd::Zero(n * m, n * m);
-    for (Index j = 0; j < m; ++j) {
-      S.block(j * n, j * n, n, n) += Acl;
-      for (Index k = 0; k < m; ++k) S.block(j * n, k * n, n, n) -= U(k, j) * MatrixXd::Identity(n, n);
-    }
+    // Acl X - X U = -B M, small (6 x d): the Kronecker solve these digits were reported with.
     const MatrixXd R = -drone_B() * g.M();
-    const VectorXd x = S.fullPivLu().solve(Eigen::Map<const VectorXd>(R.data(), R.size()));
+    SylvesterSolution sol = solve_sylvester(Acl, U, R, SylvesterMethod::kronecker);
     FeedforwardSteadyError r;
     r.id = d.id;
-    r.X = Eigen::Map<const MatrixXd>(x.data(), n, m);
-    r.residual = (Acl * r.X - r.X * U - R).norm();
+    r.X = std::move(sol.S);
+    r.residual = sol.residual;
     r.E = drone_C() * r.X - dd.leader.Pi_i;
     for (double t : times)
       r.amplitude = std::max(r.amplitude, (r.E * virtual_leader_state(scenario, i, t)).lpNorm<Eigen::Infinity>());

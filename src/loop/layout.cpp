@@ -96,13 +96,10 @@ void append_exosystem_states(StateLayout& s, const Scenario& scenario, Index off
 
 Eigen::Vector3d consensus_bias(const GraphAnalysis& graph, const StateLayout& s,
                                const Eigen::Ref<const VectorXd>& x) {
-  Eigen::Vector3d bias = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < s.drones.size(); ++i) {
+  return consensus_bias(graph, [&](std::size_t i) -> Eigen::Vector3d {
     const auto& o = s.drones[i];
-    const double nu = graph.nu(static_cast<Index>(i));
-    if (nu != 0.0) bias += nu * (x.segment<3>(o.eta) - x.segment<3>(o.x));
-  }
-  return bias;
+    return x.segment<3>(o.eta) - x.segment<3>(o.x);
+  });
 }
 
 double Outputs::max_error() const { return e.size() ? e.cwiseAbs().maxCoeff() : 0.0; }

@@ -1,5 +1,7 @@
 #include "formpursuit/model/exosystem.hpp"
 
+#include <unsupported/Eigen/MatrixFunctions>
+
 #include <stdexcept>
 #include <string>
 
@@ -86,6 +88,18 @@ Eigen::VectorXd target_state(const Target& target, double t) {
     sum += term;
   }
   return sum;
+}
+
+Eigen::VectorXd stack_virtual_leader(const Eigen::Ref<const Eigen::VectorXd>& h, const Eigen::Ref<const Eigen::VectorXd>& v0) {
+  Eigen::VectorXd varpi(h.size() + v0.size());
+  varpi << h, v0;
+  return varpi;
+}
+
+Eigen::VectorXd virtual_leader_state(const Scenario& scenario, std::size_t index, double t) {
+  const Formation& f = scenario.drones[index].formation;
+  const Eigen::VectorXd h = f.order() > 0 ? Eigen::VectorXd((f.Phi * t).exp() * f.h0) : Eigen::VectorXd();
+  return stack_virtual_leader(h, target_state(scenario.target, t));
 }
 
 }  // namespace formpursuit

@@ -307,4 +307,24 @@ void require_assumptions(const GraphAnalysis& graph) {
                       " are not reachable from any seer (add an edge path from a seer to each)");
 }
 
+double consensus_abscissa(const GraphAnalysis& graph, double mu_eta) {
+  if (!std::isfinite(graph.L_min_nonzero_real)) return -std::numeric_limits<double>::infinity();
+  return -mu_eta * graph.L_min_nonzero_real;
+}
+
+Eigen::Vector3d consensus_bias(const GraphAnalysis& graph, const std::function<Eigen::Vector3d(std::size_t)>& eta_bar) {
+  Eigen::Vector3d bias = Eigen::Vector3d::Zero();
+  for (Eigen::Index i = 0; i < graph.nu.size(); ++i) {
+    const double nu = graph.nu(i);
+    if (nu != 0.0) bias += nu * eta_bar(static_cast<std::size_t>(i));
+  }
+  return bias;
+}
+
+Eigen::Vector3d consensus_bias(const GraphAnalysis& graph, const Scenario& scenario) {
+  return consensus_bias(graph, [&](std::size_t i) -> Eigen::Vector3d {
+    return scenario.eta.value(i, 3) - scenario.drones[i].p0;
+  });
+}
+
 }  // namespace formpursuit

@@ -1,6 +1,7 @@
 #include "formpursuit/numerics/spectral.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "formpursuit/core/errors.hpp"
@@ -13,6 +14,12 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 bool eigen_order(Complex a, Complex b) { return a.real() != b.real() ? a.real() > b.real() : a.imag() < b.imag(); }
 
+std::vector<Complex> real_eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  Eigen::EigenSolver<Eigen::MatrixXd> solver(M, false);
+  if (solver.info() != Eigen::Success) throw NumericalError("eigenvalue computation did not converge");
+  return {solver.eigenvalues().data(), solver.eigenvalues().data() + solver.eigenvalues().size()};
+}
+
 }  // namespace
 
 double spectral_abscissa(const std::vector<Complex>& eigenvalues) {
@@ -22,11 +29,29 @@ double spectral_abscissa(const std::vector<Complex>& eigenvalues) {
 }
 
 std::vector<Complex> sorted_eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& M) {
-  Eigen::EigenSolver<Eigen::MatrixXd> solver(M, false);
-  if (solver.info() != Eigen::Success) throw NumericalError("eigenvalue computation did not converge");
-  std::vector<Complex> eig(solver.eigenvalues().data(), solver.eigenvalues().data() + solver.eigenvalues().size());
+  std::vector<Complex> eig = real_eigenvalues(M);
   std::sort(eig.begin(), eig.end(), eigen_order);
   return eig;
+}
+
+std::vector<Complex> complex_eigenvalues(const Eigen::Ref<const Eigen::MatrixXcd>& M) {
+  Eigen::ComplexEigenSolver<Eigen::MatrixXcd> solver(M, false);
+  if (solver.info() != Eigen::Success) throw NumericalError("complex eigenvalue computation did not converge");
+  return {solver.eigenvalues().data(), solver.eigenvalues().data() + solver.eigenvalues().size()};
+}
+
+double matrix_abscissa(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  if (M.rows() == 0) return -kInf;
+  return spectral_abscissa(real_eigenvalues(M));
+}
+
+double max_abscissa(std::span<const double> abscissas) {
+  double a = -kInf;
+  for (double x : abscissas) {
+    if (std::isnan(x)) return std::numeric_limits<double>::quiet_NaN();
+    a = std::max(a, x);
+  }
+  return a;
 }
 
 }  // namespace formpursuit

@@ -38,6 +38,12 @@ struct DroneCertificate {
   bool robust() const { return abscissa < 0.0; }
 };
 
+/// The nominal design's guarantee (model.md section 6): Abar_ci(0) must be Hurwitz. One check
+/// for every stage that certifies (analyze, robust, sweep, montecarlo, simulate).
+/// @throws DesignError "<drone>: Abar_ci(0) is not Hurwitz (abscissa a)" unless abscissa_nominal
+///         < 0 (a NaN abscissa fails too).
+void require_nominal_hurwitz(const Drone& drone, double abscissa_nominal);
+
 DroneCertificate certify_drone(const Scenario& scenario, const DroneDesign& design, std::size_t index);
 
 /// Abscissa of I kron Ups - mu_theta L1 kron F Pi, exactly: max over lambda in sigma(L1) of

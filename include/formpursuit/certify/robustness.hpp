@@ -12,9 +12,10 @@
 ///     A_a(w) (+) A_a(w) = (A0_a (+) A0_a) + w (E_a (+) E_a), X (+) X = X kron I + I kron X,
 ///     whose eigenvalues are l_i + l_j, is singular: the real finite generalised eigenvalues of
 ///     (A0_a (+) A0_a, -(E_a (+) E_a)).
-/// These finitely many "cuts" split the w axis into pieces on each of which Hurwitz-ness is
-/// constant (eigenvalues move continuously), so one test point per piece decides the piece:
-/// no interval can be missed, however thin (docs/robustness.md).
+/// (imaginary_axis_crossings, numerics/affine_family.hpp). These finitely many "cuts" split the
+/// w axis into pieces on each of which Hurwitz-ness is constant (eigenvalues move
+/// continuously), so one test point per piece decides the piece: no interval can be missed,
+/// however thin (docs/robustness.md).
 
 #include <Eigen/Dense>
 #include <complex>
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include "formpursuit/design/design.hpp"
+#include "formpursuit/numerics/affine_family.hpp"
 #include "formpursuit/network/graph.hpp"
 #include "formpursuit/model/scenario.hpp"
 
@@ -40,60 +42,13 @@ std::vector<Eigen::Index> axis_indices(int m, int axis);
 Eigen::MatrixXd principal_submatrix(const Eigen::Ref<const Eigen::MatrixXd>& M,
                                     const std::vector<Eigen::Index>& indices);
 
-/// An affine matrix family A(w) = A0 + w E (square, equal sizes).
-struct AffineFamily {
-  Eigen::MatrixXd A0;
-  Eigen::MatrixXd E;
-  Eigen::MatrixXd at(double w) const { return A0 + w * E; }
-};
-
 /// The per-axis blocks of Abar_ci(w) = Abar_c(design, k_nominal, w): three families of size
 /// 4 + m. If a future design couples the axes (an entry outside the blocks is nonzero), the
 /// whole matrix is returned as one block instead, so the result is never wrong, only slower.
 std::vector<AffineFamily> drone_axis_blocks(const DroneDesign& design, double k_nominal);
 
-/// Spectral abscissa of a block-diagonal affine family, max over its blocks, fast enough for
-/// Monte Carlo. A block whose E has rank <= 1 (every Abar_ci block: E = -e_v e_v^T) is stored
-/// once in Hessenberg form, Q^T A(w) Q = H0 + w e_1 r^T (Q e_1 spans the range of E), which is
-/// still upper Hessenberg, so an evaluation is only an eigenvalue-only double-shift QR
-/// iteration (EISPACK hqr; Eigen's RealSchur if it does not converge). Other blocks are
-/// evaluated with Eigen's EigenSolver. Immutable after construction: safe to share between
-/// threads.
-class AbscissaEvaluator {
- public:
-  AbscissaEvaluator() = default;
-  /// @throws std::invalid_argument if a block is not square or A0 and E differ in size.
-  explicit AbscissaEvaluator(std::vector<AffineFamily> blocks);
-
-  /// max over blocks of max Re sigma(A0 + w E); -inf without blocks.
-  /// @throws NumericalError if the QR iteration does not converge.
-  double abscissa(double w) const;
-  /// All eigenvalues of the family at w (block by block, unsorted).
-  std::vector<std::complex<double>> eigenvalues(double w) const;
-  const std::vector<AffineFamily>& blocks() const { return blocks_; }
-  /// Order of the whole family (sum of the block sizes).
-  Eigen::Index size() const;
-
- private:
-  struct Prepared {
-    bool rank_one{false};
-    Eigen::MatrixXd H0;  ///< Q^T A0 Q, upper Hessenberg (rank_one only)
-    Eigen::RowVectorXd r;  ///< first row of Q^T E Q (rank_one only; the other rows vanish)
-  };
-  std::vector<AffineFamily> blocks_;
-  std::vector<Prepared> prepared_;
-};
-
 /// The evaluator of Abar_ci(w) for drone design `design` (drone_axis_blocks).
 AbscissaEvaluator drone_abscissa_evaluator(const DroneDesign& design, double k_nominal);
-
-/// Every real w at which some eigenvalue of A0 + w E may lie on the imaginary axis: the real
-/// finite generalised eigenvalues of (A0, -E) and of (A0 (+) A0, -(E (+) E)) (LAPACK dggev),
-/// sorted. Computed values with an imaginary part up to 1e-6 (1 + |w|) count as real (a
-/// double crossing splits into a complex pair of size ~sqrt(eps)); a superfluous cut only
-/// costs one more test point, a missing one would be an error.
-/// @throws NumericalError if dggev fails (its info code is in the message).
-std::vector<double> imaginary_axis_crossings(const AffineFamily& family);
 
 /// One interval of a robustness set, inside the search range [w_min, w_max].
 struct RobustInterval {

@@ -21,6 +21,7 @@
 #include "formpursuit/loop/layout.hpp"
 #include "formpursuit/design/design.hpp"
 #include "formpursuit/network/graph.hpp"
+#include "formpursuit/model/exosystem.hpp"  // virtual_leader_state
 #include "formpursuit/model/scenario.hpp"
 
 namespace formpursuit {
@@ -67,8 +68,5 @@ struct FeedforwardSteadyError {
 /// Per drone (indexed like Scenario::drones): the steady error (C X - Pi_i) varpi_i(t) predicted
 /// with the true w_i, its amplitude over t in {0, dt, ..., t_end} (the scenario's simulation block).
 std::vector<FeedforwardSteadyError> feedforward_steady_errors(const Scenario& scenario, const NetworkDesign& design);
-
-/// varpi_i(t) = col(expm(Phi_i t) h_i(0), v0(t)), exactly.
-Eigen::VectorXd virtual_leader_state(const Scenario& scenario, std::size_t index, double t);
 
 }  // namespace formpursuit

@@ -82,7 +82,8 @@ struct Outputs {
 /// h_i; sets s.v0, the h offsets and dims, and s.dim. Shared by both laws' layouts.
 void append_exosystem_states(StateLayout& s, const Scenario& scenario, Eigen::Index offset);
 
-/// eta_c* = sum_i nu_i (eta_i - p_i) of a physical state (invariant along the flow).
+/// eta_c* = sum_i nu_i (eta_i - p_i) of a physical state (invariant along the flow): the
+/// network layer's consensus_bias with eta_bar read from the state.
 Eigen::Vector3d consensus_bias(const GraphAnalysis& graph, const StateLayout& layout,
                                const Eigen::Ref<const Eigen::VectorXd>& x);
 

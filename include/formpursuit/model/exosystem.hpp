@@ -37,4 +37,13 @@ VirtualLeader virtual_leader(const Formation& formation, int target_order);
 /// @throws std::invalid_argument if target.state0 does not have 3(n+1) entries.
 Eigen::VectorXd target_state(const Target& target, double t);
 
+/// The virtual leader's state varpi_i = col(h_i, v0) (model.md section 2) from its two parts,
+/// the one stacking order every user of varpi_i shares (regulator maps X_i varpi_i, Z_i varpi_i,
+/// the feedforward law's varpihat_i).
+Eigen::VectorXd stack_virtual_leader(const Eigen::Ref<const Eigen::VectorXd>& h, const Eigen::Ref<const Eigen::VectorXd>& v0);
+
+/// varpi_i(t) = col(expm(Phi_i t) h_i(0), v0(t)) of drone `index`, exactly.
+/// @throws std::invalid_argument as target_state.
+Eigen::VectorXd virtual_leader_state(const Scenario& scenario, std::size_t index, double t);
+
 }  // namespace formpursuit

@@ -4,6 +4,7 @@
 /// Assumptions 1-2, L1's spectrum and the consensus weights nu (model.md section 3).
 
 #include <Eigen/Dense>
+#include <functional>
 #include <Eigen/SparseCore>
 #include <complex>
 #include <vector>
@@ -44,5 +45,18 @@ GraphAnalysis analyze_graph(const Scenario& scenario);
 /// @throws DesignError naming the source components (Assumption 1) or the unreachable
 ///         blind drones (Assumption 2).
 void require_assumptions(const GraphAnalysis& graph);
+
+/// The consensus modes' abscissa -mu_eta * (smallest real part of L's nonzero eigenvalues)
+/// (model.md section 6); -inf when L has none (one drone: nothing to converge, and 0 * inf
+/// would be NaN).
+double consensus_abscissa(const GraphAnalysis& graph, double mu_eta);
+
+/// The consensus bias eta_c* = (nu^T kron I3)(eta(0) - p(0)) = sum_i nu_i (eta_i(0) - p_i(0))
+/// (model.md section 6), with eta_bar(i) = eta_i(0) - p_i(0) for drone index i; drones with
+/// nu_i = 0 (not in the root component) do not contribute.
+Eigen::Vector3d consensus_bias(const GraphAnalysis& graph, const std::function<Eigen::Vector3d(std::size_t)>& eta_bar);
+
+/// eta_c* of the scenario's initial state (eta_i(0) from Scenario::eta, p_i(0) = Drone::p0).
+Eigen::Vector3d consensus_bias(const GraphAnalysis& graph, const Scenario& scenario);
 
 }  // namespace formpursuit

@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <complex>
+#include <span>
 #include <vector>
 
 namespace formpursuit {
@@ -13,6 +14,24 @@ namespace formpursuit {
 double spectral_abscissa(const std::vector<std::complex<double>>& eigenvalues);
 
 /// Eigenvalues of a real square matrix sorted by real part descending, then imag ascending.
+/// @throws NumericalError if the QR iteration does not converge.
 std::vector<std::complex<double>> sorted_eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
+/// Eigenvalues of a complex square matrix (unsorted).
+/// @throws NumericalError if the QR iteration does not converge.
+std::vector<std::complex<double>> complex_eigenvalues(const Eigen::Ref<const Eigen::MatrixXcd>& M);
+
+/// max Re sigma(M) of a real square matrix; -inf for a 0 x 0 matrix (no modes, nothing unstable).
+/// @throws NumericalError if the QR iteration does not converge.
+double matrix_abscissa(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
+/// The abscissa of a block-triangular (or block-diagonal) system from the abscissas of its
+/// diagonal blocks: their maximum, -inf for none, and NaN if any is NaN. Why NaN-safe:
+/// std::max silently drops a NaN depending on the argument order, and a NaN abscissa (an
+/// unusable parameter value) must never read as stable.
+double max_abscissa(std::span<const double> abscissas);
+
+/// sigma(M) in the open left half plane: abscissa < 0 (false for NaN).
+inline bool is_hurwitz(double abscissa) { return abscissa < 0.0; }
 
 }  // namespace formpursuit
