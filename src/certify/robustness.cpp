@@ -210,19 +210,37 @@ RobustnessSet robustness_set(const AbscissaEvaluator& ev, const RobustnessOption
 // ---------------------------------------------------------------------------------------
 // Network
 
-NetworkModel prepare_network_model(const Scenario& scenario) {
+namespace {
+
+// The model from the network facts and design of `scenario`: one evaluator per drone, each
+// nominal Abar_ci(0) checked, and the sufficient bound 1 / delta(L1).
+NetworkModel assemble_network_model(const Scenario& scenario, GraphAnalysis graph, NetworkDesign design) {
   NetworkModel model;
   model.scenario = scenario;
-  model.graph = analyze_graph(scenario);
-  require_assumptions(model.graph);
-  model.design = design_network(scenario);
+  model.graph = std::move(graph);
+  model.design = std::move(design);
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
     model.drones.push_back(drone_abscissa_evaluator(model.design.drones[i], scenario.drones[i].k_nominal));
     require_nominal_hurwitz(scenario.drones[i], model.drones.back().abscissa(0.0));
   }
   model.mu_theta_bound = 1.0 / model.graph.delta_L1;
+  return model;
+}
+
+}  // namespace
+
+NetworkModel prepare_network_model(const Scenario& scenario) {
+  GraphAnalysis graph = analyze_graph(scenario);
+  require_assumptions(graph);
+  NetworkModel model = assemble_network_model(scenario, std::move(graph), design_network(scenario));
   model.mu_theta_threshold =
       mu_theta_threshold(model.graph.L1_eigenvalues, model.design.riccati, scenario.target.order);
+  return model;
+}
+
+NetworkModel prepare_network_model(const Scenario& scenario, const NetworkCertificate& certificate) {
+  NetworkModel model = assemble_network_model(scenario, certificate.graph, certificate.design);
+  model.mu_theta_threshold = certificate.mu_theta_threshold;
   return model;
 }
 

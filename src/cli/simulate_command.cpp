@@ -76,12 +76,11 @@ struct ExportInfo {
   bool reference{false};
 };
 
-/// Writes the run's closed loop x' = A x (the same coordinates and controller as the run):
+/// Writes the run's closed loop x' = A x (`system`: the loop the run integrated, not assembled again):
 /// A.mtx (Matrix Market, coordinate real general, 1-based), x0.txt, times.txt and, up to
 /// kExportReferenceLimit states, reference.txt = expm(A t_k) x0 (one row per output time).
-ExportInfo export_system(const Scenario& scenario, const SimulationOptions& o, const std::filesystem::path& dir) {
-  const NetworkCertificate cert = certify_network(scenario);
-  const ClosedLoopSystem system(scenario, cert.graph, cert.design, o.coords, o.controller);
+ExportInfo export_system(const Scenario& scenario, const ClosedLoopSystem& system, const SimulationOptions& o,
+                         const std::filesystem::path& dir) {
   const SparseMatrixCSR& A = system.A();
   ExportInfo info;
   info.dim = system.dim();
@@ -228,14 +227,15 @@ int run_simulate(const SimulateArguments& args) {
   options.progress = terminal_progress();
   InterruptGuard guard;
   options.cancelled = [] { return g_interrupted.load(); };
-  const SimulationSummary summary = simulate(scenario, options);
+  const PreparedSimulation prepared = prepare_simulation(scenario, options);
+  const SimulationSummary summary = simulate(scenario, prepared, options);
   if (summary.interrupted) {
     std::cerr << "\nerror: interrupted at t = " << summary.t_reached << " s; no CSV written\n";
     return 130;
   }
   print_summary(std::cout, summary);
   if (export_dir) {
-    const ExportInfo info = export_system(scenario, options, *export_dir);
+    const ExportInfo info = export_system(scenario, prepared.system, options, *export_dir);
     std::cout << "export: " << args.export_dir << " (A.mtx " << info.dim << " x " << info.dim << ", " << info.nonzeros
               << " nonzeros; x0.txt; times.txt " << info.outputs << " times; "
               << (info.reference ? "reference.txt expm(A t) x0" : "no reference.txt: more than 3000 states") << ")\n";

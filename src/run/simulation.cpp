@@ -1,22 +1,18 @@
 #include "formpursuit/run/simulation.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <cstring>
-#include <filesystem>
 #include <iomanip>
 #include <ostream>
 #include <sstream>
+#include <stdexcept>
 
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/loop/feedforward.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/numerics/spectral.hpp"
 
 namespace formpursuit {
 namespace {
@@ -78,68 +74,6 @@ std::vector<std::size_t> csv_drone_indices(const Scenario& scenario, const Simul
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;
-}
-
-/// The CSV goes to a temporary file beside the destination and is renamed over it only when
-/// complete, so a failed or interrupted run never leaves a half-written file.
-class AtomicCsvFile {
- public:
-  explicit AtomicCsvFile(std::string path) : path_(std::move(path)) {
-    const std::filesystem::path dest(path_);
-    const std::string base = dest.filename().string();
-    temp_ = (dest.parent_path() / ("." + base + ".tmp-" + std::to_string(::getpid()))).string();
-    file_ = std::fopen(temp_.c_str(), "wx");  // exclusive: never clobber another file
-    if (!file_) throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
-    buffer_.reserve(1 << 16);
-  }
-  ~AtomicCsvFile() {
-    if (file_) std::fclose(file_);
-    if (!committed_) std::remove(temp_.c_str());
-  }
-  AtomicCsvFile(const AtomicCsvFile&) = delete;
-  AtomicCsvFile& operator=(const AtomicCsvFile&) = delete;
-
-  void text(std::string_view s) { buffer_.append(s); flush_if_full(); }
-  /// One number, round-trip exact (%.17g), preceded by a comma unless first in its row.
-  void number(double v, bool first) {
-    char buf[32];
-    const int len = std::snprintf(buf, sizeof buf, first ? "%.17g" : ",%.17g", v);
-    buffer_.append(buf, static_cast<std::size_t>(len));
-  }
-  void end_row() { buffer_.push_back('\n'); flush_if_full(); }
-
-  void commit() {
-    write_out();
-    if (std::fflush(file_) != 0 || std::ferror(file_)) fail();
-    if (std::fclose(file_) != 0) { file_ = nullptr; fail(); }
-    file_ = nullptr;
-    if (std::rename(temp_.c_str(), path_.c_str()) != 0) fail();
-    committed_ = true;
-  }
-
- private:
-  void flush_if_full() { if (buffer_.size() > (1 << 16) - 4096) write_out(); }
-  void write_out() {
-    if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) fail();
-    buffer_.clear();
-  }
-  [[noreturn]] void fail() { throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno)); }
-
-  std::string path_, temp_;
-  std::FILE* file_{nullptr};
-  std::string buffer_;
-  bool committed_{false};
-};
-
-void write_csv_row(AtomicCsvFile& csv, double t, const Outputs& out, const std::vector<std::size_t>& indices) {
-  csv.number(t, true);
-  for (std::size_t i : indices) {
-    const Index r = static_cast<Index>(3 * i);
-    for (const VectorXd* q : {&out.p, &out.v, &out.u, &out.e, &out.eta, &out.rhat})
-      for (Index a = 0; a < 3; ++a) csv.number((*q)(r + a), false);
-  }
-  for (Index a = 0; a < 3; ++a) csv.number(out.r0(a), false);
-  csv.end_row();
 }
 
 /// CVODE's options for a run of `system`: tolerances, and for --linear-solver gmres the
@@ -298,28 +232,11 @@ SimulationOptions SimulationOptions::from_settings(const SimulationSettings& s) 
   return o;
 }
 
-std::string csv_header(const Scenario& scenario, const std::vector<std::size_t>& indices) {
-  std::string h = "t";
-  for (std::size_t i : indices) {
-    const std::string id = std::to_string(scenario.drones[i].id);
-    for (const char* q : {"p", "v", "u", "e", "eta", "rhat"})
-      for (const char* axis : {"_x", "_y", "_z"}) h += "," + std::string(q) + id + axis;
-  }
-  h += ",r0_x,r0_y,r0_z";
-  return h;
-}
+namespace {
 
-SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o) {
-  const auto start = Clock::now();
-  validate(scenario, o);
-  const NetworkCertificate cert = certify_network(scenario, o.threads);
-  if (o.sample_period && o.coords == Coordinates::error)
-    throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
-  const ClosedLoopSystem system(scenario, cert.graph, cert.design, o.coords, o.controller);
-  if (o.sample_period) validate_sampled(o, system.dim());
-  const std::vector<double> times = output_times(o.t_end, o.dt);
-  const std::vector<std::size_t> csv_indices = csv_drone_indices(scenario, o);
-
+/// The summary's fields known before integrating: the run's size, settings and predictions.
+SimulationSummary summary_header(const Scenario& scenario, const NetworkCertificate& cert,
+                                 const ClosedLoopSystem& system, const SimulationOptions& o) {
   SimulationSummary s;
   s.scenario = scenario.name;
   s.drones = scenario.drones.size();
@@ -333,124 +250,223 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& o)
   s.controller = o.controller;
   s.network_abscissa =
       o.controller == Controller::feedforward ? feedforward_abscissa(scenario, cert) : cert.network_abscissa;
-  s.unstable = !(s.network_abscissa < 0.0);
+  s.unstable = !is_hurwitz(s.network_abscissa);
   s.bias_predicted = cert.consensus_bias;
   for (const Drone& d : scenario.drones) s.ids.push_back(d.id);
+  return s;
+}
 
-  // --verify: the references are computed first and compared on the fly.
-  std::optional<Eigen::MatrixXd> reference;
-  std::optional<Eigen::MatrixXd> physical_run;  // --coords error: the physical run's states
-  std::size_t physical_outputs = 0;
-  if (o.verify && o.sample_period) {
-    reference = sampled_reference(scenario, cert, system, times, *o.sample_period);
-  } else if (o.verify) {
+/// --verify: the references, computed before the run, and the comparison at every output.
+class Verifier {
+ public:
+  Verifier(const Scenario& scenario, const NetworkCertificate& cert, const ClosedLoopSystem& system,
+           const SimulationOptions& o, const std::vector<double>& times, bool unstable)
+      : system_(system) {
+    if (!o.verify) return;
+    if (o.sample_period) {
+      reference_ = sampled_reference(scenario, cert, system, times, *o.sample_period);
+      return;
+    }
     if (system.physical_layout().dim > o.dense_limit)
       throw UsageError("--verify needs the dense exponential of the " + std::to_string(system.physical_layout().dim) +
                        "-state system (limit " + std::to_string(o.dense_limit) + ")");
-    reference = exact_reference(system, times);
-    if (o.coords == Coordinates::error) {
-      const ClosedLoopSystem physical(scenario, cert.graph, cert.design, Coordinates::physical);
-      physical_run.emplace(physical.dim(), static_cast<Index>(times.size()));
-      const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
-      auto integ = o.method == SimulationMethod::expm ? make_exact_integrator(physical.A())
-                                                       : make_integrator(physical, cert.graph, o, m, !s.unstable);
-      physical_outputs = integ->integrate(physical.initial_state(), times,
-                                          [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
-                                            physical_run->col(static_cast<Index>(k)) = x;
-                                            return true;
-                                          }).outputs;
+    reference_ = exact_reference(system, times);
+    if (o.coords == Coordinates::error) run_physical(scenario, cert, o, times, unstable);
+  }
+
+  /// Output k at time t: the run's state and its outputs against the references.
+  void add(std::size_t k, double t, const Eigen::Ref<const VectorXd>& state, const Outputs& out) {
+    if (!reference_) return;
+    const VectorXd x = system_.to_physical(state, t);
+    const auto ref = reference_->col(static_cast<Index>(k));
+    diff_max_ = std::max(diff_max_, (x - ref).lpNorm<Eigen::Infinity>());
+    ref_max_ = std::max(ref_max_, ref.lpNorm<Eigen::Infinity>());
+    const VectorXd e_ref = system_.physical_outputs().e * ref;
+    ver_.max_abs_e_vs_exact = std::max(ver_.max_abs_e_vs_exact, (out.e - e_ref).lpNorm<Eigen::Infinity>());
+    if (physical_run_ && k < physical_outputs_) {
+      const auto xp = physical_run_->col(static_cast<Index>(k));
+      phys_diff_max_ = std::max(phys_diff_max_, (x - xp).lpNorm<Eigen::Infinity>());
+      phys_ref_max_ = std::max(phys_ref_max_, xp.lpNorm<Eigen::Infinity>());
+      const VectorXd e_p = system_.physical_outputs().e * xp;
+      e_phys_max_ = std::max(e_phys_max_, (out.e - e_p).lpNorm<Eigen::Infinity>());
     }
   }
 
-  std::optional<AtomicCsvFile> csv;
-  if (!o.csv_path.empty()) {
-    csv.emplace(o.csv_path);
-    csv->text(csv_header(scenario, csv_indices));
-    csv->end_row();
+  /// The findings; nullopt without --verify.
+  std::optional<VerificationResult> result() const {
+    if (!reference_) return std::nullopt;
+    VerificationResult ver = ver_;
+    ver.relative_error = ref_max_ > 0.0 ? diff_max_ / ref_max_ : diff_max_;
+    ver.reference_max_norm = ref_max_;
+    if (physical_run_) {
+      ver.max_abs_e_vs_physical_run = e_phys_max_;
+      ver.relative_error_vs_physical_run = phys_ref_max_ > 0.0 ? phys_diff_max_ / phys_ref_max_ : phys_diff_max_;
+    }
+    return ver;
   }
 
-  ErrorTracker track;
-  VerificationResult ver;
-  double diff_max = 0.0, ref_max = 0.0, phys_diff_max = 0.0, phys_ref_max = 0.0, e_phys_max = 0.0;
-  Outputs last;
-  std::unique_ptr<Integrator> integrator;
-  if (o.sample_period) {
-    const SampledStability st = sampled_stability(scenario, cert, *o.sample_period);
-    s.sample_period = o.sample_period;
-    s.sampled_spectral_radius = st.spectral_radius;
-    s.unstable = !st.stable();
-    integrator = make_sampled_main_integrator(scenario, cert, system, o, s.unstable);
-  } else {
-    integrator = make_main_integrator(system, cert.graph, o, s.unstable);
+ private:
+  /// --coords error: the same run in physical coordinates, same integrator settings.
+  void run_physical(const Scenario& scenario, const NetworkCertificate& cert, const SimulationOptions& o,
+                    const std::vector<double>& times, bool unstable) {
+    const ClosedLoopSystem physical(scenario, cert.graph, cert.design, Coordinates::physical);
+    physical_run_.emplace(physical.dim(), static_cast<Index>(times.size()));
+    const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
+    auto integ = o.method == SimulationMethod::expm ? make_exact_integrator(physical.A())
+                                                     : make_integrator(physical, cert.graph, o, m, !unstable);
+    physical_outputs_ = integ->integrate(physical.initial_state(), times,
+                                         [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
+                                           physical_run_->col(static_cast<Index>(k)) = x;
+                                           return true;
+                                         }).outputs;
   }
+
+  const ClosedLoopSystem& system_;
+  std::optional<Eigen::MatrixXd> reference_;
+  std::optional<Eigen::MatrixXd> physical_run_;  // --coords error: the physical run's states
+  std::size_t physical_outputs_{0};
+  VerificationResult ver_;
+  double diff_max_{0.0}, ref_max_{0.0}, phys_diff_max_{0.0}, phys_ref_max_{0.0}, e_phys_max_{0.0};
+};
+
+/// The run's integrator. With a sample period the sampled loop's spectral radius decides
+/// `unstable` (recorded in s).
+std::unique_ptr<Integrator> run_integrator(const Scenario& scenario, const NetworkCertificate& cert,
+                                           const ClosedLoopSystem& system, const SimulationOptions& o,
+                                           SimulationSummary& s) {
+  if (!o.sample_period) return make_main_integrator(system, cert.graph, o, s.unstable);
+  const SampledStability st = sampled_stability(scenario, cert, *o.sample_period);
+  s.sample_period = o.sample_period;
+  s.sampled_spectral_radius = st.spectral_radius;
+  s.unstable = !st.stable();
+  return make_sampled_main_integrator(scenario, cert, system, o, s.unstable);
+}
+
+/// What the integration loop leaves behind besides the summary flags.
+struct RunRecord {
+  ErrorTracker track;
+  Outputs last;
+  IntegrationResult result;
+};
+
+/// Integrates over `times`: every output goes to the tracker, the sink and the verifier; the
+/// run stops on cancellation or at the divergence limit (flags in s).
+RunRecord integrate_run(const ClosedLoopSystem& system, Integrator& integrator, const std::vector<double>& times,
+                        const SimulationOptions& o, OutputSink& sink, Verifier& verifier, SimulationSummary& s) {
+  RunRecord rec;
   const VectorXd xi0 = system.initial_state();
   const double divergence_limit = o.divergence_growth * std::max(1.0, xi0.lpNorm<Eigen::Infinity>());
-  s.integrator = integrator->name();
-  const auto t_integrate = Clock::now();
-  const IntegrationResult run = integrator->integrate(
-      xi0, times, [&](std::size_t k, double t, const Eigen::Ref<const VectorXd>& state) {
-        Outputs out = system.outputs(state, t);
-        track.add(k, t, out);
-        s.t_reached = t;
-        if (csv) write_csv_row(*csv, t, out, csv_indices);
-        if (reference) {
-          const VectorXd x = system.to_physical(state, t);
-          const auto ref = reference->col(static_cast<Index>(k));
-          diff_max = std::max(diff_max, (x - ref).lpNorm<Eigen::Infinity>());
-          ref_max = std::max(ref_max, ref.lpNorm<Eigen::Infinity>());
-          const VectorXd e_ref = system.physical_outputs().e * ref;
-          ver.max_abs_e_vs_exact = std::max(ver.max_abs_e_vs_exact, (out.e - e_ref).lpNorm<Eigen::Infinity>());
-          if (physical_run && k < physical_outputs) {
-            const auto xp = physical_run->col(static_cast<Index>(k));
-            phys_diff_max = std::max(phys_diff_max, (x - xp).lpNorm<Eigen::Infinity>());
-            phys_ref_max = std::max(phys_ref_max, xp.lpNorm<Eigen::Infinity>());
-            const VectorXd e_p = system.physical_outputs().e * xp;
-            e_phys_max = std::max(e_phys_max, (out.e - e_p).lpNorm<Eigen::Infinity>());
-          }
-        }
-        last = std::move(out);
-        if (o.progress) o.progress(t, times.back());
-        if (o.cancelled && o.cancelled()) { s.interrupted = true; return false; }
-        const double norm = state.lpNorm<Eigen::Infinity>();
-        if (!(norm <= divergence_limit)) { s.diverged = true; return false; }
-        return true;
-      });
-  s.integration_seconds = seconds_since(t_integrate);
-  s.stats = run.stats;
-  s.outputs = run.outputs;
-  if (!run.failure.empty()) {
-    s.diverged = true;
-    s.integrator_failure = run.failure;
-  }
+  rec.result = integrator.integrate(xi0, times, [&](std::size_t k, double t, const Eigen::Ref<const VectorXd>& state) {
+    Outputs out = system.outputs(state, t);
+    rec.track.add(k, t, out);
+    s.t_reached = t;
+    sink.row(t, out);
+    verifier.add(k, t, state, out);
+    rec.last = std::move(out);
+    if (o.progress) o.progress(t, times.back());
+    if (o.cancelled && o.cancelled()) { s.interrupted = true; return false; }
+    const double norm = state.lpNorm<Eigen::Infinity>();
+    if (!(norm <= divergence_limit)) { s.diverged = true; return false; }
+    return true;
+  });
+  return rec;
+}
 
-  s.initial_max_error = track.e0;
-  s.final_max_error = track.final_e;
-  s.peak_max_error = track.peak_e;
-  s.peak_time = track.peak_t;
-  s.peak_input = track.peak_u;
-  s.settling_time = track.settling(times);
+/// The metrics of a finished run: max|e|, settling, peak u, the consensus bias found.
+void record_metrics(const Scenario& scenario, const RunRecord& rec, const std::vector<double>& times,
+                    SimulationSummary& s) {
+  s.stats = rec.result.stats;
+  s.outputs = rec.result.outputs;
+  if (!rec.result.failure.empty()) {
+    s.diverged = true;
+    s.integrator_failure = rec.result.failure;
+  }
+  s.initial_max_error = rec.track.e0;
+  s.final_max_error = rec.track.final_e;
+  s.peak_max_error = rec.track.peak_e;
+  s.peak_time = rec.track.peak_t;
+  s.peak_input = rec.track.peak_u;
+  s.settling_time = rec.track.settling(times);
   if (s.diverged || s.interrupted) s.settling_time.reset();
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
     const Index r = static_cast<Index>(3 * i);
-    s.bias_found.push_back(last.eta.segment<3>(r) - last.p.segment<3>(r));
+    s.bias_found.push_back(rec.last.eta.segment<3>(r) - rec.last.p.segment<3>(r));
     s.bias_deviation = std::max(s.bias_deviation, (s.bias_found.back() - s.bias_predicted).lpNorm<Eigen::Infinity>());
   }
-  if (reference) {
-    ver.relative_error = ref_max > 0.0 ? diff_max / ref_max : diff_max;
-    ver.reference_max_norm = ref_max;
-    if (physical_run) {
-      ver.max_abs_e_vs_physical_run = e_phys_max;
-      ver.relative_error_vs_physical_run = phys_ref_max > 0.0 ? phys_diff_max / phys_ref_max : phys_diff_max;
-    }
-    s.verification = ver;
-  }
-  if (csv && !s.interrupted) {
-    csv->commit();
-    s.csv_path = o.csv_path;
-    s.csv_drones = csv_indices.size();
-  }
-  s.wall_seconds = seconds_since(start);
+}
+
+/// The checks of a run's options that need the assembled loop, and the loop itself.
+ClosedLoopSystem assemble_run_loop(const Scenario& scenario, const NetworkCertificate& cert,
+                                   const SimulationOptions& o) {
+  if (o.sample_period && o.coords == Coordinates::error)
+    throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
+  ClosedLoopSystem system(scenario, cert.graph, cert.design, o.coords, o.controller);
+  if (o.sample_period) validate_sampled(o, system.dim());
+  return system;
+}
+
+}  // namespace
+
+PreparedSimulation prepare_simulation(const Scenario& scenario, NetworkCertificate certificate,
+                                      const SimulationOptions& o) {
+  const auto start = Clock::now();
+  validate(scenario, o);
+  ClosedLoopSystem system = assemble_run_loop(scenario, certificate, o);
+  return PreparedSimulation{std::move(certificate), std::move(system), seconds_since(start)};
+}
+
+PreparedSimulation prepare_simulation(const Scenario& scenario, const SimulationOptions& o) {
+  const auto start = Clock::now();
+  validate(scenario, o);
+  NetworkCertificate cert = certify_network(scenario, o.threads);
+  ClosedLoopSystem system = assemble_run_loop(scenario, cert, o);
+  return PreparedSimulation{std::move(cert), std::move(system), seconds_since(start)};
+}
+
+SimulationSummary simulate(const Scenario& scenario, const PreparedSimulation& prepared, const SimulationOptions& o,
+                           OutputSink& sink) {
+  const auto start = Clock::now();
+  const NetworkCertificate& cert = prepared.certificate;
+  const ClosedLoopSystem& system = prepared.system;
+  if (system.coordinates() != o.coords || system.controller() != o.controller)
+    throw std::invalid_argument("simulate: the prepared loop was assembled for other coordinates or another controller");
+  const std::vector<double> times = output_times(o.t_end, o.dt);
+  SimulationSummary s = summary_header(scenario, cert, system, o);
+  Verifier verifier(scenario, cert, system, o, times, s.unstable);
+  sink.begin(scenario, csv_drone_indices(scenario, o));
+  std::unique_ptr<Integrator> integrator = run_integrator(scenario, cert, system, o, s);
+  s.integrator = integrator->name();
+  const auto t_integrate = Clock::now();
+  const RunRecord rec = integrate_run(system, *integrator, times, o, sink, verifier, s);
+  s.integration_seconds = seconds_since(t_integrate);
+  record_metrics(scenario, rec, times, s);
+  s.verification = verifier.result();
+  sink.end(!s.interrupted);
+  s.wall_seconds = prepared.preparation_seconds + seconds_since(start);
   return s;
+}
+
+SimulationSummary simulate(const Scenario& scenario, const PreparedSimulation& prepared, const SimulationOptions& o) {
+  if (o.csv_path.empty()) {
+    MetricsOnlySink sink;
+    return simulate(scenario, prepared, o, sink);
+  }
+  CsvSink sink(o.csv_path);
+  SimulationSummary s = simulate(scenario, prepared, o, sink);
+  if (sink.committed()) {
+    s.csv_path = sink.path();
+    s.csv_drones = sink.drones();
+  }
+  return s;
+}
+
+SimulationSummary simulate(const Scenario& scenario, const NetworkCertificate& certificate,
+                           const SimulationOptions& options) {
+  return simulate(scenario, prepare_simulation(scenario, certificate, options), options);
+}
+
+SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& options) {
+  return simulate(scenario, prepare_simulation(scenario, options), options);
 }
 
 void print_summary(std::ostream& out, const SimulationSummary& s) {

@@ -25,6 +25,7 @@
 #include <span>
 #include <vector>
 
+#include "formpursuit/certify/certification.hpp"
 #include "formpursuit/design/design.hpp"
 #include "formpursuit/numerics/affine_family.hpp"
 #include "formpursuit/network/graph.hpp"
@@ -113,6 +114,13 @@ struct NetworkModel {
 /// @throws DesignError if an assumption fails, a placement is infeasible or some Abar_ci(0)
 ///         is not Hurwitz.
 NetworkModel prepare_network_model(const Scenario& scenario);
+
+/// The same from a certificate of `scenario` (certify_network): its graph, design and
+/// mu_theta threshold are reused, nothing is designed again. Equal to
+/// prepare_network_model(scenario) for every scenario certify_network accepts.
+/// @throws DesignError if some Abar_ci(0) is not Hurwitz by the evaluator (certify_network has
+///         checked it with the general eigensolver already).
+NetworkModel prepare_network_model(const Scenario& scenario, const NetworkCertificate& certificate);
 
 /// The contract's network abscissa, assembled block by block like certify_network.
 struct NetworkAbscissa {

@@ -16,9 +16,11 @@
 #include <string_view>
 #include <vector>
 
+#include "formpursuit/certify/certification.hpp"
 #include "formpursuit/loop/closed_loop_system.hpp"
 #include "formpursuit/ode/integrate.hpp"
 #include "formpursuit/model/scenario.hpp"
+#include "formpursuit/run/output_sink.hpp"
 
 namespace formpursuit {
 
@@ -132,23 +134,57 @@ struct SimulationSummary {
   std::size_t csv_drones{0};
 };
 
-/// Runs the scenario: certify_network (design, graph, network abscissa), the closed loop in
-/// `options.coords`, integration over output_times(t_end, dt), outputs, CSV and summary.
-/// A trajectory that diverges (w_i outside its robustness set) is a finding, not an error:
-/// the run stops at divergence_growth, or where CVODE gives up on a network whose abscissa
-/// is >= 0, and the summary says so.
+/// The stages a run consumes, each computed once and handed on: the certificate (network
+/// facts, design, network abscissa, eta_c*) and the loop assembled from it in the run's
+/// coordinates and law.
+struct PreparedSimulation {
+  NetworkCertificate certificate;
+  ClosedLoopSystem system;
+  double preparation_seconds{0.0};  ///< wall time of the stages computed here (part of the summary's)
+};
+
+/// Validates the options, certifies (certify_network with options.threads) and assembles the loop.
+/// @throws UsageError for invalid options (see simulate).
 /// @throws ScenarioError / DesignError from the design (invalid poles, failed assumptions).
+/// @throws NumericalError (error coordinates) if a regulator equation is singular.
+PreparedSimulation prepare_simulation(const Scenario& scenario, const SimulationOptions& options);
+
+/// The same from an existing certificate of `scenario` (not certified again).
+/// @throws as the overload above, less the certification's.
+PreparedSimulation prepare_simulation(const Scenario& scenario, NetworkCertificate certificate,
+                                      const SimulationOptions& options);
+
+/// Runs the prepared loop: integration over output_times(t_end, dt), every output row to
+/// `sink` (whose drones are options.drones_out), the metrics and the summary. The summary's
+/// csv fields are left empty (the sink is the caller's). A trajectory that diverges (w_i
+/// outside its robustness set) is a finding, not an error: the run stops at
+/// divergence_growth, or where CVODE gives up on a network whose abscissa is >= 0, and the
+/// summary says so.
+/// @throws std::invalid_argument if `prepared` was assembled for other coordinates or law.
+/// @throws UsageError for --verify or expm on a system larger than dense_limit.
+/// @throws NumericalError if the integrator fails on a stable network.
+/// @throws std::runtime_error from the sink (the CSV cannot be written; no partial file is left).
+SimulationSummary simulate(const Scenario& scenario, const PreparedSimulation& prepared,
+                           const SimulationOptions& options, OutputSink& sink);
+
+/// As above with the sink of the options: CsvSink(options.csv_path), or MetricsOnlySink when
+/// csv_path is empty; the summary's csv fields are set once the file is in place.
+SimulationSummary simulate(const Scenario& scenario, const PreparedSimulation& prepared,
+                           const SimulationOptions& options);
+
+/// From a certificate of `scenario`: prepare_simulation(scenario, certificate, options), then run.
+SimulationSummary simulate(const Scenario& scenario, const NetworkCertificate& certificate,
+                           const SimulationOptions& options);
+
+/// The whole pipeline, each stage once: prepare_simulation(scenario, options), then run.
 /// @throws UsageError for invalid options (dt <= 0, unknown --drones-out id, --verify or
 ///         expm on a system larger than dense_limit).
+/// @throws ScenarioError / DesignError from the design (invalid poles, failed assumptions).
 /// @throws NumericalError if the integrator fails on a stable network.
 /// @throws std::runtime_error if the CSV cannot be written (no partial file is left).
 SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& options);
 
 /// The summary in the `key: value` lines of docs/simulation.md.
 void print_summary(std::ostream& out, const SimulationSummary& summary);
-
-/// The CSV header for the drones at `indices` (into Scenario::drones): `t`, per drone
-/// p v u e eta rhat (x, y, z each), then r0_x r0_y r0_z.
-std::string csv_header(const Scenario& scenario, const std::vector<std::size_t>& indices);
 
 }  // namespace formpursuit
