@@ -13,6 +13,7 @@
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/model/exosystem.hpp"
 #include "formpursuit/loop/feedforward.hpp"
+#include "formpursuit/loop/loop_factory.hpp"
 #include "formpursuit/ode/integrate.hpp"
 #include "formpursuit/run/simulation.hpp"
 #include "test_util.hpp"
@@ -72,7 +73,7 @@ TEST(Feedforward, MatrixIsTheLiteralLaw) {
   const Scenario s = paper_scenario();
   const GraphAnalysis graph = analyze_graph(s);
   const NetworkDesign design = design_network(s);
-  const ClosedLoopSystem sys(s, graph, design, Coordinates::physical, Controller::feedforward);
+  const ClosedLoopSystem sys = assemble_loop(s, graph, design, Coordinates::physical, Controller::feedforward);
   const StateLayout& L = sys.layout();
   std::mt19937 gen(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -115,7 +116,7 @@ TEST(Feedforward, MatrixIsTheLiteralLaw) {
 
 TEST(Feedforward, ErrorCoordinatesAreRejected) {
   const Scenario s = paper_scenario();
-  EXPECT_THROW(ClosedLoopSystem(s, analyze_graph(s), design_network(s), Coordinates::error, Controller::feedforward),
+  EXPECT_THROW(assemble_loop(s, analyze_graph(s), design_network(s), Coordinates::error, Controller::feedforward),
                UsageError);
 }
 
@@ -138,7 +139,7 @@ struct LateErrors {
 LateErrors late_errors(const Scenario& s, double t_from) {
   const GraphAnalysis graph = analyze_graph(s);
   const NetworkDesign design = design_network(s);
-  const ClosedLoopSystem sys(s, graph, design, Coordinates::physical, Controller::feedforward);
+  const ClosedLoopSystem sys = assemble_loop(s, graph, design, Coordinates::physical, Controller::feedforward);
   const auto steady = feedforward_steady_errors(s, design);
   const std::size_t N = s.drones.size();
   LateErrors r{std::vector<double>(N, 0.0), std::vector<double>(N, 0.0)};

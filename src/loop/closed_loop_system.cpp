@@ -10,7 +10,6 @@
 #include "formpursuit/design/closed_loop.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/model/exosystem.hpp"
-#include "formpursuit/loop/feedforward.hpp"
 #include "loop/assembly.hpp"
 
 namespace formpursuit {
@@ -229,37 +228,43 @@ VectorXd ErrorCoordinateMap::to_physical(const Eigen::Ref<const VectorXd>& xi, d
 // ---------------------------------------------------------------------------------------
 // ClosedLoopSystem
 
+LoopAssembly robust_loop_assembly(const Scenario& scenario, const GraphAnalysis& graph, const NetworkDesign& design,
+                                  Coordinates coords) {
+  LoopAssembly a;
+  a.controller = Controller::robust;
+  a.physical_layout = StateLayout::physical(scenario, graph, design);
+  a.outputs = assemble_outputs(scenario, graph, design, a.physical_layout);
+  a.x0_physical = formpursuit::initial_physical_state(scenario, design, a.physical_layout);
+  if (coords == Coordinates::physical) {
+    a.layout = a.physical_layout;
+    a.A = assemble_physical(scenario, graph, design, a.layout);
+  } else {
+    a.layout = StateLayout::error(scenario, graph, design);
+    a.A = assemble_error(scenario, graph, design, a.layout);
+  }
+  return a;
+}
+
 ClosedLoopSystem::ClosedLoopSystem(const Scenario& scenario, const GraphAnalysis& graph,
-                                   const NetworkDesign& design, Coordinates coords, Controller controller)
+                                   const NetworkDesign& design, Coordinates coords)
+    : ClosedLoopSystem(scenario, graph, design, robust_loop_assembly(scenario, graph, design, coords)) {}
+
+ClosedLoopSystem::ClosedLoopSystem(const Scenario& scenario, const GraphAnalysis& graph,
+                                   const NetworkDesign& design, LoopAssembly assembly)
     : scenario_(scenario),
       graph_(graph),
       design_(design),
-      physical_layout_(controller == Controller::robust ? StateLayout::physical(scenario, graph, design)
-                                                        : feedforward_layout(scenario, graph, design)),
-      controller_(controller) {
+      layout_(std::move(assembly.layout)),
+      physical_layout_(std::move(assembly.physical_layout)),
+      A_(std::move(assembly.A)),
+      outputs_(std::move(assembly.outputs)),
+      x0_physical_(std::move(assembly.x0_physical)),
+      controller_(assembly.controller) {
   if (design.drones.size() != scenario.drones.size() || graph.n != static_cast<int>(scenario.drones.size()))
     throw std::invalid_argument("ClosedLoopSystem: scenario, graph and design disagree on the number of drones");
-  if (controller == Controller::feedforward) {
-    if (coords != Coordinates::physical)
-      throw UsageError("--controller feedforward runs in physical coordinates only; use --coords physical");
-    layout_ = physical_layout_;
-    outputs_ = assemble_feedforward_outputs(scenario, graph, design, layout_);
-    A_ = assemble_feedforward(scenario, graph, design, layout_);
-    x0_physical_ = formpursuit::initial_physical_state(scenario, design, layout_);
-    bias_ = formpursuit::consensus_bias(graph, layout_, x0_physical_);
-    return;
-  }
-  outputs_ = assemble_outputs(scenario, graph, design, physical_layout_);
-  x0_physical_ = formpursuit::initial_physical_state(scenario, design, physical_layout_);
   bias_ = formpursuit::consensus_bias(graph, physical_layout_, x0_physical_);
-  if (coords == Coordinates::physical) {
-    layout_ = physical_layout_;
-    A_ = assemble_physical(scenario, graph, design, layout_);
-  } else {
-    layout_ = StateLayout::error(scenario, graph, design);
-    A_ = assemble_error(scenario, graph, design, layout_);
-    map_.emplace(scenario, graph, design, bias_);
-  }
+  // Built now, so a singular regulator equation is reported when the loop is made.
+  if (coordinates() == Coordinates::error) map_.emplace(scenario, graph, design, bias_);
 }
 
 const SparseMatrixCSR& ClosedLoopSystem::physical_A() const {

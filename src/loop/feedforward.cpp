@@ -117,6 +117,18 @@ OutputMatrices assemble_feedforward_outputs(const Scenario& scenario, const Grap
   });
 }
 
+LoopAssembly feedforward_loop_assembly(const Scenario& scenario, const GraphAnalysis& graph,
+                                       const NetworkDesign& design) {
+  LoopAssembly a;
+  a.controller = Controller::feedforward;
+  a.layout = feedforward_layout(scenario, graph, design);
+  a.physical_layout = a.layout;
+  a.outputs = assemble_feedforward_outputs(scenario, graph, design, a.layout);
+  a.A = assemble_feedforward(scenario, graph, design, a.layout);
+  a.x0_physical = initial_physical_state(scenario, design, a.layout);
+  return a;
+}
+
 double feedforward_abscissa(const Scenario& scenario, const NetworkCertificate& cert) {
   double a = cert.consensus_abscissa;
   if (!cert.graph.blind.empty()) a = std::max(a, cert.theta_error_abscissa);

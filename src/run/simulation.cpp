@@ -11,6 +11,7 @@
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/loop/feedforward.hpp"
+#include "formpursuit/loop/loop_factory.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
 #include "formpursuit/numerics/spectral.hpp"
 
@@ -400,7 +401,7 @@ ClosedLoopSystem assemble_run_loop(const Scenario& scenario, const NetworkCertif
                                    const SimulationOptions& o) {
   if (o.sample_period && o.coords == Coordinates::error)
     throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
-  ClosedLoopSystem system(scenario, cert.graph, cert.design, o.coords, o.controller);
+  ClosedLoopSystem system = assemble_loop(scenario, cert.graph, cert.design, o.coords, o.controller);
   if (o.sample_period) validate_sampled(o, system.dim());
   return system;
 }

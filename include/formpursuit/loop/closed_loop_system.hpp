@@ -76,19 +76,38 @@ class ErrorCoordinateMap {
   std::vector<std::vector<std::size_t>> phi_groups_;
 };
 
+/// What a law's factory assembles for ClosedLoopSystem: the loop in one coordinate system and
+/// its physical output maps and initial state.
+struct LoopAssembly {
+  Controller controller{Controller::robust};
+  StateLayout layout;            ///< of A
+  StateLayout physical_layout;   ///< of the outputs and x0 (= layout in physical coordinates)
+  SparseMatrixCSR A;
+  OutputMatrices outputs;        ///< on the physical layout
+  Eigen::VectorXd x0_physical;
+};
+
+/// The robust IMC law's assembly in `coords` (model.md sections 5 and 6).
+LoopAssembly robust_loop_assembly(const Scenario& scenario, const GraphAnalysis& graph, const NetworkDesign& design,
+                                  Coordinates coords);
+
 /// The networked closed loop x' = A x in one coordinate system, with its initial state and
 /// the maps to the physical quantities.
 class ClosedLoopSystem {
  public:
+  /// The robust IMC loop (model.md section 5) in `coords`, assembled by robust_loop_assembly.
   /// @param graph   analyze_graph(scenario) (L, blind, seers, nu).
   /// @param design  design_network(scenario).
-  /// @param controller  the law in the loop; the feedforward baseline exists in physical
-  ///                    coordinates only (its layout has theta for every drone and no z).
   /// @throws NumericalError (error coordinates only) if a regulator equation is singular.
-  /// @throws UsageError for the feedforward controller in error coordinates.
-  ClosedLoopSystem(const Scenario& scenario, const GraphAnalysis& graph,
-                   const NetworkDesign& design, Coordinates coords,
-                   Controller controller = Controller::robust);
+  ClosedLoopSystem(const Scenario& scenario, const GraphAnalysis& graph, const NetworkDesign& design,
+                   Coordinates coords);
+
+  /// A loop from an assembly made by a law's factory (robust_loop_assembly,
+  /// feedforward_loop_assembly); loop_factory.hpp's assemble_loop chooses the factory.
+  /// @throws std::invalid_argument if scenario, graph and design disagree on the number of drones.
+  /// @throws NumericalError (error coordinates only) if a regulator equation is singular.
+  ClosedLoopSystem(const Scenario& scenario, const GraphAnalysis& graph, const NetworkDesign& design,
+                   LoopAssembly assembly);
 
   Coordinates coordinates() const { return layout_.coords; }
   Controller controller() const { return controller_; }

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "formpursuit/certify/certification.hpp"
+#include "formpursuit/loop/closed_loop_system.hpp"
 #include "formpursuit/loop/layout.hpp"
 #include "formpursuit/design/design.hpp"
 #include "formpursuit/network/graph.hpp"
@@ -50,6 +51,11 @@ SparseMatrixCSR assemble_feedforward(const Scenario& scenario, const GraphAnalys
 /// Output maps of the feedforward layout (u from the feedforward law, the rest as the robust loop's).
 OutputMatrices assemble_feedforward_outputs(const Scenario& scenario, const GraphAnalysis& graph,
                                             const NetworkDesign& design, const StateLayout& layout);
+
+/// The feedforward loop's assembly for ClosedLoopSystem (physical coordinates: the layout has
+/// theta for every drone and no z, so model.md section 6's error coordinates do not apply).
+LoopAssembly feedforward_loop_assembly(const Scenario& scenario, const GraphAnalysis& graph,
+                                       const NetworkDesign& design);
 
 /// The largest real part over the feedforward loop's non-exosystem modes: every drone's
 /// A_i(k_i* + w_i) + B K_x, the blind theta-error matrix, the seers' Ups - mu_theta F Pi and the
