@@ -134,6 +134,12 @@ TEST(MatrixAbscissa, ClosedForms) {
   EXPECT_NEAR(matrix_abscissa((MatrixXd(2, 2) << 0.0, 1.0, -2.0, -2.0).finished()), -1.0, 1e-14);
 }
 
+TEST(SpectralRadius, ClosedForms) {
+  EXPECT_EQ(spectral_radius(MatrixXd(0, 0)), 0.0);
+  // [0 1; -2 -2]: eigenvalues -1 +- i, |.| = sqrt(2).
+  EXPECT_NEAR(spectral_radius((MatrixXd(2, 2) << 0.0, 1.0, -2.0, -2.0).finished()), std::sqrt(2.0), 1e-14);
+}
+
 // Both methods solve A S - S U = R; a known S gives R, the solvers must give S back.
 TEST(Sylvester, BothMethodsRecoverKnownSolution) {
   const MatrixXd A = (MatrixXd(3, 3) << -1.0, 2.0, 0.0, 0.0, -3.0, 1.0, 0.5, 0.0, -2.0).finished();

@@ -13,6 +13,7 @@
 #include "formpursuit/design/design.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/model/exosystem.hpp"
+#include "formpursuit/numerics/spectral.hpp"
 
 namespace formpursuit {
 namespace {
@@ -29,11 +30,6 @@ std::pair<MatrixXd, MatrixXd> zoh(const MatrixXd& A, const MatrixXd& B, double T
   M.topRightCorner(n, m) = B * T;
   const MatrixXd E = M.exp();
   return {E.topLeftCorner(n, n), E.topRightCorner(n, m)};
-}
-
-double radius(const MatrixXd& M) {
-  if (M.rows() == 0) return 0.0;
-  return Eigen::EigenSolver<MatrixXd>(M, false).eigenvalues().cwiseAbs().maxCoeff();
 }
 
 /// ehat_i (3 x dim) as a map of the physical state: e_i for a seer, eta_i - Pi theta_i - phi_i h_i blind.
@@ -151,7 +147,7 @@ SampledStability sampled_stability(const Scenario& scenario, const NetworkCertif
     const Index nz = dd.controller_dim();
     MatrixXd M(6 + nz, 6 + nz);
     M << Phi_x, Gamma * dd.K, c.Gin_d * drone_C(), c.Gc_d;
-    r.drone_radius.push_back(radius(M));
+    r.drone_radius.push_back(spectral_radius(M));
     r.spectral_radius = std::max(r.spectral_radius, r.drone_radius.back());
   }
   return r;

@@ -14,7 +14,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 bool eigen_order(Complex a, Complex b) { return a.real() != b.real() ? a.real() > b.real() : a.imag() < b.imag(); }
 
+// Eigen's solvers do not accept an empty matrix: no modes, no eigenvalues.
 std::vector<Complex> real_eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  if (M.rows() == 0) return {};
   Eigen::EigenSolver<Eigen::MatrixXd> solver(M, false);
   if (solver.info() != Eigen::Success) throw NumericalError("eigenvalue computation did not converge");
   return {solver.eigenvalues().data(), solver.eigenvalues().data() + solver.eigenvalues().size()};
@@ -35,14 +37,20 @@ std::vector<Complex> sorted_eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>&
 }
 
 std::vector<Complex> complex_eigenvalues(const Eigen::Ref<const Eigen::MatrixXcd>& M) {
+  if (M.rows() == 0) return {};
   Eigen::ComplexEigenSolver<Eigen::MatrixXcd> solver(M, false);
   if (solver.info() != Eigen::Success) throw NumericalError("complex eigenvalue computation did not converge");
   return {solver.eigenvalues().data(), solver.eigenvalues().data() + solver.eigenvalues().size()};
 }
 
 double matrix_abscissa(const Eigen::Ref<const Eigen::MatrixXd>& M) {
-  if (M.rows() == 0) return -kInf;
   return spectral_abscissa(real_eigenvalues(M));
+}
+
+double spectral_radius(const Eigen::Ref<const Eigen::MatrixXd>& M) {
+  double r = 0.0;
+  for (const Complex& l : real_eigenvalues(M)) r = std::max(r, std::abs(l));
+  return r;
 }
 
 double max_abscissa(std::span<const double> abscissas) {

@@ -25,6 +25,11 @@ std::vector<std::complex<double>> complex_eigenvalues(const Eigen::Ref<const Eig
 /// @throws NumericalError if the QR iteration does not converge.
 double matrix_abscissa(const Eigen::Ref<const Eigen::MatrixXd>& M);
 
+/// max |sigma(M)| of a real square matrix (the sampled-data counterpart of the abscissa); 0 for
+/// a 0 x 0 matrix.
+/// @throws NumericalError if the QR iteration does not converge.
+double spectral_radius(const Eigen::Ref<const Eigen::MatrixXd>& M);
+
 /// The abscissa of a block-triangular (or block-diagonal) system from the abscissas of its
 /// diagonal blocks: their maximum, -inf for none, and NaN if any is NaN. Why NaN-safe:
 /// std::max silently drops a NaN depending on the argument order, and a NaN abscissa (an
