@@ -10,6 +10,7 @@
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/design/closed_loop.hpp"
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/numerics/spectral.hpp"
 
 namespace formpursuit {
 namespace {
@@ -142,6 +143,81 @@ bool RobustnessSet::contains(double w) const {
   return std::any_of(intervals.begin(), intervals.end(), [w](const RobustInterval& i) { return i.lo <= w && w <= i.hi; });
 }
 
+namespace {
+
+// The pieces between consecutive breakpoints (w_min, the cuts, w_max), each decided by one
+// test at its midpoint.
+struct Pieces {
+  std::vector<double> mid;
+  std::vector<char> hurwitz;
+  std::size_t size() const { return mid.size(); }
+};
+
+Pieces test_pieces(const AbscissaEvaluator& ev, const std::vector<double>& cuts, double w_min, double w_max) {
+  std::vector<double> breaks{w_min};
+  breaks.insert(breaks.end(), cuts.begin(), cuts.end());
+  breaks.push_back(w_max);
+  Pieces p;
+  p.mid.resize(breaks.size() - 1);
+  p.hurwitz.resize(breaks.size() - 1);
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    p.mid[k] = 0.5 * (breaks[k] + breaks[k + 1]);
+    p.hurwitz[k] = is_hurwitz(ev.abscissa(p.mid[k]));
+  }
+  return p;
+}
+
+// Maximal runs of Hurwitz pieces (merged across touching cuts), endpoints polished.
+std::vector<RobustInterval> hurwitz_runs(const AbscissaEvaluator& ev, const Pieces& p, const RobustnessOptions& o) {
+  std::vector<RobustInterval> raw;
+  for (std::size_t s = 0; s < p.size();) {
+    if (!p.hurwitz[s]) {
+      ++s;
+      continue;
+    }
+    std::size_t e = s;
+    while (e + 1 < p.size() && p.hurwitz[e + 1]) ++e;
+    RobustInterval iv;
+    iv.lo_at_edge = s == 0;
+    iv.hi_at_edge = e + 1 == p.size();
+    iv.lo = iv.lo_at_edge ? o.w_min : polish_endpoint(ev, p.mid[s], p.mid[s - 1], o.endpoint_tolerance);
+    iv.hi = iv.hi_at_edge ? o.w_max : polish_endpoint(ev, p.mid[e], p.mid[e + 1], o.endpoint_tolerance);
+    raw.push_back(iv);
+    s = e + 1;
+  }
+  return raw;
+}
+
+// A gap below the tolerance is a touching point the cut clustering split: merge.
+std::vector<RobustInterval> merge_touching(const std::vector<RobustInterval>& raw, double tolerance) {
+  std::vector<RobustInterval> merged;
+  for (const auto& iv : raw) {
+    if (!merged.empty() && iv.lo - merged.back().hi <= tolerance) {
+      merged.back().hi = iv.hi;
+      merged.back().hi_at_edge = iv.hi_at_edge;
+    } else {
+      merged.push_back(iv);
+    }
+  }
+  return merged;
+}
+
+// Each interval's margin; intervals narrower than the resolution or with no margin above
+// rounding are dropped: slivers that rounding made look Hurwitz, not intervals of W.
+std::vector<RobustInterval> with_margins(const AbscissaEvaluator& ev, std::vector<RobustInterval> intervals,
+                                         const RobustnessOptions& o) {
+  std::vector<RobustInterval> kept;
+  for (auto& iv : intervals) {
+    const Minimum best = interval_minimum(ev, iv.lo, iv.hi, o.margin_samples);
+    iv.margin = -best.value;
+    iv.w_at_margin = best.w;
+    if (iv.hi - iv.lo >= o.endpoint_tolerance && iv.margin > abscissa_noise(ev, best.w)) kept.push_back(iv);
+  }
+  return kept;
+}
+
+}  // namespace
+
 RobustnessSet robustness_set(const AbscissaEvaluator& ev, const RobustnessOptions& o) {
   if (!(std::isfinite(o.w_min) && std::isfinite(o.w_max) && o.w_min < o.w_max))
     throw UsageError("the w search range must be finite with w-min < w-max, got [" + std::to_string(o.w_min) + ", " +
@@ -155,55 +231,8 @@ RobustnessSet robustness_set(const AbscissaEvaluator& ev, const RobustnessOption
     all.insert(all.end(), c.begin(), c.end());
   }
   set.cuts = clustered_cuts(std::move(all), o.w_min, o.w_max);
-
-  // Pieces between consecutive breakpoints; one midpoint test decides each.
-  std::vector<double> breaks{o.w_min};
-  breaks.insert(breaks.end(), set.cuts.begin(), set.cuts.end());
-  breaks.push_back(o.w_max);
-  const std::size_t pieces = breaks.size() - 1;
-  std::vector<double> mid(pieces);
-  std::vector<char> hurwitz(pieces);
-  for (std::size_t k = 0; k < pieces; ++k) {
-    mid[k] = 0.5 * (breaks[k] + breaks[k + 1]);
-    hurwitz[k] = ev.abscissa(mid[k]) < 0.0;
-  }
-
-  std::vector<RobustInterval> raw;
-  for (std::size_t s = 0; s < pieces;) {
-    if (!hurwitz[s]) {
-      ++s;
-      continue;
-    }
-    std::size_t e = s;
-    while (e + 1 < pieces && hurwitz[e + 1]) ++e;  // merge across touching cuts
-    RobustInterval iv;
-    iv.lo_at_edge = s == 0;
-    iv.hi_at_edge = e + 1 == pieces;
-    iv.lo = iv.lo_at_edge ? o.w_min : polish_endpoint(ev, mid[s], mid[s - 1], o.endpoint_tolerance);
-    iv.hi = iv.hi_at_edge ? o.w_max : polish_endpoint(ev, mid[e], mid[e + 1], o.endpoint_tolerance);
-    raw.push_back(iv);
-    s = e + 1;
-  }
-
-  // A gap below the tolerance is a touching point the cut clustering split: merge.
-  for (const auto& iv : raw) {
-    if (!set.intervals.empty() && iv.lo - set.intervals.back().hi <= o.endpoint_tolerance) {
-      set.intervals.back().hi = iv.hi;
-      set.intervals.back().hi_at_edge = iv.hi_at_edge;
-    } else {
-      set.intervals.push_back(iv);
-    }
-  }
-  std::vector<RobustInterval> kept;
-  for (auto& iv : set.intervals) {
-    const Minimum best = interval_minimum(ev, iv.lo, iv.hi, o.margin_samples);
-    iv.margin = -best.value;
-    iv.w_at_margin = best.w;
-    // Narrower than the resolution or no margin above rounding: a sliver that rounding made
-    // look Hurwitz, not an interval of W.
-    if (iv.hi - iv.lo >= o.endpoint_tolerance && iv.margin > abscissa_noise(ev, best.w)) kept.push_back(iv);
-  }
-  set.intervals = std::move(kept);
+  const Pieces pieces = test_pieces(ev, set.cuts, o.w_min, o.w_max);
+  set.intervals = with_margins(ev, merge_touching(hurwitz_runs(ev, pieces, o), o.endpoint_tolerance), o);
   return set;
 }
 

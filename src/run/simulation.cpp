@@ -470,6 +470,44 @@ SimulationSummary simulate(const Scenario& scenario, const SimulationOptions& op
   return simulate(scenario, prepare_simulation(scenario, options), options);
 }
 
+namespace {
+
+/// The integrator statistics line, in the integrator's own terms.
+void print_statistics(std::ostream& out, const SimulationSummary& s) {
+  const auto& st = s.stats;
+  if (s.integrator == "sampled-exact") {
+    out << "integrator statistics: sample steps " << st.steps << " (exact one-period transition, one expm)\n";
+  } else if (s.sample_period) {
+    out << "integrator statistics: sample periods " << st.restarts << " (CVODE re-initialised at each), steps " << st.steps
+        << ", rhs evals " << st.rhs_evals << linear_solver_counts(s)
+        << ", newton iterations " << st.nonlinear_iterations << ", newton failures " << st.nonlinear_failures
+        << ", error test failures " << st.error_test_failures << ", last order " << st.last_order << ", last step "
+        << g(st.last_step) << " s\n";
+  } else if (s.integrator == "expm") {
+    out << "integrator statistics: steps " << st.steps << ", expm evaluations " << st.expm_evaluations << "\n";
+  } else {
+    out << "integrator statistics: steps " << st.steps << ", rhs evals " << st.rhs_evals << linear_solver_counts(s)
+        << ", newton iterations " << st.nonlinear_iterations << ", newton failures "
+        << st.nonlinear_failures << ", error test failures " << st.error_test_failures << ", last order "
+        << st.last_order << ", last step " << g(st.last_step) << " s\n";
+  }
+}
+
+/// The --verify lines.
+void print_verification(std::ostream& out, const SimulationSummary& s) {
+  const auto& v = *s.verification;
+  if (s.sample_period)
+    out << "verify reference: exact sampled propagation s(k+1) = Ad s(k) (dense one-period transition)\n";
+  out << "verify relative error vs expm: " << g(v.relative_error, 3) << " (max ||x_ref||_inf " << g(v.reference_max_norm)
+      << ")\n";
+  out << "verify max |e - e_exact|: " << g(v.max_abs_e_vs_exact, 3) << " m\n";
+  if (v.max_abs_e_vs_physical_run)
+    out << "verify error vs physical coordinates: max |e_error - e_physical| " << g(*v.max_abs_e_vs_physical_run, 3)
+        << " m, relative state difference " << g(*v.relative_error_vs_physical_run, 3) << "\n";
+}
+
+}  // namespace
+
 void print_summary(std::ostream& out, const SimulationSummary& s) {
   out << "scenario: " << s.scenario << " (" << s.drones << " drones, " << s.seers << " seeing the target)\n";
   out << "coordinates: " << to_string(s.coords) << " (" << s.state_dim << " states)\n";
@@ -500,34 +538,8 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
     out << "diverged: the integrator gave up after t = " << g(s.t_reached) << " s on the unstable network ("
         << s.integrator_failure << ")\n";
   if (s.interrupted) out << "interrupted at t = " << g(s.t_reached) << " s\n";
-  const auto& st = s.stats;
-  if (s.integrator == "sampled-exact") {
-    out << "integrator statistics: sample steps " << st.steps << " (exact one-period transition, one expm)\n";
-  } else if (s.sample_period) {
-    out << "integrator statistics: sample periods " << st.restarts << " (CVODE re-initialised at each), steps " << st.steps
-        << ", rhs evals " << st.rhs_evals << linear_solver_counts(s)
-        << ", newton iterations " << st.nonlinear_iterations << ", newton failures " << st.nonlinear_failures
-        << ", error test failures " << st.error_test_failures << ", last order " << st.last_order << ", last step "
-        << g(st.last_step) << " s\n";
-  } else if (s.integrator == "expm") {
-    out << "integrator statistics: steps " << st.steps << ", expm evaluations " << st.expm_evaluations << "\n";
-  } else {
-    out << "integrator statistics: steps " << st.steps << ", rhs evals " << st.rhs_evals << linear_solver_counts(s)
-        << ", newton iterations " << st.nonlinear_iterations << ", newton failures "
-        << st.nonlinear_failures << ", error test failures " << st.error_test_failures << ", last order "
-        << st.last_order << ", last step " << g(st.last_step) << " s\n";
-  }
-  if (s.verification) {
-    const auto& v = *s.verification;
-    if (s.sample_period)
-      out << "verify reference: exact sampled propagation s(k+1) = Ad s(k) (dense one-period transition)\n";
-    out << "verify relative error vs expm: " << g(v.relative_error, 3) << " (max ||x_ref||_inf " << g(v.reference_max_norm)
-        << ")\n";
-    out << "verify max |e - e_exact|: " << g(v.max_abs_e_vs_exact, 3) << " m\n";
-    if (v.max_abs_e_vs_physical_run)
-      out << "verify error vs physical coordinates: max |e_error - e_physical| " << g(*v.max_abs_e_vs_physical_run, 3)
-          << " m, relative state difference " << g(*v.relative_error_vs_physical_run, 3) << "\n";
-  }
+  print_statistics(out, s);
+  if (s.verification) print_verification(out, s);
   out << "wall time: " << g(s.wall_seconds, 3) << " s (integration " << g(s.integration_seconds, 3) << " s)\n";
   if (!s.csv_path.empty())
     out << "csv: " << s.csv_path << " (" << s.outputs << " rows, " << s.csv_drones << " drones)\n";
