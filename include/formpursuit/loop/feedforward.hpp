@@ -18,9 +18,11 @@
 #include <vector>
 
 #include "formpursuit/certify/certification.hpp"
+#include "formpursuit/loop/closed_loop_system.hpp"
 #include "formpursuit/loop/layout.hpp"
 #include "formpursuit/design/design.hpp"
 #include "formpursuit/network/graph.hpp"
+#include "formpursuit/model/exosystem.hpp"  // virtual_leader_state
 #include "formpursuit/model/scenario.hpp"
 
 namespace formpursuit {
@@ -50,6 +52,11 @@ SparseMatrixCSR assemble_feedforward(const Scenario& scenario, const GraphAnalys
 OutputMatrices assemble_feedforward_outputs(const Scenario& scenario, const GraphAnalysis& graph,
                                             const NetworkDesign& design, const StateLayout& layout);
 
+/// The feedforward loop's assembly for ClosedLoopSystem (physical coordinates: the layout has
+/// theta for every drone and no z, so model.md section 6's error coordinates do not apply).
+LoopAssembly feedforward_loop_assembly(const Scenario& scenario, const GraphAnalysis& graph,
+                                       const NetworkDesign& design);
+
 /// The largest real part over the feedforward loop's non-exosystem modes: every drone's
 /// A_i(k_i* + w_i) + B K_x, the blind theta-error matrix, the seers' Ups - mu_theta F Pi and the
 /// consensus modes (the loop is block triangular, so this is its network abscissa).
@@ -67,8 +74,5 @@ struct FeedforwardSteadyError {
 /// Per drone (indexed like Scenario::drones): the steady error (C X - Pi_i) varpi_i(t) predicted
 /// with the true w_i, its amplitude over t in {0, dt, ..., t_end} (the scenario's simulation block).
 std::vector<FeedforwardSteadyError> feedforward_steady_errors(const Scenario& scenario, const NetworkDesign& design);
-
-/// varpi_i(t) = col(expm(Phi_i t) h_i(0), v0(t)), exactly.
-Eigen::VectorXd virtual_leader_state(const Scenario& scenario, std::size_t index, double t);
 
 }  // namespace formpursuit
