@@ -84,6 +84,18 @@ TEST(Pipeline, SimulateFromCertificateEqualsSimulateFromScenario) {
   std::filesystem::remove(o2.csv_path);
 }
 
+TEST(Pipeline, StagedEqualsDirectForEveryLoop) {
+  const Scenario sc = paper_scenario();
+  const NetworkCertificate cert = certify_network(sc, 1);
+  for (auto [coords, controller] : {std::pair{Coordinates::error, Controller::robust},
+                                    std::pair{Coordinates::physical, Controller::feedforward}}) {
+    SimulationOptions o = short_options();
+    o.coords = coords;
+    o.controller = controller;
+    expect_same_metrics(simulate(sc, o), simulate(sc, cert, o));
+  }
+}
+
 TEST(Pipeline, PreparedStagesCanRunTwiceIdentically) {
   const Scenario sc = paper_scenario();
   const SimulationOptions o = short_options();

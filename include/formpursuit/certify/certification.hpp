@@ -35,7 +35,7 @@ struct DroneCertificate {
   double abscissa{0.0};
   double placement_error{0.0};  ///< max relative distance of eigenvalues_nominal to the requested poles
   RegulatorSolution regulator;
-  bool robust() const { return abscissa < 0.0; }
+  bool robust() const { return is_hurwitz(abscissa); }
 };
 
 /// The nominal design's guarantee (model.md section 6): Abar_ci(0) must be Hurwitz. One check

@@ -28,6 +28,7 @@
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/design/design.hpp"
 #include "formpursuit/numerics/affine_family.hpp"
+#include "formpursuit/numerics/spectral.hpp"
 #include "formpursuit/network/graph.hpp"
 #include "formpursuit/model/scenario.hpp"
 
@@ -128,7 +129,7 @@ struct NetworkAbscissa {
   double theta_error{0.0};     ///< of I kron Ups - mu_theta L1 kron F Pi (-inf without blind drones)
   double consensus{0.0};       ///< -mu_eta * smallest real part of the nonzero eigenvalues of L
   double network{0.0};         ///< the largest of all of the above
-  bool stable() const { return network < 0.0; }
+  bool stable() const { return is_hurwitz(network); }
 };
 
 /// Abscissa of the theta-error matrix at mu_theta (theta_error_abscissa on the model's graph).
