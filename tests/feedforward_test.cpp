@@ -127,8 +127,8 @@ TEST(Feedforward, TracksExactlyWithoutUncertainty) {
   const SimulationSummary s = simulate(paper_with_w(0.0), o);
   EXPECT_LT(s.network_abscissa, 0.0);
   // Slowest mode -0.33 (consensus): 146 m e^{-0.33 * 60} ~ 4e-7 m, far below the 1e-4 m bound.
-  EXPECT_LT(s.final_max_error, 1e-4);
-  EXPECT_GT(s.initial_max_error, 100.0);
+  EXPECT_LT(s.final_error, 1e-4);
+  EXPECT_GT(s.initial_error, 100.0);
 }
 
 /// max over the output times in [t_from, t_end] of drone i's ||e_i||_inf, simulated and predicted.

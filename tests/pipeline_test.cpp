@@ -54,12 +54,12 @@ void expect_same_metrics(const SimulationSummary& a, const SimulationSummary& b)
   EXPECT_EQ(a.t_reached, b.t_reached);
   EXPECT_EQ(a.state_dim, b.state_dim);
   EXPECT_EQ(a.integrator, b.integrator);
-  EXPECT_EQ(a.initial_max_error, b.initial_max_error);
-  EXPECT_EQ(a.final_max_error, b.final_max_error);
-  EXPECT_EQ(a.peak_max_error, b.peak_max_error);
+  EXPECT_EQ(a.initial_error, b.initial_error);
+  EXPECT_EQ(a.final_error, b.final_error);
+  EXPECT_EQ(a.peak_error, b.peak_error);
   EXPECT_EQ(a.peak_time, b.peak_time);
   EXPECT_EQ(a.settling_time, b.settling_time);
-  EXPECT_EQ(a.peak_input, b.peak_input);
+  EXPECT_EQ(a.peak_u, b.peak_u);
   EXPECT_EQ(a.network_abscissa, b.network_abscissa);
   EXPECT_EQ(a.bias_predicted, b.bias_predicted);
   EXPECT_EQ(a.bias_found, b.bias_found);

@@ -58,14 +58,14 @@ TEST(Simulation, PaperMatchesExpmWithin1e8ForBdfAndAdams) {
 TEST(Simulation, PaperTrackingErrorBelow1e5AtSixtySeconds) {
   const SimulationSummary s = simulate(paper_scenario(), paper_options(SimulationMethod::automatic));
   EXPECT_EQ(s.integrator, "cvode-bdf");  // auto: 144 states is above auto_expm_states
-  EXPECT_DOUBLE_EQ(s.initial_max_error, 146.0);
+  EXPECT_DOUBLE_EQ(s.initial_error, 146.0);
   EXPECT_EQ(s.t_reached, 60.0);
-  EXPECT_LT(s.final_max_error, 1e-5);
+  EXPECT_LT(s.final_error, 1e-5);
   EXPECT_FALSE(s.unstable);
   EXPECT_FALSE(s.diverged);
-  ASSERT_TRUE(s.settling_time);
-  EXPECT_GT(*s.settling_time, 0.0);
-  EXPECT_LT(*s.settling_time, 60.0);
+  ASSERT_TRUE(std::isfinite(s.settling_time));
+  EXPECT_GT(s.settling_time, 0.0);
+  EXPECT_LT(s.settling_time, 60.0);
 }
 
 // eta_i - p_i -> eta_c* = -p_1(0) = (0, 0, -350) for every drone: the consensus error
@@ -90,7 +90,7 @@ TEST(Simulation, AutoTakesTheExactPropagatorForSmallSystems) {
   EXPECT_EQ(bdf.integrator, "cvode-bdf");
   ASSERT_TRUE(bdf.verification);
   EXPECT_LT(bdf.verification->relative_error, 1e-8);
-  EXPECT_NEAR(exact.final_max_error, bdf.final_max_error, 1e-6 * std::max(1.0, exact.initial_max_error));
+  EXPECT_NEAR(exact.final_error, bdf.final_error, 1e-6 * std::max(1.0, exact.initial_error));
 }
 
 TEST(Simulation, PaperConsensusBiasIsMinus350InZ) {
@@ -135,7 +135,7 @@ TEST(Simulation, UnstableScenarioDivergesAndSaysSoWithExitZero) {
   const SimulationSummary s = simulate(parse_scenario(paper_with_w1(-5.0)), SimulationOptions{});
   EXPECT_GE(s.network_abscissa, 0.0);
   EXPECT_TRUE(s.unstable && s.diverged);
-  EXPECT_GT(s.peak_max_error, 1e3 * 146.0);  // grew far beyond the initial 146 m
+  EXPECT_GT(s.peak_error, 1e3 * 146.0);  // grew far beyond the initial 146 m
   std::filesystem::remove(scenario);
   std::filesystem::remove(csv);
 }
@@ -148,7 +148,7 @@ TEST(Simulation, MildlyUnstableScenarioRunsToTheEnd) {
   EXPECT_TRUE(s.unstable);
   EXPECT_FALSE(s.diverged);
   EXPECT_EQ(s.t_reached, 60.0);
-  EXPECT_GT(s.final_max_error, 1.0);
+  EXPECT_GT(s.final_error, 1.0);
 }
 
 // The second scenario (6 drones, order-2 target, two seers): converges, and CVODE matches
@@ -159,7 +159,7 @@ TEST(Simulation, Swarm6Converges) {
   o.verify = true;
   const SimulationSummary s = simulate(sc, o);
   EXPECT_FALSE(s.unstable);
-  EXPECT_LT(s.final_max_error, 1e-5);
+  EXPECT_LT(s.final_error, 1e-5);
   EXPECT_LE(s.bias_deviation, 1e-9);
   ASSERT_TRUE(s.verification);
   EXPECT_LT(s.verification->relative_error, 1e-8);
@@ -203,10 +203,10 @@ TEST(Simulation, CsvFollowsTheContract) {
   EXPECT_EQ(rows[1][12], "-146");
   // Settling: after it, every row's max|e| of ALL drones is <= 1.46 m; rows for 2 and 4 suffice
   // to check the condition holds for them, and the summary's value lies on the grid.
-  ASSERT_TRUE(s.settling_time);
+  ASSERT_TRUE(std::isfinite(s.settling_time));
   for (std::size_t k = 1; k < rows.size(); ++k) {
     const double t = std::stod(rows[k][0]);
-    if (t < *s.settling_time) continue;
+    if (t < s.settling_time) continue;
     for (std::size_t c : {10u, 11u, 12u, 28u, 29u, 30u}) EXPECT_LE(std::abs(std::stod(rows[k][c])), 1.46) << t;
   }
   std::filesystem::remove(csv);

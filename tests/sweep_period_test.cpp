@@ -125,10 +125,10 @@ TEST(SweepSamplePeriod, SimulatesTheSampledLoopAtEveryPeriod) {
     o.sample_period = csv.at(k, "value");
     const SimulationSummary s = simulate(paper_scenario(), o);
     // The same sampled-data run (CVODE re-initialised per sample), bit for bit.
-    EXPECT_EQ(csv.at(k, "final_error"), s.final_max_error) << "T = " << *o.sample_period;
-    EXPECT_EQ(csv.at(k, "peak_u"), s.peak_input);
-    ASSERT_TRUE(s.settling_time);
-    EXPECT_EQ(csv.at(k, "settling_time"), *s.settling_time);
+    EXPECT_EQ(csv.at(k, "final_error"), s.final_error) << "T = " << *o.sample_period;
+    EXPECT_EQ(csv.at(k, "peak_u"), s.peak_u);
+    ASSERT_TRUE(std::isfinite(s.settling_time));
+    EXPECT_EQ(csv.at(k, "settling_time"), s.settling_time);
   }
   // The sampled loop keeps an O(T) tracking error (docs/sampled-data.md section 4): 0.119 m at
   // T = 0.01, 2.5 times that at T = 0.025 -- not the continuous loop's 3e-7 m.

@@ -6,10 +6,6 @@
 #include "formpursuit/run/simulation.hpp"
 
 namespace formpursuit {
-namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
-}  // namespace
-
 SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled,
                                      std::optional<double> sample_period) {
   SimulationOptions options = SimulationOptions::from_settings(scenario.simulation);
@@ -19,9 +15,9 @@ SimulationMetrics simulation_metrics(const Scenario& scenario, const std::functi
   SimulationMetrics m;
   try {
     const SimulationSummary s = simulate(scenario, options);
-    m.final_error = s.final_max_error;
-    m.settling_time = s.settling_time.value_or(kInf);
-    m.peak_u = s.peak_input;
+    m.final_error = s.final_error;
+    m.settling_time = s.settling_time;
+    m.peak_u = s.peak_u;
     m.interrupted = s.interrupted;
   } catch (const DesignError&) {
     const double nan = std::numeric_limits<double>::quiet_NaN();

@@ -1,5 +1,7 @@
 #include "formpursuit/run/output_sink.hpp"
 
+#include "formpursuit/core/format.hpp"
+
 #include <unistd.h>
 
 #include <cerrno>
@@ -74,9 +76,8 @@ class CsvSink::File {
   void text(std::string_view s) { buffer_.append(s); flush_if_full(); }
   /// One number, round-trip exact (%.17g), preceded by a comma unless first in its row.
   void number(double v, bool first) {
-    char buf[32];
-    const int len = std::snprintf(buf, sizeof buf, first ? "%.17g" : ",%.17g", v);
-    buffer_.append(buf, static_cast<std::size_t>(len));
+    if (!first) buffer_.push_back(',');
+    append_exact(buffer_, v);
   }
   void end_row() { buffer_.push_back('\n'); flush_if_full(); }
 

@@ -10,6 +10,7 @@
 
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/format.hpp"
 #include "formpursuit/loop/feedforward.hpp"
 #include "formpursuit/loop/loop_factory.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
@@ -26,12 +27,6 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-std::string g(double v, int precision = 6) {
-  std::ostringstream s;
-  s << std::setprecision(precision) << v;
-  return s.str();
-}
-
 /// The linear solver's counters in the statistics line: KLU's refactorisations, or for GMRES
 /// the preconditioner's and the Krylov iterations.
 std::string linear_solver_counts(const SimulationSummary& s) {
@@ -46,18 +41,18 @@ std::string linear_solver_counts(const SimulationSummary& s) {
 }
 
 std::string vec3(const Eigen::Vector3d& v, int precision = 6) {
-  return "(" + g(v.x(), precision) + ", " + g(v.y(), precision) + ", " + g(v.z(), precision) + ")";
+  return "(" + format_significant(v.x(), precision) + ", " + format_significant(v.y(), precision) + ", " + format_significant(v.z(), precision) + ")";
 }
 
 void validate(const Scenario& scenario, const SimulationOptions& o) {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  if (!(std::isfinite(o.t_end) && o.t_end >= 0.0)) throw UsageError("--t-end must be a finite number >= 0, got " + g(o.t_end));
-  if (!positive(o.dt)) throw UsageError("--dt must be a positive number, got " + g(o.dt));
+  if (!(std::isfinite(o.t_end) && o.t_end >= 0.0)) throw UsageError("--t-end must be a finite number >= 0, got " + format_significant(o.t_end));
+  if (!positive(o.dt)) throw UsageError("--dt must be a positive number, got " + format_significant(o.dt));
   if (o.t_end / o.dt > kMaxOutputSteps)
-    throw UsageError("--t-end / --dt = " + g(o.t_end / o.dt) + " output steps; at most " +
+    throw UsageError("--t-end / --dt = " + format_significant(o.t_end / o.dt) + " output steps; at most " +
                      std::to_string(static_cast<long long>(kMaxOutputSteps)) + " are supported (raise --dt)");
-  if (!positive(o.rtol)) throw UsageError("--rtol must be a positive number, got " + g(o.rtol));
-  if (!positive(o.atol)) throw UsageError("--atol must be a positive number, got " + g(o.atol));
+  if (!positive(o.rtol)) throw UsageError("--rtol must be a positive number, got " + format_significant(o.rtol));
+  if (!positive(o.atol)) throw UsageError("--atol must be a positive number, got " + format_significant(o.atol));
   if (o.rtol < 1e-15) throw UsageError("--rtol below 1e-15 asks for more than double precision can give");
   if (o.drones_out)
     for (int id : *o.drones_out)
@@ -128,15 +123,15 @@ bool multiple_of(double v, double T) {
 /// only; the CVODE sampled integrator is sparse.
 void validate_sampled(const SimulationOptions& o, Index dim) {
   const double T = *o.sample_period;
-  if (!(std::isfinite(T) && T > 0.0)) throw UsageError("--sample-period must be a positive number, got " + g(T));
+  if (!(std::isfinite(T) && T > 0.0)) throw UsageError("--sample-period must be a positive number, got " + format_significant(T));
   if (o.t_end / T > kMaxOutputSteps)
-    throw UsageError("--sample-period " + g(T) + ": --t-end / T = " + g(o.t_end / T) + " sampling periods; at most " +
+    throw UsageError("--sample-period " + format_significant(T) + ": --t-end / T = " + format_significant(o.t_end / T) + " sampling periods; at most " +
                      std::to_string(static_cast<long long>(kMaxOutputSteps)) + " are supported");
   if (o.controller != Controller::robust)
     throw UsageError("--sample-period discretises the robust IMC law; it cannot be combined with --controller feedforward");
   if (o.coords != Coordinates::physical) throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
   if (!multiple_of(o.dt, T) || !multiple_of(o.t_end, T))
-    throw UsageError("--sample-period " + g(T) + ": --dt (" + g(o.dt) + ") and --t-end (" + g(o.t_end) +
+    throw UsageError("--sample-period " + format_significant(T) + ": --dt (" + format_significant(o.dt) + ") and --t-end (" + format_significant(o.t_end) +
                      ") must be multiples of it, so that every output is a sampling instant");
   if (o.method == SimulationMethod::expm && dim > o.dense_limit)
     throw UsageError("--sample-period --method expm propagates the sampled loop densely; this system has " +
@@ -382,13 +377,13 @@ void record_metrics(const Scenario& scenario, const RunRecord& rec, const std::v
     s.diverged = true;
     s.integrator_failure = rec.result.failure;
   }
-  s.initial_max_error = rec.track.e0;
-  s.final_max_error = rec.track.final_e;
-  s.peak_max_error = rec.track.peak_e;
+  s.initial_error = rec.track.e0;
+  s.final_error = rec.track.final_e;
+  s.peak_error = rec.track.peak_e;
   s.peak_time = rec.track.peak_t;
-  s.peak_input = rec.track.peak_u;
-  s.settling_time = rec.track.settling(times);
-  if (s.diverged || s.interrupted) s.settling_time.reset();
+  s.peak_u = rec.track.peak_u;
+  s.settling_time = rec.track.settling(times).value_or(std::numeric_limits<double>::infinity());
+  if (s.diverged || s.interrupted) s.settling_time = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
     const Index r = static_cast<Index>(3 * i);
     s.bias_found.push_back(rec.last.eta.segment<3>(r) - rec.last.p.segment<3>(r));
@@ -482,14 +477,14 @@ void print_statistics(std::ostream& out, const SimulationSummary& s) {
         << ", rhs evals " << st.rhs_evals << linear_solver_counts(s)
         << ", newton iterations " << st.nonlinear_iterations << ", newton failures " << st.nonlinear_failures
         << ", error test failures " << st.error_test_failures << ", last order " << st.last_order << ", last step "
-        << g(st.last_step) << " s\n";
+        << format_significant(st.last_step) << " s\n";
   } else if (s.integrator == "expm") {
     out << "integrator statistics: steps " << st.steps << ", expm evaluations " << st.expm_evaluations << "\n";
   } else {
     out << "integrator statistics: steps " << st.steps << ", rhs evals " << st.rhs_evals << linear_solver_counts(s)
         << ", newton iterations " << st.nonlinear_iterations << ", newton failures "
         << st.nonlinear_failures << ", error test failures " << st.error_test_failures << ", last order "
-        << st.last_order << ", last step " << g(st.last_step) << " s\n";
+        << st.last_order << ", last step " << format_significant(st.last_step) << " s\n";
   }
 }
 
@@ -498,12 +493,12 @@ void print_verification(std::ostream& out, const SimulationSummary& s) {
   const auto& v = *s.verification;
   if (s.sample_period)
     out << "verify reference: exact sampled propagation s(k+1) = Ad s(k) (dense one-period transition)\n";
-  out << "verify relative error vs expm: " << g(v.relative_error, 3) << " (max ||x_ref||_inf " << g(v.reference_max_norm)
+  out << "verify relative error vs expm: " << format_significant(v.relative_error, 3) << " (max ||x_ref||_inf " << format_significant(v.reference_max_norm)
       << ")\n";
-  out << "verify max |e - e_exact|: " << g(v.max_abs_e_vs_exact, 3) << " m\n";
+  out << "verify max |e - e_exact|: " << format_significant(v.max_abs_e_vs_exact, 3) << " m\n";
   if (v.max_abs_e_vs_physical_run)
-    out << "verify error vs physical coordinates: max |e_error - e_physical| " << g(*v.max_abs_e_vs_physical_run, 3)
-        << " m, relative state difference " << g(*v.relative_error_vs_physical_run, 3) << "\n";
+    out << "verify error vs physical coordinates: max |e_error - e_physical| " << format_significant(*v.max_abs_e_vs_physical_run, 3)
+        << " m, relative state difference " << format_significant(*v.relative_error_vs_physical_run, 3) << "\n";
 }
 
 }  // namespace
@@ -513,34 +508,34 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
   out << "coordinates: " << to_string(s.coords) << " (" << s.state_dim << " states)\n";
   if (s.controller == Controller::feedforward)
     out << "controller: feedforward baseline (model.md section 8; not robust to w_i)\n";
-  out << "integrator: " << s.integrator << ", rtol " << g(s.rtol) << ", atol " << g(s.atol) << ", dt " << g(s.dt)
-      << " s, t_end " << g(s.t_end) << " s (" << s.outputs << " outputs, last at t = " << g(s.t_reached) << " s)\n";
-  out << "max|e| initial: " << g(s.initial_max_error) << " m\n";
-  out << "max|e| peak: " << g(s.peak_max_error) << " m at t = " << g(s.peak_time) << " s\n";
-  out << "max|e| final: " << g(s.final_max_error) << " m at t = " << g(s.t_reached) << " s\n";
+  out << "integrator: " << s.integrator << ", rtol " << format_significant(s.rtol) << ", atol " << format_significant(s.atol) << ", dt " << format_significant(s.dt)
+      << " s, t_end " << format_significant(s.t_end) << " s (" << s.outputs << " outputs, last at t = " << format_significant(s.t_reached) << " s)\n";
+  out << "max|e| initial: " << format_significant(s.initial_error) << " m\n";
+  out << "max|e| peak: " << format_significant(s.peak_error) << " m at t = " << format_significant(s.peak_time) << " s\n";
+  out << "max|e| final: " << format_significant(s.final_error) << " m at t = " << format_significant(s.t_reached) << " s\n";
   out << "settling time (1 % of initial max|e|): "
-      << (s.settling_time ? g(*s.settling_time) + " s" : std::string("not settled")) << "\n";
-  out << "peak |u|: " << g(s.peak_input) << " m/s^2\n";
+      << (std::isfinite(s.settling_time) ? format_significant(s.settling_time) + " s" : std::string("not settled")) << "\n";
+  out << "peak |u|: " << format_significant(s.peak_u) << " m/s^2\n";
   out << "consensus bias predicted eta_c*: " << vec3(s.bias_predicted, 10) << " m\n";
   if (s.bias_found.size() <= 10)
     for (std::size_t i = 0; i < s.bias_found.size(); ++i)
-      out << "consensus bias found, drone " << s.ids[i] << " (eta - p at t = " << g(s.t_reached) << "): "
+      out << "consensus bias found, drone " << s.ids[i] << " (eta - p at t = " << format_significant(s.t_reached) << "): "
           << vec3(s.bias_found[i], 10) << " m\n";
-  out << "consensus bias max deviation: " << g(s.bias_deviation) << " m\n";
-  out << "network abscissa: " << g(s.network_abscissa, 10) << (s.network_abscissa < 0.0 ? " stable" : " unstable")
+  out << "consensus bias max deviation: " << format_significant(s.bias_deviation) << " m\n";
+  out << "network abscissa: " << format_significant(s.network_abscissa, 10) << (s.network_abscissa < 0.0 ? " stable" : " unstable")
       << "\n";
   if (s.sample_period)
-    out << "sample period: " << g(*s.sample_period) << " s (sampled-data law, model.md section 9), spectral radius "
-        << g(*s.sampled_spectral_radius, 10) << (*s.sampled_spectral_radius < 1.0 ? " stable" : " unstable") << "\n";
+    out << "sample period: " << format_significant(*s.sample_period) << " s (sampled-data law, model.md section 9), spectral radius "
+        << format_significant(*s.sampled_spectral_radius, 10) << (*s.sampled_spectral_radius < 1.0 ? " stable" : " unstable") << "\n";
   if (s.diverged && s.integrator_failure.empty())
-    out << "diverged: ||x||_inf grew a million-fold by t = " << g(s.t_reached) << " s; integration stopped there\n";
+    out << "diverged: ||x||_inf grew a million-fold by t = " << format_significant(s.t_reached) << " s; integration stopped there\n";
   if (s.diverged && !s.integrator_failure.empty())
-    out << "diverged: the integrator gave up after t = " << g(s.t_reached) << " s on the unstable network ("
+    out << "diverged: the integrator gave up after t = " << format_significant(s.t_reached) << " s on the unstable network ("
         << s.integrator_failure << ")\n";
-  if (s.interrupted) out << "interrupted at t = " << g(s.t_reached) << " s\n";
+  if (s.interrupted) out << "interrupted at t = " << format_significant(s.t_reached) << " s\n";
   print_statistics(out, s);
   if (s.verification) print_verification(out, s);
-  out << "wall time: " << g(s.wall_seconds, 3) << " s (integration " << g(s.integration_seconds, 3) << " s)\n";
+  out << "wall time: " << format_significant(s.wall_seconds, 3) << " s (integration " << format_significant(s.integration_seconds, 3) << " s)\n";
   if (!s.csv_path.empty())
     out << "csv: " << s.csv_path << " (" << s.outputs << " rows, " << s.csv_drones << " drones)\n";
 }

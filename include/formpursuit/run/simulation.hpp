@@ -11,6 +11,7 @@
 #include <Eigen/Dense>
 #include <functional>
 #include <iosfwd>
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -110,12 +111,14 @@ struct SimulationSummary {
   double rtol{0.0}, atol{0.0}, dt{0.0}, t_end{0.0};
   std::size_t outputs{0};     ///< rows computed (and written)
   double t_reached{0.0};      ///< last output time computed
-  double initial_max_error{0.0};
-  double final_max_error{0.0};
-  double peak_max_error{0.0};
+  double initial_error{0.0};
+  double final_error{0.0};
+  double peak_error{0.0};
   double peak_time{0.0};
-  std::optional<double> settling_time;  ///< none: max|e| is above 1 % at the last output
-  double peak_input{0.0};               ///< max over time and drones of ||u_i||_inf
+  /// s; +inf when max|e| is above 1 % of its t = 0 value at the last output (or the run
+  /// diverged or was interrupted): the same convention as the sweep and Monte-Carlo columns.
+  double settling_time{std::numeric_limits<double>::infinity()};
+  double peak_u{0.0};               ///< max over time and drones of ||u_i||_inf
   std::vector<int> ids;                 ///< drone ids (ascending), for bias_found
   std::vector<Eigen::Vector3d> bias_found;  ///< eta_i - p_i at the last output
   Eigen::Vector3d bias_predicted{Eigen::Vector3d::Zero()};  ///< eta_c*
