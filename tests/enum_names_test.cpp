@@ -8,7 +8,9 @@
 
 #include "formpursuit/core/enum_names.hpp"
 #include "formpursuit/model/generate.hpp"
+#include "formpursuit/loop/layout.hpp"
 #include "formpursuit/ode/integrate.hpp"
+#include "formpursuit/run/simulation.hpp"
 
 namespace formpursuit {
 namespace {
@@ -31,12 +33,16 @@ TEST(EnumNames, EveryTableRoundTrips) {
   expect_table_round_trips<IntegrationMethod>();
   expect_table_round_trips<LinearSolverKind>();
   expect_table_round_trips<GeneratedGraph>();
+  expect_table_round_trips<Coordinates>();
+  expect_table_round_trips<Controller>();
+  expect_table_round_trips<SimulationMethod>();
 }
 
 TEST(EnumNames, ChoicesListTheNamesInTableOrder) {
   EXPECT_EQ(enum_choices<IntegrationMethod>(), "bdf|adams");
   EXPECT_EQ(enum_choices<LinearSolverKind>(", "), "klu, gmres");
   EXPECT_EQ(enum_choices<GeneratedGraph>(), "window|lattice");
+  EXPECT_EQ(enum_choices<SimulationMethod>(), "auto|expm|bdf|adams");
 }
 
 }  // namespace

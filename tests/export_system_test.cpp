@@ -15,6 +15,8 @@
 #include <vector>
 
 #include "formpursuit/certify/certification.hpp"
+#include "formpursuit/io/system_export.hpp"
+#include "formpursuit/run/simulation.hpp"
 #include "formpursuit/loop/closed_loop_system.hpp"
 #include "formpursuit/model/scenario.hpp"
 #include "test_util.hpp"
@@ -163,6 +165,33 @@ TEST(ExportSystem, InvalidDirectoryIsAUsageError) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--sample-period"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir));
+}
+
+// The library call behind --export-system: the files hold exactly the run's own loop (the
+// prepared system), entry for entry, and x0 bit for bit.
+TEST(ExportSystem, LibraryCallWritesThePreparedLoopExactly) {
+  const fs::path dir = temp_dir("library");
+  fs::remove_all(dir);
+  const Scenario scenario = paper_scenario();
+  SimulationOptions options = SimulationOptions::from_settings(scenario.simulation);
+  options.t_end = 1.0;
+  const PreparedSimulation prepared = prepare_simulation(scenario, options);
+  const ExportInfo info = export_system(scenario, prepared.system, options, prepare_export_dir(dir.string()));
+  EXPECT_EQ(info.dim, prepared.system.dim());
+  EXPECT_EQ(info.nonzeros, prepared.system.A().nonZeros());
+  EXPECT_EQ(info.outputs, 21u);  // 0, 0.05, ..., 1
+  EXPECT_TRUE(info.reference);
+  const MatrixMarket m = read_mtx(dir / "A.mtx");
+  ASSERT_EQ(static_cast<Eigen::Index>(m.entries.size()), prepared.system.A().nonZeros());
+  Eigen::SparseMatrix<double> A(m.rows, m.cols);
+  A.setFromTriplets(m.entries.begin(), m.entries.end());
+  // %.17g round-trips, so the read-back matrix equals the run's bit for bit.
+  EXPECT_EQ((Eigen::MatrixXd(A) - Eigen::MatrixXd(prepared.system.A())).cwiseAbs().maxCoeff(), 0.0);
+  const std::vector<double> x0 = read_column(dir / "x0.txt");
+  const Eigen::VectorXd expected = prepared.system.initial_state();
+  ASSERT_EQ(static_cast<Eigen::Index>(x0.size()), expected.size());
+  for (Eigen::Index i = 0; i < expected.size(); ++i) EXPECT_EQ(x0[static_cast<std::size_t>(i)], expected[i]);
+  fs::remove_all(dir);
 }
 
 }  // namespace

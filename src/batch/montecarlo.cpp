@@ -127,7 +127,7 @@ SampleResult MonteCarloEvaluator::evaluate(std::uint64_t k, const std::function<
   r.abscissa = combine_network_abscissa(std::move(drones), theta, model_consensus_abscissa(model_, r.parameters.mu_eta));
   if (spec_.simulate)
     r.simulation = simulation_metrics(
-        with_parameters(model_.scenario, r.parameters.w, r.parameters.mu_eta, r.parameters.mu_theta), cancelled);
+        with_parameters(model_.scenario, r.parameters.w, r.parameters.mu_eta, r.parameters.mu_theta), model_, cancelled);
   return r;
 }
 

@@ -159,8 +159,8 @@ SweepPoint SweepEvaluator::evaluate(std::uint64_t k, const std::function<bool()>
     p.stable = a.stable();
   }
   if (spec_.simulate)
-    p.simulation = sampled() ? simulation_metrics(scenario, cancelled, p.value)
-                             : simulation_metrics(with_parameters(scenario, pt.w, pt.mu_eta, pt.mu_theta), cancelled);
+    p.simulation = sampled() ? simulation_metrics(scenario, model_, cancelled, p.value)
+                             : simulation_metrics(with_parameters(scenario, pt.w, pt.mu_eta, pt.mu_theta), model_, cancelled);
   return p;
 }
 

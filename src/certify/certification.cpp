@@ -156,10 +156,18 @@ bool NetworkCertificate::all_robust() const {
 }
 
 NetworkCertificate certify_network(const Scenario& scenario, unsigned threads) {
+  GraphAnalysis graph = analyze_graph(scenario);
+  require_assumptions(graph);  // before the design: a failed assumption is the first finding
+  NetworkDesign design = design_network(scenario);
+  return certify_network(scenario, std::move(graph), std::move(design), threads);
+}
+
+NetworkCertificate certify_network(const Scenario& scenario, GraphAnalysis graph, NetworkDesign design,
+                                   unsigned threads) {
   NetworkCertificate net;
-  net.graph = analyze_graph(scenario);
+  net.graph = std::move(graph);
   require_assumptions(net.graph);
-  net.design = design_network(scenario);
+  net.design = std::move(design);
   const int order = scenario.target.order;
   net.drones.resize(scenario.drones.size());
   // Drone i's certificate goes into its own slot: the result does not depend on the thread

@@ -71,11 +71,11 @@ SimulationOptions make_options(const SimulateArguments& a, const Scenario& scena
   if (a.rtol_opt->count()) o.rtol = a.rtol;
   if (a.atol_opt->count()) o.atol = a.atol;
   o.method = parse_simulation_method(a.method).value_or(SimulationMethod::automatic);
-  o.linear_solver = a.linear_solver == "gmres" ? LinearSolverKind::gmres : LinearSolverKind::klu;
+  o.linear_solver = *parse_enum<LinearSolverKind>(a.linear_solver);  // checked against the same table
   if (o.linear_solver == LinearSolverKind::gmres && o.method == SimulationMethod::expm)
     throw UsageError("--linear-solver gmres is CVODE's; --method expm has no linear solver (use bdf, adams or auto)");
-  o.coords = a.coords == "error" ? Coordinates::error : Coordinates::physical;
-  o.controller = a.controller == "feedforward" ? Controller::feedforward : Controller::robust;
+  o.coords = *parse_enum<Coordinates>(a.coords);
+  o.controller = *parse_enum<Controller>(a.controller);
   o.verify = a.verify;
   if (a.drones_opt->count()) o.drones_out = parse_drone_ids(a.drones_out);
   o.csv_path = a.out;
@@ -165,7 +165,7 @@ Action register_simulate(CLI::App& app) {
                   "states, where it is also the faster one, bdf above; with --sample-period: the exact\n"
                   "transition up to 1000 states, CVODE above)")
       ->type_name("METHOD")
-      ->check(CLI::IsMember({"auto", "expm", "bdf", "adams"}))
+      ->check(CLI::IsMember(enum_names<SimulationMethod>()))
       ->capture_default_str();
   cmd->add_option("--linear-solver", a->linear_solver,
                   "CVODE's Newton solver: klu (sparse LU of I - gamma A: no fill on acyclic graphs) or\n"
@@ -173,13 +173,13 @@ Action register_simulate(CLI::App& app) {
                   "graphs with cycles, e.g. generate --undirected, where the LU fills); gmres makes\n"
                   "auto take CVODE BDF at every size")
       ->type_name("SOLVER")
-      ->check(CLI::IsMember({"klu", "gmres"}))
+      ->check(CLI::IsMember(enum_names<LinearSolverKind>()))
       ->capture_default_str();
   cmd->add_option("--controller", a->controller,
                   "robust: the IMC protocol of the paper; feedforward: the non-robust baseline of\n"
                   "model.md section 8 (physical coordinates only)")
       ->type_name("LAW")
-      ->check(CLI::IsMember({"robust", "feedforward"}))
+      ->check(CLI::IsMember(enum_names<Controller>()))
       ->capture_default_str();
   a->sample_opt = cmd->add_option("--sample-period", a->sample_period,
                                   "sampled-data law with period T (model.md section 9: Euler estimators, ZOH IMC law,\n"
@@ -193,7 +193,7 @@ Action register_simulate(CLI::App& app) {
                   "state coordinates integrated: physical (x, eta, theta, z, v0, h) or error (eta_tilde,\n"
                   "theta_tilde, delta_bar: model.md section 6); the CSV holds physical quantities either way")
       ->type_name("COORDS")
-      ->check(CLI::IsMember({"physical", "error"}))
+      ->check(CLI::IsMember(enum_names<Coordinates>()))
       ->capture_default_str();
   cmd->add_flag("--verify", a->verify,
                 "also propagate exactly (x_{k+1} = expm(A dt) x_k, dense) and print the relative error\n"

@@ -7,13 +7,9 @@ namespace formpursuit {
 using Eigen::Index;
 using Eigen::VectorXd;
 
-std::string_view to_string(Controller controller) {
-  return controller == Controller::robust ? "robust" : "feedforward";
-}
+std::string_view to_string(Controller controller) { return enum_name(controller); }
 
-std::string_view to_string(Coordinates coords) {
-  return coords == Coordinates::physical ? "physical" : "error";
-}
+std::string_view to_string(Coordinates coords) { return enum_name(coords); }
 
 // ---------------------------------------------------------------------------------------
 // Layouts

@@ -203,20 +203,10 @@ Eigen::MatrixXd exact_reference(const ClosedLoopSystem& system, const std::vecto
 
 }  // namespace
 
-std::string_view to_string(SimulationMethod method) {
-  switch (method) {
-    case SimulationMethod::automatic: return "auto";
-    case SimulationMethod::expm: return "expm";
-    case SimulationMethod::bdf: return "bdf";
-    case SimulationMethod::adams: return "adams";
-  }
-  return "?";
-}
+std::string_view to_string(SimulationMethod method) { return enum_name(method); }
 
 std::optional<SimulationMethod> parse_simulation_method(std::string_view name) {
-  for (auto m : {SimulationMethod::automatic, SimulationMethod::expm, SimulationMethod::bdf, SimulationMethod::adams})
-    if (name == to_string(m)) return m;
-  return std::nullopt;
+  return parse_enum<SimulationMethod>(name);
 }
 
 SimulationOptions SimulationOptions::from_settings(const SimulationSettings& s) {

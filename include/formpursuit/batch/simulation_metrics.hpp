@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 
+#include "formpursuit/certify/robustness.hpp"
 #include "formpursuit/model/scenario.hpp"
 
 namespace formpursuit {
@@ -24,6 +25,13 @@ struct SimulationMetrics {
 /// a finding of the sweep, like `stable` = 0.
 /// @throws NumericalError if the integrator fails.
 SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled = {},
+                                     std::optional<double> sample_period = {});
+
+/// The same metrics for a variant of `model`'s scenario (other w_i, mu_eta, mu_theta: a
+/// Monte-Carlo sample or a sweep point), reusing the model's graph facts and design instead of
+/// computing them again (certify_network's overload); bit-identical to the call above.
+SimulationMetrics simulation_metrics(const Scenario& scenario, const NetworkModel& model,
+                                     const std::function<bool()>& cancelled = {},
                                      std::optional<double> sample_period = {});
 
 }  // namespace formpursuit

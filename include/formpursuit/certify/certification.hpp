@@ -86,4 +86,12 @@ struct NetworkCertificate {
 ///         serial loop would).
 NetworkCertificate certify_network(const Scenario& scenario, unsigned threads = 0);
 
+/// The same certificate when the earlier stages are known: `graph` = analyze_graph and
+/// `design` = design_network of a scenario that differs from this one at most in the w_i,
+/// mu_eta and mu_theta, which neither stage reads (a Monte-Carlo sample, a sweep point), so
+/// they are not computed again. Bit-identical to certify_network(scenario, threads).
+/// @throws DesignError as certify_network.
+NetworkCertificate certify_network(const Scenario& scenario, GraphAnalysis graph, NetworkDesign design,
+                                   unsigned threads = 0);
+
 }  // namespace formpursuit

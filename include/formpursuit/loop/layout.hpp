@@ -5,9 +5,11 @@
 /// quantities defined on a layout (consensus bias, preconditioner groups).
 
 #include <Eigen/Dense>
+#include <array>
 #include <string_view>
 #include <vector>
 
+#include "formpursuit/core/enum_names.hpp"
 #include "formpursuit/design/design.hpp"
 #include "formpursuit/model/scenario.hpp"
 #include "formpursuit/network/graph.hpp"
@@ -20,6 +22,14 @@ enum class Coordinates { physical, error };
 /// The control law in the loop: the robust IMC protocol (model.md section 5) or the
 /// feedforward baseline (section 8, feedforward.hpp; physical coordinates only).
 enum class Controller { robust, feedforward };
+
+inline constexpr std::array<EnumName<Coordinates>, 2> kCoordinatesNames{
+    {{Coordinates::physical, "physical"}, {Coordinates::error, "error"}}};
+constexpr const auto& enum_table(Coordinates) { return kCoordinatesNames; }
+
+inline constexpr std::array<EnumName<Controller>, 2> kControllerNames{
+    {{Controller::robust, "robust"}, {Controller::feedforward, "feedforward"}}};
+constexpr const auto& enum_table(Controller) { return kControllerNames; }
 
 /// "robust" or "feedforward".
 std::string_view to_string(Controller controller);

@@ -9,6 +9,7 @@
 /// coordinates.
 
 #include <Eigen/Dense>
+#include <array>
 #include <functional>
 #include <iosfwd>
 #include <limits>
@@ -30,6 +31,11 @@ namespace formpursuit {
 enum class SimulationMethod { automatic, expm, bdf, adams };
 
 /// "auto", "expm", "bdf", "adams".
+inline constexpr std::array<EnumName<SimulationMethod>, 4> kSimulationMethodNames{
+    {{SimulationMethod::automatic, "auto"}, {SimulationMethod::expm, "expm"}, {SimulationMethod::bdf, "bdf"},
+     {SimulationMethod::adams, "adams"}}};
+constexpr const auto& enum_table(SimulationMethod) { return kSimulationMethodNames; }
+
 std::string_view to_string(SimulationMethod method);
 /// The inverse of to_string; nullopt for anything else.
 std::optional<SimulationMethod> parse_simulation_method(std::string_view name);
