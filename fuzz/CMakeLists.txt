@@ -12,3 +12,10 @@ target_include_directories(scenario_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/include
 target_link_libraries(scenario_fuzzer PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(scenario_fuzzer PRIVATE ${FORMPURSUIT_FUZZ_FLAGS} -Wall -Wextra -Werror)
 target_link_options(scenario_fuzzer PRIVATE ${FORMPURSUIT_FUZZ_FLAGS})
+
+# The --resume reader: only its own component and the formatter it splits rows with.
+add_executable(resume_fuzzer resume_fuzzer.cpp
+  ${PROJECT_SOURCE_DIR}/src/batch/resume_file.cpp ${PROJECT_SOURCE_DIR}/src/core/format.cpp)
+target_include_directories(resume_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/include)
+target_compile_options(resume_fuzzer PRIVATE ${FORMPURSUIT_FUZZ_FLAGS} -Wall -Wextra -Werror)
+target_link_options(resume_fuzzer PRIVATE ${FORMPURSUIT_FUZZ_FLAGS})

@@ -21,11 +21,19 @@
 
 #include "formpursuit/batch/engine.hpp"
 #include "formpursuit/batch/montecarlo.hpp"
+#include "formpursuit/batch/resume_file.hpp"
 #include "formpursuit/batch/sweep.hpp"
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/limits.hpp"
+#include "formpursuit/core/output_file.hpp"
 
 namespace formpursuit {
 namespace {
+
+/// A copy of a batch file comes with its digest file, as --resume needs it.
+void copy_digest(const std::string& from, const std::string& to) {
+  std::filesystem::copy_file(digest_path(from), digest_path(to), std::filesystem::copy_options::overwrite_existing);
+}
 
 std::string slurp(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
@@ -34,14 +42,18 @@ std::string slurp(const std::string& path) {
   return ss.str();
 }
 
-/// A per-process file name, removed when the test ends.
+/// A per-process file name, removed (with its digest file) when the test ends.
 class TempFile {
  public:
   explicit TempFile(const std::string& tag)
       : path_("/tmp/formpursuit-batch-test-" + std::to_string(::getpid()) + "-" + tag + ".csv") {
     std::filesystem::remove(path_);
+    std::filesystem::remove(digest_path(path_));
   }
-  ~TempFile() { std::filesystem::remove(path_); }
+  ~TempFile() {
+    std::filesystem::remove(path_);
+    std::filesystem::remove(digest_path(path_));
+  }
   const std::string& path() const { return path_; }
 
  private:
@@ -164,6 +176,23 @@ TEST(BatchEngine, DeliversEveryChunkInOrderForAnyThreadCount) {
     EXPECT_EQ(n, 997u);
     EXPECT_EQ(text, expected_rows(3, 1000)) << threads << " threads";
   }
+}
+
+// A batch ending near 2^64 used to round its chunk count up through a wrapping sum and
+// look empty (montecarlo --samples 2^64-1 ended "interrupted after 0" without a signal).
+TEST(BatchEngine, ABatchEndingNearTwoToTheSixtyFourIsNotEmpty) {
+  EngineOptions o;
+  o.end = ~std::uint64_t{0};
+  o.begin = o.end - 10;
+  o.chunk_size = 256;
+  std::uint64_t delivered = 0;
+  const ChunkEvaluator count_only = [](std::uint64_t first, std::uint64_t last, const std::function<bool()>&) {
+    Chunk c;
+    c.first = first, c.count = last - first, c.complete = true;
+    return c;
+  };
+  EXPECT_EQ(run_chunks(count_only, o, [&](Chunk&& c) { delivered += c.count; }), 10u);
+  EXPECT_EQ(delivered, 10u);
 }
 
 TEST(BatchEngine, AFailedChunkIsReportedAfterEveryChunkBeforeIt) {
@@ -294,6 +323,7 @@ TEST(BatchMonteCarlo, ResumeAfterATruncationGivesTheUninterruptedBytes) {
   for (std::size_t at : {bytes.size() / 3, bytes.find('\n', bytes.size() / 2) + 1, std::size_t{10}}) {
     for (int size : {1, 2}) {
       std::ofstream(cut.path(), std::ios::binary) << bytes.substr(0, at);
+      copy_digest(full.path(), cut.path());
       MonteCarloRun r;
       on_ranks(size, [&](ChunkTransport& t) {
         const MonteCarloRun mine = mc_run(ev, cut.path(), 2, true, &t);
@@ -307,6 +337,28 @@ TEST(BatchMonteCarlo, ResumeAfterATruncationGivesTheUninterruptedBytes) {
       EXPECT_EQ(r.summary.worst, reference.summary.worst);
     }
   }
+}
+
+// A digit flipped in a middle row (neither the first nor the last, which are recomputed) is
+// found through the digest file and named by its line; a file without a digest is refused.
+TEST(BatchMonteCarlo, ResumeFindsAChangedRowAnywhereAndNamesItsLine) {
+  const MonteCarloEvaluator ev = mc_evaluator();
+  const TempFile file("mc-flip");
+  mc_run(ev, file.path(), 1);
+  std::string bytes = slurp(file.path());
+  std::size_t at = 0;
+  for (int line = 1; line < 700; ++line) at = bytes.find('\n', at) + 1;  // the start of line 700
+  const std::size_t digit = bytes.find_first_of("123456789", bytes.find(',', at) + 1);
+  bytes[digit] = bytes[digit] == '9' ? '8' : static_cast<char>(bytes[digit] + 1);
+  std::ofstream(file.path(), std::ios::binary) << bytes.substr(0, bytes.size() - 10);  // cut: a resume
+  try {
+    mc_run(ev, file.path(), 1, true);
+    FAIL() << "resumed a changed row";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find(file.path() + " line 700 was changed"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(digest_path(file.path()));
+  EXPECT_THROW(mc_run(ev, file.path(), 1, true), UsageError);  // no digest: its rows cannot be checked
 }
 
 TEST(BatchMonteCarlo, ResumeRefusesAMismatchingHeaderOrOtherOptions) {
@@ -355,6 +407,36 @@ std::vector<std::vector<double>> sweep_points(const SweepEvaluator& ev, const st
   return points;
 }
 
+TEST(BatchMonteCarlo, TheSampleCountIsBounded) {
+  EXPECT_THROW(check_sample_count(0), UsageError);
+  EXPECT_THROW(check_sample_count(kMaxSamples + 1), UsageError);
+  EXPECT_THROW(check_sample_count(~std::uint64_t{0}), UsageError);
+  EXPECT_NO_THROW(check_sample_count(kMaxSamples));
+}
+
+TEST(BatchMonteCarlo, DistributionsWhoseDrawsOverflowAreRefused) {
+  EXPECT_THROW(Distribution::parse("uniform:-1e308:1e308", "--w-dist"), UsageError);
+  EXPECT_THROW(Distribution::parse("normal:0:1e308", "--w-dist"), UsageError);
+  EXPECT_NO_THROW(Distribution::parse("uniform:-1e307:1e307", "--w-dist"));
+  EXPECT_NO_THROW(Distribution::parse("normal:1e300:1e300", "--w-dist"));
+}
+
+// Two runs on one --out: the second stops at once (flock, per open file) and the first
+// run's file is untouched by it.
+TEST(BatchMonteCarlo, ASecondRunOnTheSameFileIsRefused) {
+  const MonteCarloEvaluator ev = mc_evaluator();
+  const TempFile file("mc-locked");
+  AppendedFile holder(file.path(), AppendedFile::Mode::truncate);
+  holder.append("held\n");
+  try {
+    mc_run(ev, file.path(), 1);
+    FAIL() << "expected the second run to be refused";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), file.path() + " is in use by another run");
+  }
+  EXPECT_EQ(slurp(file.path()), "held\n");
+}
+
 TEST(BatchSweep, RowsAreTheEvaluatorsAndTheSameForAnyThreadOrRankCount) {
   const SweepEvaluator ev = sweep_evaluator("mu_theta", 0.0, 2.0, 11);
   const TempFile one("sw-1");
@@ -393,6 +475,7 @@ TEST(BatchSweep, ResumeAfterATruncationGivesTheUninterruptedBytesAndPoints) {
   for (std::size_t at : {bytes.size() / 2, bytes.find('\n', bytes.size() / 3) + 1, std::size_t{20}, std::size_t{0}}) {
     for (int size : {0, 2}) {
       std::ofstream(cut.path(), std::ios::binary) << bytes.substr(0, at);
+      copy_digest(full.path(), cut.path());
       EXPECT_EQ(sweep_points(ev, cut.path(), size, 1, true), points) << "cut at " << at;
       EXPECT_EQ(slurp(cut.path()), bytes) << "cut at " << at << ", " << size << " ranks";
     }

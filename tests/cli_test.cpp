@@ -1,6 +1,8 @@
 // The CLI contract: exit codes, the `error:` line, the report and its JSON.
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -86,6 +88,70 @@ TEST(Cli, AnalyzeJsonIntoAMissingDirectoryNamesThePathAndTheReason) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(r.err, "error: cannot write " + path + ": No such file or directory\n");
   EXPECT_FALSE(std::filesystem::exists("/tmp/formpursuit-no-such-dir"));
+}
+
+/// Runs the binary with stdout on /dev/full: returns the exit code and stderr.
+test::CommandResult run_cli_into_full(const std::string& args) {
+  const std::string err = "/tmp/formpursuit-cli-full-" + std::to_string(::getpid()) + ".err";
+  const int status = std::system((std::string(FORMPURSUIT_BINARY) + " " + args + " >/dev/full 2>" + err).c_str());
+  test::CommandResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream f(err);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  r.err = ss.str();
+  std::remove(err.c_str());
+  return r;
+}
+
+// Standard output is checked for every command, in main, and where a command writes a whole
+// result there ("-", generate without --out).
+TEST(Cli, AFullStandardOutputIsAnErrorForEveryCommand) {
+  for (const char* args : {"analyze --json -", "analyze", "generate --drones 5 --seers 1", "robust"}) {
+    const auto r = run_cli_into_full(args);
+    EXPECT_EQ(r.exit_code, 1) << args << ": " << r.err;
+    EXPECT_EQ(r.err, "error: cannot write standard output: No space left on device\n") << args;
+  }
+}
+
+// Counts are refused beyond their documented bounds (core/limits.hpp), before any work.
+TEST(Cli, CountsBeyondTheirBoundsAreUsageErrors) {
+  expect_error(run_cli("montecarlo --samples 18446744073709551615"), 2, "--samples must be 1 .. 100000000");
+  expect_error(run_cli("sweep --param mu_theta --from 0 --to 1 --count 1000000000"), 2, "--count must be 1 .. 1000000");
+  expect_error(run_cli("montecarlo --samples 10 --w-dist uniform:-1e308:1e308"), 2, "overflows");
+}
+
+// generate and montecarlo read a seed with the same validator: "-1" does not wrap to 2^64-1.
+TEST(Cli, ANegativeSeedIsRefusedByEveryCommand) {
+  for (const char* args : {"generate --drones 5 --seers 1 --seed -1", "montecarlo --samples 5 --seed -1"}) {
+    const auto r = run_cli(args);
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
+    EXPECT_NE(r.err.find("--seed"), std::string::npos) << r.err;
+  }
+}
+
+// Two processes on one montecarlo --out: the second exits 1 at once, the first completes.
+TEST(Cli, TwoMontecarloRunsOnOneFileDoNotInterleave) {
+  const std::string path = "/tmp/formpursuit-cli-lock-" + std::to_string(::getpid()) + ".csv";
+  const std::string err = path + ".err";
+  std::remove(path.c_str());
+  const std::string bin = FORMPURSUIT_BINARY;
+  // The first run holds the file (it is long); the second starts once rows exist.
+  const std::string cmd = "timeout -k 10 300 sh -c '" + bin + " montecarlo --samples 50000000 --threads 1 --out " + path +
+                          " >/dev/null 2>&1 & pid=$!; i=0; while [ $i -lt 1200 ]; do"
+                          " [ \"$(wc -l 2>/dev/null < " + path + " || echo 0)\" -ge 3 ] && break;"
+                          " sleep 0.1; i=$((i+1)); done; " + bin + " montecarlo --samples 5 --out " + path + " 2>" + err +
+                          "; rc=$?; kill -INT $pid; wait $pid; exit $rc'";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  std::ifstream f(err);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  EXPECT_EQ(ss.str(), "error: " + path + " is in use by another run\n");
+  std::remove(path.c_str());
+  std::remove((path + ".digest").c_str());
+  std::remove(err.c_str());
 }
 
 TEST(Report, ElidedListKeepsShortListsWholeAndCountsLongOnes) {

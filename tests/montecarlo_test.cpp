@@ -145,6 +145,8 @@ TEST(MonteCarloCli, ResumeCompletesATruncatedFileWithoutRepeatingOrLosingRows) {
   for (std::uintmax_t cut : {full.size() * 3 / 5, full.find('\n', full.size() / 3) + 1, header_end - 5,
                              std::size_t{0}}) {
     std::filesystem::copy_file(tmp("full"), tmp("cut"), std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::copy_file(tmp("full") + ".digest", tmp("cut") + ".digest",
+                               std::filesystem::copy_options::overwrite_existing);
     truncate_to(tmp("cut"), cut);
     const auto r = test::run_cli(std::string(kArgs) + " --threads 2 --resume --out " + tmp("cut"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -153,6 +155,23 @@ TEST(MonteCarloCli, ResumeCompletesATruncatedFileWithoutRepeatingOrLosingRows) {
   // Already complete: nothing to add.
   ASSERT_EQ(test::run_cli(std::string(kArgs) + " --resume --out " + tmp("cut")).exit_code, 0);
   EXPECT_EQ(slurp(tmp("cut")), full);
+}
+
+// One flipped digit in a middle row: exit 2 naming its line (docs/robustness.md, the digest file).
+TEST(MonteCarloCli, ResumeNamesTheLineOfAFlippedDigit) {
+  const std::string path = tmp("flip");
+  ASSERT_EQ(test::run_cli("montecarlo --samples 1000 --w-dist uniform:-2:5 --out " + path).exit_code, 0);
+  std::string bytes = slurp(path);
+  std::size_t at = 0;
+  for (int line = 1; line < 300; ++line) at = bytes.find('\n', at) + 1;  // line 300: sample 298
+  const std::size_t digit = bytes.find_first_of("123456789", bytes.find(',', at) + 1);
+  bytes[digit] = bytes[digit] == '9' ? '8' : static_cast<char>(bytes[digit] + 1);
+  std::ofstream(path, std::ios::binary) << bytes;
+  const auto r = test::run_cli("montecarlo --samples 1000 --w-dist uniform:-2:5 --resume --out " + path);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err.rfind("error: --resume: " + path + " line 300 was changed", 0), 0u) << r.err;
+  std::remove(path.c_str());
+  std::remove((path + ".digest").c_str());
 }
 
 TEST(MonteCarloCli, ResumeRefusesAFileFromOtherOptions) {

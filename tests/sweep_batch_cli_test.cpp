@@ -42,6 +42,7 @@ TEST(SweepBatchCli, ResumeCompletesAFileCutMidRowAndPrintsTheWholeTable) {
   ASSERT_EQ(a.exit_code, 0) << a.err;
   const std::string bytes = slurp(full);
   std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() * 2 / 3);
+  std::filesystem::copy_file(full + ".digest", cut + ".digest", std::filesystem::copy_options::overwrite_existing);
   const auto b = test::run_cli(args + cut + " --resume");
   ASSERT_EQ(b.exit_code, 0) << b.err;
   EXPECT_EQ(slurp(cut), bytes);
@@ -54,6 +55,8 @@ TEST(SweepBatchCli, ResumeCompletesAFileCutMidRowAndPrintsTheWholeTable) {
   EXPECT_NE(other.err.find("expected the value"), std::string::npos) << other.err;
   std::filesystem::remove(full);
   std::filesystem::remove(cut);
+  std::filesystem::remove(full + ".digest");
+  std::filesystem::remove(cut + ".digest");
 }
 
 TEST(SweepBatchCli, InterruptKeepsEveryFinishedPointAndExits130) {

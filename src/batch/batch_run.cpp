@@ -2,8 +2,7 @@
 
 #include "formpursuit/core/format.hpp"
 
-#include <filesystem>
-#include <fstream>
+#include <algorithm>
 #include <optional>
 
 #include "formpursuit/core/errors.hpp"
@@ -12,17 +11,67 @@
 namespace formpursuit {
 namespace {
 
-/// The file of a run on rank 0 and the rows it already holds.
+/// The file of a run on rank 0, the rows it already holds and its digest file.
 struct OpenedOutput {
   ResumedRows resumed;
   std::optional<AppendedFile> file;
+  std::optional<AppendedFile> digest_file;
+  std::optional<DigestWriter> digests;
+
+  /// Appends rows to the file and their block digests to the digest file.
+  void append(const std::string& rows) {
+    if (!file) return;
+    file->append(rows);
+    if (digest_file) digest_file->append(digests->add(rows));
+  }
 };
+
+std::uint64_t rows_per_block(const BatchJob& job) { return std::max<std::uint64_t>(job.chunk_size, 1); }
+
+/// The message for a block whose rows do not match their digest: the first changed line,
+/// found by recomputing that block (at most one chunk) when it holds more than one row.
+std::string changed_block_message(const BatchJob& job, const std::string& path, const ResumedRows& e) {
+  const std::uint64_t size = rows_per_block(job), first = *e.mismatched_block * size;
+  const std::string_view held = e.mismatched_rows;
+  const std::string again = size > 1 && first < job.items
+                                ? job.evaluate(first, std::min(first + size, job.items), {}).text
+                                : std::string();
+  std::size_t at = 0;
+  std::uint64_t row = first;
+  if (size > 1) {
+    while (at < held.size() && at < again.size()) {
+      const std::size_t end = held.find('\n', at);
+      if (held.substr(at, end - at + 1) != std::string_view(again).substr(at, end - at + 1)) break;
+      at = end + 1;
+      ++row;
+    }
+    if (at >= held.size())
+      return "--resume: " + digest_path(path) + " does not match lines " + std::to_string(first + 2) + "-" +
+             std::to_string(first + size + 1) + " of " + path + " (the digest file was changed); rerun without --resume to start over";
+  }
+  return "--resume: " + path + " line " + std::to_string(row + 2) +
+         " was changed after it was written (it does not match " + digest_path(path) +
+         "); rerun without --resume to start over";
+}
 
 /// --resume: the rows already in the file, checked (the parser, the row count, and the first
 /// and last row recomputed byte for byte, which catches options the header does not show),
-/// the partial last line cut off.
+/// the partial last line left for the caller to cut off.
 ResumedRows prepare_resume(const BatchJob& job, const std::string& path) {
-  ResumedRows e = read_resumed_rows(path, job.header, job.parse_row);
+  const std::optional<RowDigests> digests = read_row_digests(path);
+  // Other blocks come from other options: read without them, so a header that shows those
+  // options is the error named (it is the clearer one).
+  const bool usable = digests && digests->rows_per_block == rows_per_block(job);
+  ResumedRows e = read_resumed_rows(path, job.header, job.parse_row, usable ? &*digests : nullptr);
+  if (digests && !usable && e.rows > 0)
+    throw UsageError("--resume: " + digest_path(path) + " has blocks of " + std::to_string(digests->rows_per_block) +
+                     " rows, this run writes " + std::to_string(rows_per_block(job)) +
+                     " (other options); rerun without --resume to start over");
+  if (!digests && e.rows > 0)
+    throw UsageError("--resume: " + path + " has no digest file " + digest_path(path) +
+                     " (written by an older release, or removed), so its rows cannot be checked; rerun without "
+                     "--resume to start over");
+  if (e.mismatched_block) throw UsageError(changed_block_message(job, path, e));
   if (e.rows > job.items)
     throw UsageError("--resume: " + path + " already has " + std::to_string(e.rows) + " rows, more than " +
                      job.count_option + " " + std::to_string(job.items));
@@ -35,57 +84,35 @@ ResumedRows prepare_resume(const BatchJob& job, const std::string& path) {
     check(0, e.first_row);
     check(e.rows - 1, e.last_row);
   }
-  if (e.exists) std::filesystem::resize_file(path, e.valid_bytes);
   return e;
 }
 
+/// Opens (and so locks) the file before anything reads or cuts it, so that a second run on
+/// the same file stops at once and never truncates or checks rows another run is writing.
 OpenedOutput open_output(const BatchJob& job, const BatchOptions& o) {
   OpenedOutput out;
+  if (o.out.empty()) return out;
+  out.file.emplace(o.out, AppendedFile::Mode::append);
   if (o.resume) out.resumed = prepare_resume(job, o.out);
-  if (!o.out.empty()) {
-    const bool append = o.resume && out.resumed.valid_bytes > 0;
-    out.file.emplace(o.out, append ? AppendedFile::Mode::append : AppendedFile::Mode::truncate);
-    if (!append) out.file->append(job.header);
-  }
+  const bool append = o.resume && out.resumed.valid_bytes > 0;
+  out.file->truncate(append ? out.resumed.valid_bytes : 0);
+  if (!append) out.file->append(job.header);
+  if (!out.file->regular()) return out;  // a device or a FIFO cannot be resumed: no digests
+  out.digests.emplace(rows_per_block(job));
+  out.digest_file.emplace(digest_path(o.out), AppendedFile::Mode::append);
+  const std::string digest_header = out.digests->header();
+  // Resumed rows are whole verified blocks (read_resumed_rows cuts the rest), so the digest
+  // file keeps its header and exactly their digests: 16 hex digits and a newline each.
+  const std::uint64_t kept_blocks = append ? out.resumed.rows / rows_per_block(job) : 0;
+  out.digest_file->truncate(kept_blocks ? digest_header.size() + 17 * kept_blocks : 0);
+  if (!kept_blocks) out.digest_file->append(digest_header);
   return out;
 }
 
 }  // namespace
 
-std::vector<std::string_view> csv_fields(std::string_view row) { return split_text(row, ','); }
-
 void require_resume_target(bool resume, const std::string& out) {
   if (resume && out.empty()) throw UsageError("--resume needs --out FILE (the file to complete)");
-}
-
-ResumedRows read_resumed_rows(const std::string& path, const std::string& header, const RowParser& parse_row) {
-  ResumedRows e;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return e;
-  e.exists = true;
-  const std::string expected = header.substr(0, header.size() - (header.ends_with('\n') ? 1 : 0));
-  std::string line;
-  std::uintmax_t offset = 0;
-  bool have_header = false;
-  for (std::uint64_t line_no = 1; std::getline(in, line); ++line_no) {
-    if (in.eof()) break;  // no newline after it: a partial line, dropped
-    const std::uintmax_t next = offset + line.size() + 1;
-    if (!have_header) {
-      if (line != expected)
-        throw UsageError("--resume: " + path + " has the header '" + line.substr(0, 200) + "', expected '" + expected +
-                         "' (another scenario or other options); rerun without --resume to start over");
-      have_header = true;
-      e.valid_bytes = offset = next;
-      continue;
-    }
-    const std::string why = parse_row(e.rows, line, e.values);
-    if (!why.empty()) throw UsageError("--resume: " + path + " line " + std::to_string(line_no) + ": " + why);
-    if (e.rows == 0) e.first_row = line + "\n";
-    e.last_row = line + "\n";
-    ++e.rows;
-    e.valid_bytes = offset = next;
-  }
-  return e;
 }
 
 BatchResult run_batch(const BatchJob& job, const BatchOptions& o, const std::function<void(const Chunk&)>& sink) {
@@ -122,7 +149,7 @@ BatchResult run_batch(const BatchJob& job, const BatchOptions& o, const std::fun
   e.cancelled = o.cancelled;
   if (o.progress) e.tick = [&o, todo = e.end - e.begin](std::uint64_t done) { o.progress(done, todo); };
   result.computed = run_ranks(job.evaluate, e, transport, [&](Chunk&& c) {
-    if (out.file) out.file->append(c.text);
+    out.append(c.text);
     sink(c);
   });
   return result;

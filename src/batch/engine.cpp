@@ -21,11 +21,14 @@ struct Share {
   explicit Share(const EngineOptions& o)
       : begin(o.begin), end(o.end), size(std::max<std::uint64_t>(o.chunk_size, 1)),
         stride(std::max<std::uint64_t>(o.stride, 1)), offset(o.offset) {
-    const std::uint64_t total = end > begin ? (end - begin + size - 1) / size : 0;
-    positions = offset < total ? (total - offset + stride - 1) / stride : 0;
+    // Rounded up without `n + size - 1`, which wraps near 2^64 and made a batch of
+    // 2^64 - 1 items look empty (the run then ended "interrupted" after 0 items).
+    const std::uint64_t n = end > begin ? end - begin : 0;
+    const std::uint64_t total = n / size + (n % size != 0);
+    positions = offset < total ? (total - offset) / stride + ((total - offset) % stride != 0) : 0;
   }
   std::uint64_t first(std::uint64_t pos) const { return begin + (offset + pos * stride) * size; }
-  std::uint64_t last(std::uint64_t pos) const { return std::min(first(pos) + size, end); }
+  std::uint64_t last(std::uint64_t pos) const { return first(pos) + std::min(size, end - first(pos)); }
 };
 
 /// A finished chunk or the failure of its evaluation.

@@ -10,6 +10,7 @@
 
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
+#include "formpursuit/core/limits.hpp"
 
 namespace formpursuit {
 namespace {
@@ -65,10 +66,14 @@ Distribution Distribution::parse(std::string_view text, std::string_view option)
   if (kind == "uniform") {
     d.kind = Kind::uniform;
     if (d.a > d.b) return fail("LO > HI");
+    // a + (b - a) u overflows once HI - LO does: such draws would be infinities.
+    if (!std::isfinite(d.b - d.a)) return fail("HI - LO overflows (draws would be infinite)");
   }
   if (kind == "normal") {
     d.kind = Kind::normal;
     if (d.b < 0.0) return fail("SD < 0");
+    // |z| of our Box-Muller stays below 9 (u1 >= 2^-53): bound every draw a + SD z.
+    if (!std::isfinite(std::abs(d.a) + 9.0 * d.b)) return fail("MEAN + 9 SD overflows (draws would be infinite)");
   }
   return d;
 }
@@ -185,27 +190,37 @@ double quantile(std::span<const double> sorted, double p) {
   return sorted[lo] + (h - static_cast<double>(lo)) * (sorted[lo + 1] - sorted[lo]);
 }
 
-MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes) {
-  MonteCarloSummary s;
-  s.samples = outcomes.size();
-  std::vector<double> margins;
-  margins.reserve(outcomes.size());
-  for (const auto& o : outcomes) {
-    s.stable += o.stable;
-    if (std::isnan(o.network_abscissa)) {
-      ++s.nan_samples;
-      continue;
-    }
-    margins.push_back(-o.network_abscissa);
-    if (!s.worst || o.network_abscissa > s.worst_abscissa) s.worst = o.index, s.worst_abscissa = o.network_abscissa;
+void SummaryAccumulator::add(const SampleOutcome& o) {
+  ++s_.samples;
+  s_.stable += o.stable;
+  if (std::isnan(o.network_abscissa)) {
+    ++s_.nan_samples;
+    return;
   }
+  margins_.push_back(-o.network_abscissa);
+  if (!s_.worst || o.network_abscissa > s_.worst_abscissa) s_.worst = o.index, s_.worst_abscissa = o.network_abscissa;
+}
+
+MonteCarloSummary SummaryAccumulator::finish() {
+  MonteCarloSummary s = s_;
   s.p_stable = s.samples ? static_cast<double>(s.stable) / static_cast<double>(s.samples) : kNaN;
   s.interval = wilson_interval(s.stable, s.samples);
-  std::sort(margins.begin(), margins.end());
-  s.margin_q05 = quantile(margins, 0.05);
-  s.margin_q50 = quantile(margins, 0.50);
-  s.margin_q95 = quantile(margins, 0.95);
+  std::sort(margins_.begin(), margins_.end());
+  s.margin_q05 = quantile(margins_, 0.05);
+  s.margin_q50 = quantile(margins_, 0.50);
+  s.margin_q95 = quantile(margins_, 0.95);
   return s;
+}
+
+void check_sample_count(std::uint64_t samples) {
+  if (samples < 1 || samples > kMaxSamples)
+    throw UsageError("--samples must be 1 .. " + std::to_string(kMaxSamples) + ", got " + std::to_string(samples));
+}
+
+MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes) {
+  SummaryAccumulator acc;
+  for (const auto& o : outcomes) acc.add(o);
+  return acc.finish();
 }
 
 // ---------------------------------------------------------------------------------------
@@ -235,16 +250,7 @@ Chunk evaluate_samples(const MonteCarloEvaluator& ev, std::uint64_t first, std::
 
 std::string parse_sample_row(const MonteCarloEvaluator& ev, std::uint64_t k, std::string_view line,
                              std::vector<double>& values) {
-  const auto fields = csv_fields(line);
-  if (fields.size() != ev.columns())
-    return "expected " + std::to_string(ev.columns()) + " fields, got " + std::to_string(fields.size());
-  if (fields[0] != std::to_string(k)) return "expected sample " + std::to_string(k) + ", got '" + std::string(fields[0]) + "'";
-  const std::string net(fields[ev.network_column()]);
-  const std::string_view stable = fields[ev.network_column() + 1];
-  if (stable != "0" && stable != "1") return "the stable column must be 0 or 1";
-  values.push_back(std::strtod(net.c_str(), nullptr));
-  values.push_back(stable == "1" ? 1.0 : 0.0);
-  return {};
+  return check_sample_row(ev.columns(), ev.network_column(), k, line, values);
 }
 
 }  // namespace
@@ -267,9 +273,8 @@ BatchJob montecarlo_job(const MonteCarloEvaluator& ev, std::uint64_t samples) {
 }
 
 MonteCarloRun run_montecarlo(const MonteCarloEvaluator& ev, const MonteCarloRunOptions& o) {
-  std::vector<SampleOutcome> outcomes;
-  if (!o.transport || o.transport->rank() == 0)
-    outcomes.reserve(std::min<std::uint64_t>(o.samples, 1u << 22));  // grows beyond that as needed
+  check_sample_count(o.samples);
+  SummaryAccumulator summary;
   BatchOptions b;
   b.threads = o.threads;
   b.out = o.out;
@@ -278,12 +283,12 @@ MonteCarloRun run_montecarlo(const MonteCarloEvaluator& ev, const MonteCarloRunO
   b.progress = o.progress;
   b.transport = o.transport;
   MonteCarloRun run;
-  run.batch = run_batch(montecarlo_job(ev, o.samples), b, [&outcomes](const Chunk& c) {
+  run.batch = run_batch(montecarlo_job(ev, o.samples), b, [&summary](const Chunk& c) {
     for (std::uint64_t i = 0; i < c.count; ++i)
-      outcomes.push_back({c.first + i, c.values[kValuesPerSample * i], c.values[kValuesPerSample * i + 1] != 0.0});
+      summary.add({c.first + i, c.values[kValuesPerSample * i], c.values[kValuesPerSample * i + 1] != 0.0});
   });
   run.complete = run.batch.root && run.batch.rows() == o.samples;
-  if (run.complete) run.summary = summarize(outcomes);
+  if (run.complete) run.summary = summary.finish();
   return run;
 }
 

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/limits.hpp"
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
 
@@ -59,7 +60,8 @@ void validate_periods(const Scenario& scenario, const std::vector<double>& value
 
 /// The swept values, checked: --count equally spaced from --from to --to, both included.
 std::vector<double> sweep_values(const SweepSpec& s, const SweepParameter& p, const Scenario& scenario) {
-  if (s.count < 1) throw UsageError("--count must be at least 1, got " + std::to_string(s.count));
+  if (s.count < 1 || s.count > kMaxSweepPoints)
+    throw UsageError("--count must be 1 .. " + std::to_string(kMaxSweepPoints) + ", got " + std::to_string(s.count));
   if (!std::isfinite(s.from) || !std::isfinite(s.to)) throw UsageError("--from and --to must be finite numbers");
   std::vector<double> v;
   for (int k = 0; k < s.count; ++k)

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "formpursuit/core/output_file.hpp"
 #include "formpursuit/io/report.hpp"
 #include "formpursuit/run/analysis.hpp"
 
@@ -27,7 +28,7 @@ int run_analyze(const AnalyzeOptions& options) {
   if (options.sample_opt->count() > 0) request.sample_period = options.sample_period;
   const Analysis analysis = analyze(scenario, request);
   if (options.json == "-") {
-    std::cout << report_json(scenario, analysis).dump(2) << '\n';
+    write_standard_output(report_json(scenario, analysis).dump(2) + "\n");
     return 0;
   }
   write_report_text(std::cout, scenario, analysis);

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "formpursuit/core/output_file.hpp"
 #include "formpursuit/model/generate.hpp"
 #include "formpursuit/io/report.hpp"
 
@@ -24,7 +25,7 @@ int run_generate(const GenerateArguments& args) {
   const std::string text = generate_scenario_text(options);
   parse_scenario(text, "generated scenario");  // round-trip check: throws ScenarioError (exit 3) on a bug
   if (args.out.empty()) {
-    std::cout << text;
+    write_standard_output(text);
   } else {
     write_file_atomically(args.out, text);
     std::cout << "scenario with " << args.options.drones << " drones written to " << args.out << '\n';
@@ -44,7 +45,9 @@ Action register_generate(CLI::App& app) {
       "random drones among i - 5 .. i - 2 (in-degree <= 3); S seers at evenly spaced ids, drone 1 first.");
   cmd->add_option("--drones", args->options.drones, "number of drones N (>= 1)")->required();
   cmd->add_option("--seers", args->options.seers, "number of seers S (1 <= S <= N)")->required();
-  cmd->add_option("--seed", args->options.seed, "seed of the SplitMix64 generator")->capture_default_str();
+  cmd->add_option("--seed", args->options.seed, "seed of the SplitMix64 generator, 0 .. 2^64 - 1")
+      ->capture_default_str()
+      ->check(whole_number(0));  // the validator montecarlo uses: "-1" is refused, not wrapped
   cmd->add_option("--graph", args->graph,
                   "window (default): i hears i - 1 and 1-2 of i - 5 .. i - 2, depth >= (N-1)/5;\n"
                   "lattice: drones on a cube lattice (10 m spacing, the formation offsets), each\n"

@@ -4,15 +4,31 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "commands.hpp"
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/output_file.hpp"
 
 namespace {
 
 int fail(int code, const std::string& message) {
   std::cerr << "error: " << message << '\n';
   return code;
+}
+
+/// Runs the selected command; every command's standard output is checked here, in one place,
+/// so that `> /dev/full` is an error (exit 1) whichever command wrote.
+int run_selected(const CLI::App& app, const std::vector<std::pair<std::string, formpursuit::cli::Action>>& commands) {
+  for (const auto& [name, action] : commands) {
+    if (!app.got_subcommand(name)) continue;
+    const int code = action();
+    formpursuit::check_standard_output();
+    return code;
+  }
+  return fail(2, "no command given (run with --help for usage)");
 }
 
 bool has_subcommand(const CLI::App& app, const std::string& name) {
@@ -27,6 +43,7 @@ bool has_subcommand(const CLI::App& app, const std::string& name) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  formpursuit::buffer_standard_output();  // before any output: see check_standard_output
   CLI::App app{
       "formpursuit: design, certify and simulate a robust cooperative formation-pursuit protocol for drone\n"
       "swarms without GPS (Gao, Zhang, Li, Cai, Drones 2024, 8, 455).\n\n"
@@ -65,13 +82,12 @@ int main(int argc, char** argv) {
     return fail(2, std::string(e.what()) + " (run with --help for usage)");
   }
   try {
-    if (app.got_subcommand("analyze")) return analyze();
-    if (app.got_subcommand("simulate")) return simulate();
-    if (app.got_subcommand("robust")) return robust();
-    if (app.got_subcommand("sweep")) return sweep();
-    if (app.got_subcommand("montecarlo")) return montecarlo();
-    if (app.got_subcommand("generate")) return generate();
-    return fail(2, "no command given (run with --help for usage)");
+    return run_selected(app, {{"analyze", analyze},
+                              {"simulate", simulate},
+                              {"robust", robust},
+                              {"sweep", sweep},
+                              {"montecarlo", montecarlo},
+                              {"generate", generate}});
   } catch (const formpursuit::UsageError& e) {
     return fail(2, e.what());
   } catch (const formpursuit::ScenarioError& e) {

@@ -144,7 +144,7 @@ int run_batch_command(const MonteCarloEvaluator& ev, const MonteCarloArguments& 
 }
 
 int run_command(const MonteCarloArguments& a) {
-  if (a.samples == 0) throw UsageError("--samples must be at least 1");
+  check_sample_count(a.samples);
   require_resume_target(a.resume, a.out);
   const MonteCarloSpec spec = make_spec(a);  // usage errors before the scenario is read
   const Scenario scenario = load_scenario_or_default(a.scenario);
@@ -178,7 +178,7 @@ Action register_montecarlo(CLI::App& app) {
   auto a = std::make_shared<MonteCarloArguments>();
   CLI::App* cmd = app.add_subcommand("montecarlo", kDescription);
   add_scenario_option(*cmd, a->scenario);
-  cmd->add_option("--samples", a->samples, "number of samples")->type_name("N")->required()->check(whole_number(1));
+  cmd->add_option("--samples", a->samples, "number of samples, 1 .. 100000000 (kMaxSamples)")->type_name("N")->required()->check(whole_number(1));
   cmd->add_option("--seed", a->seed, "random seed, 0 .. 2^64 - 1 (default 1)")->type_name("S")->check(whole_number(0));
   cmd->add_option("--w-dist", a->w_dist, "distribution of each drone's w_i (default: the scenario's values)")->type_name("DIST");
   cmd->add_option("--mu-eta-dist", a->mu_eta_dist, "distribution of mu_eta (default: the scenario's)")->type_name("DIST");

@@ -153,7 +153,7 @@ Action register_sweep(CLI::App& app) {
   cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta or T")->type_name("NAME")->required();
   cmd->add_option("--from", a->from, "first value")->type_name("A")->required();
   cmd->add_option("--to", a->to, "last value")->type_name("B")->required();
-  cmd->add_option("--count,--points", a->count, "number of values (>= 1)")->type_name("K")->required();
+  cmd->add_option("--count,--points", a->count, "number of values, 1 .. 1000000 (kMaxSweepPoints)")->type_name("K")->required();
   cmd->add_flag("--simulate", a->simulate, "also simulate every point: final_error, settling_time, peak_u");
   cmd->add_option("--out", a->out, "write the sweep as CSV")->type_name("FILE.csv");
   cmd->add_flag("--resume", a->resume, "complete an interrupted --out file instead of starting over");

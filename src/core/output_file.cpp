@@ -1,63 +1,171 @@
 #include "formpursuit/core/output_file.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
+#include <iostream>
 #include <stdexcept>
 #include <utility>
 
 namespace formpursuit {
+namespace {
+
+[[noreturn]] void fail_write(const std::string& path, int err) {
+  throw std::runtime_error("cannot write " + path + ": " + std::strerror(err));
+}
+
+/// Writes all of `text` to `fd`, retrying short writes and EINTR; returns 0 or the errno.
+int write_all(int fd, std::string_view text) {
+  while (!text.empty()) {
+    const ssize_t n = ::write(fd, text.data(), text.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return errno;
+    if (n == 0) return EIO;
+    text.remove_prefix(static_cast<std::size_t>(n));
+  }
+  return 0;
+}
+
+/// `path` with every symbolic link along the last component followed (the link itself is
+/// kept, its target written), so that a link to a regular file is replaced at the target and
+/// a link to a device is written into.
+std::filesystem::path resolve_links(const std::filesystem::path& path) {
+  std::filesystem::path p = path;
+  for (int hops = 0; hops < 40; ++hops) {  // 40: the kernel's own limit on a chain of links
+    std::error_code ec;
+    if (!std::filesystem::is_symlink(std::filesystem::symlink_status(p, ec))) return p;
+    const std::filesystem::path target = std::filesystem::read_symlink(p, ec);
+    if (ec) return p;
+    p = target.is_absolute() ? target : p.parent_path() / target;
+  }
+  return p;
+}
+
+/// Writes into an existing file that is not a regular file (a device, a FIFO): directly.
+void write_in_place(const std::string& path, const std::filesystem::path& target, const std::string& text) {
+  const int fd = ::open(target.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd < 0) fail_write(path, errno);
+  const int err = write_all(fd, text);
+  if (::close(fd) != 0 && err == 0 && errno != EINTR) fail_write(path, errno);
+  if (err) fail_write(path, err);
+}
+
+/// The mode a new file gets from open(2) with 0666: mkstemp's 0600 would hide results from
+/// other users, unlike every earlier release.
+mode_t default_file_mode() {
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  return 0666 & ~mask;
+}
+
+/// Writes a regular (or absent) file through a fsynced temporary file and a rename.
+void write_replacing(const std::string& path, const std::filesystem::path& target, const std::string& text) {
+  std::string tmp = target.string() + ".tmp-XXXXXX";
+  const int fd = ::mkstemp(tmp.data());
+  if (fd < 0) fail_write(path, errno);
+  int err = write_all(fd, text);
+  if (!err && ::fchmod(fd, default_file_mode()) != 0) err = errno;
+  if (!err && ::fsync(fd) != 0) err = errno;
+  if (::close(fd) != 0 && !err) err = errno;
+  if (!err && std::rename(tmp.c_str(), target.c_str()) != 0) err = errno;
+  if (err) {
+    ::unlink(tmp.c_str());
+    fail_write(path, err);
+  }
+}
+
+/// The reason of the first failed write to standard output that was seen as it happened.
+int first_stdout_error = 0;
+
+}  // namespace
 
 void write_file_atomically(const std::string& path, const std::string& text) {
-  const std::filesystem::path target(path);
-  std::filesystem::path tmp = target;
-  tmp += ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    if (!f) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
-    f << text;
-    if (!f.flush()) {
-      const int err = errno;
-      f.close();
-      std::filesystem::remove(tmp);
-      throw std::runtime_error("cannot write " + path + ": " + std::strerror(err));
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, target, ec);
-  if (ec) {
-    std::filesystem::remove(tmp);
-    throw std::runtime_error("cannot rename " + tmp.string() + " to " + path + ": " + ec.message());
-  }
+  if (path == "-") return write_standard_output(text);
+  const std::filesystem::path target = resolve_links(path);
+  struct stat st {};
+  if (::stat(target.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) return write_in_place(path, target, text);
+  write_replacing(path, target, text);
+}
+
+void buffer_standard_output() {
+  static char buffer[1 << 20];
+  if (!::isatty(STDOUT_FILENO)) std::setvbuf(stdout, buffer, _IOFBF, sizeof buffer);
+}
+
+void write_standard_output(std::string_view text) {
+  errno = 0;
+  std::cout.write(text.data(), static_cast<std::streamsize>(text.size()));
+  if (!std::cout && !first_stdout_error) first_stdout_error = errno;
+  check_standard_output();
+}
+
+void check_standard_output() {
+  errno = 0;
+  std::cout.flush();
+  const bool stream_ok = static_cast<bool>(std::cout);
+  const bool stdio_ok = std::fflush(stdout) == 0 && !std::ferror(stdout);
+  if (stream_ok && stdio_ok) return;
+  const int err = errno ? errno : first_stdout_error;
+  std::cout.clear();  // report once: the exit path flushes again
+  std::clearerr(stdout);
+  throw std::runtime_error(std::string("cannot write standard output: ") +
+                           (err ? std::strerror(err) : "write failed"));
 }
 
 AppendedFile::AppendedFile(std::string path, Mode mode) : path_(std::move(path)) {
-  file_ = std::fopen(path_.c_str(), mode == Mode::append ? "ab" : "wb");
-  if (!file_) throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+  // No O_TRUNC: a file another run holds must not be emptied before its lock is tested.
+  fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0666);
+  if (fd_ < 0) fail_write(path_, errno);
+  struct stat st {};
+  regular_ = ::fstat(fd_, &st) == 0 && S_ISREG(st.st_mode);
+  // Only regular files are locked: two runs may well both write to /dev/null.
+  if (regular_ && ::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(fd_);
+    fd_ = -1;
+    if (err == EWOULDBLOCK) throw std::runtime_error(path_ + " is in use by another run");
+    fail_write(path_, err);
+  }
+  if (mode == Mode::truncate) {
+    try {
+      truncate(0);
+    } catch (...) {
+      ::close(fd_);
+      fd_ = -1;
+      throw;
+    }
+  }
 }
 
 AppendedFile::~AppendedFile() {
-  if (file_) std::fclose(file_);
+  if (fd_ >= 0) ::close(fd_);
 }
 
 AppendedFile::AppendedFile(AppendedFile&& other) noexcept
-    : path_(std::move(other.path_)), file_(std::exchange(other.file_, nullptr)) {}
+    : path_(std::move(other.path_)), fd_(std::exchange(other.fd_, -1)), regular_(other.regular_) {}
 
 AppendedFile& AppendedFile::operator=(AppendedFile&& other) noexcept {
   if (this != &other) {
-    if (file_) std::fclose(file_);
+    if (fd_ >= 0) ::close(fd_);
     path_ = std::move(other.path_);
-    file_ = std::exchange(other.file_, nullptr);
+    fd_ = std::exchange(other.fd_, -1);
+    regular_ = other.regular_;
   }
   return *this;
 }
 
 void AppendedFile::append(std::string_view text) {
-  if (std::fwrite(text.data(), 1, text.size(), file_) != text.size() || std::fflush(file_) != 0)
-    throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+  if (const int err = write_all(fd_, text)) fail_write(path_, err);
+}
+
+void AppendedFile::truncate(unsigned long long size) {
+  if (regular_ && ::ftruncate(fd_, static_cast<off_t>(size)) != 0) fail_write(path_, errno);
 }
 
 }  // namespace formpursuit

@@ -13,16 +13,9 @@
 #include <vector>
 
 #include "formpursuit/batch/engine.hpp"
+#include "formpursuit/batch/resume_file.hpp"
 
 namespace formpursuit {
-
-/// Checks one complete row `row` (item `index`, no newline) of a file to resume and appends
-/// the item's numbers (as the job's evaluator gives them in Chunk::values) to `values`.
-/// Returns "" if the row is acceptable, else the reason (e.g. "expected 7 fields, got 6").
-using RowParser = std::function<std::string(std::uint64_t index, std::string_view row, std::vector<double>& values)>;
-
-/// The comma-separated fields of one row (the batch files quote nothing), empty ones included.
-std::vector<std::string_view> csv_fields(std::string_view row);
 
 /// What the batch computes and how its file looks.
 struct BatchJob {
@@ -57,21 +50,6 @@ struct BatchResult {
   std::uint64_t computed{0};  ///< rows computed and delivered by this run
   std::uint64_t rows() const { return resumed + computed; }
 };
-
-/// The complete rows of an existing file, for --resume.
-struct ResumedRows {
-  bool exists{false};
-  std::uint64_t rows{0};
-  std::uintmax_t valid_bytes{0};    ///< header and complete rows; a partial last line is beyond
-  std::vector<double> values;       ///< the parser's numbers, row after row
-  std::string first_row, last_row;  ///< with newline, empty if none
-};
-
-/// Reads `path` for --resume. A missing file, or one without a complete header line, has no
-/// rows (exists is true for the latter, valid_bytes 0: it is rewritten).
-/// @throws UsageError if the header differs from `header` (the file was written by another
-///         command, scenario or options) or `parse_row` refuses a complete row (naming its line).
-ResumedRows read_resumed_rows(const std::string& path, const std::string& header, const RowParser& parse_row);
 
 /// @throws UsageError "--resume needs --out FILE (the file to complete)" when resume is asked
 ///         without an output file.

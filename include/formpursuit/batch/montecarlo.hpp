@@ -128,7 +128,24 @@ struct MonteCarloSummary {
   double worst_abscissa{0.0};
 };
 
+/// The summary built sample by sample, in index order: counts and the worst sample as they
+/// come, and only the margins kept (8 bytes a sample, for exact quantiles; --samples is
+/// bounded by kMaxSamples, so this is at most 800 MB).
+class SummaryAccumulator {
+ public:
+  void add(const SampleOutcome& o);
+  /// The summary of the samples added so far (sorts the kept margins).
+  MonteCarloSummary finish();
+
+ private:
+  MonteCarloSummary s_;
+  std::vector<double> margins_;
+};
+
 MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes);
+
+/// @throws UsageError "--samples must be 1 .. kMaxSamples, got N" outside that range.
+void check_sample_count(std::uint64_t samples);
 
 /// The Monte-Carlo batch over samples [0, samples) (engine.hpp, batch_run.hpp): chunks of 256
 /// samples (1 with simulate: a simulated sample takes ~0.1 s, so rows keep flowing), the

@@ -15,4 +15,11 @@ inline constexpr long long kMaxCurvePoints = 10000000;
 /// The most worker threads a `threads` option accepts (0 means every core).
 inline constexpr unsigned kMaxThreads = 4096;
 
+/// The most samples of `montecarlo --samples`: the summary keeps one double per sample for its
+/// exact quantiles (800 MB at this bound), and a sample count this large already takes hours.
+inline constexpr unsigned long long kMaxSamples = 100000000;
+
+/// The most points of `sweep --count`: every point's value and row are kept until the run ends.
+inline constexpr long long kMaxSweepPoints = 1000000;
+
 }  // namespace formpursuit

@@ -1,29 +1,54 @@
 #pragma once
 /// @file
 /// Output files: the one home of writing the library's result files, either whole (atomically)
-/// or row by row (appended and flushed, for runs that must survive an interruption).
+/// or row by row (appended and flushed, for runs that must survive an interruption), and of
+/// checked writes to standard output. The file rules are docs/interface.md "Output files".
 
-#include <cstdio>
 #include <string>
 #include <string_view>
 
 namespace formpursuit {
 
-/// Writes `text` to `path` through a temporary file in the same directory and a rename,
-/// so that a failed run never leaves a half-written file.
-/// @throws std::runtime_error if the file cannot be written.
+/// Writes `text` to `path`, every write checked:
+/// - "-": standard output (flushed);
+/// - an absent path or a regular file: a temporary file in the same directory, written,
+///   flushed and fsynced, then renamed over `path` (the old file stays until the new one is
+///   complete, so a failed run never leaves a half-written file);
+/// - a symbolic link: its target, by the same rules (the link stays a link);
+/// - anything else (a character device such as /dev/null, a FIFO, /proc/self/fd/N): written
+///   into directly, never renamed over.
+/// @throws std::runtime_error "cannot write PATH: reason" if any step fails.
 void write_file_atomically(const std::string& path, const std::string& text);
+
+/// Writes `text` to standard output and flushes it.
+/// @throws std::runtime_error "cannot write standard output: reason" if either fails
+///         (e.g. `> /dev/full`).
+void write_standard_output(std::string_view text);
+
+/// Gives standard output, when it is not a terminal, a 1 MiB buffer: a command's output then
+/// reaches the system in the final check_standard_output (where a failure's reason, e.g.
+/// "No space left on device", is still known) unless it is longer. Call before any output.
+void buffer_standard_output();
+
+/// Flushes standard output (std::cout and stdout) and checks that no write to it failed.
+/// @throws std::runtime_error "cannot write standard output: reason" otherwise.
+void check_standard_output();
 
 /// A file that text is appended to and flushed after every append, so that an interruption
 /// (or a crash) loses no finished row: the file is always the text appended so far, except
-/// possibly a partial last append after a crash.
+/// possibly a partial last append after a crash. A regular file is held under an exclusive
+/// lock (flock) while the object lives, so that two runs never interleave their rows; the lock
+/// belongs to the open file, so a second AppendedFile on the same file conflicts even in one
+/// process.
 class AppendedFile {
  public:
   enum class Mode {
     truncate,  ///< start an empty file (created if missing)
     append     ///< keep what the file holds and add to its end (created if missing)
   };
-  /// @throws std::runtime_error "cannot write PATH: reason" if the file cannot be opened.
+  /// Opens (and locks) the file; truncate mode empties it only once the lock is held.
+  /// @throws std::runtime_error "cannot write PATH: reason" if the file cannot be opened;
+  ///         "PATH is in use by another run" if another open file holds its lock.
   AppendedFile(std::string path, Mode mode);
   ~AppendedFile();
   AppendedFile(AppendedFile&& other) noexcept;
@@ -31,14 +56,20 @@ class AppendedFile {
   AppendedFile(const AppendedFile&) = delete;
   AppendedFile& operator=(const AppendedFile&) = delete;
 
-  /// Appends `text` and flushes it to the operating system.
-  /// @throws std::runtime_error "cannot write PATH: reason" on a short write or a failed flush.
+  /// Appends `text` and hands it to the operating system.
+  /// @throws std::runtime_error "cannot write PATH: reason" on a failed or short write.
   void append(std::string_view text);
+  /// Cuts a regular file to `size` bytes (appends then continue there); no-op otherwise.
+  /// @throws std::runtime_error "cannot write PATH: reason" if it fails.
+  void truncate(unsigned long long size);
   const std::string& path() const { return path_; }
+  /// A regular file (locked, cut by truncate); false for a device or a FIFO.
+  bool regular() const { return regular_; }
 
  private:
   std::string path_;
-  std::FILE* file_{nullptr};
+  int fd_{-1};
+  bool regular_{false};
 };
 
 }  // namespace formpursuit
