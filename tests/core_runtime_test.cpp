@@ -101,6 +101,22 @@ TEST(OutputFileRules, ASymbolicLinkStaysALinkAndItsTargetIsReplaced) {
   EXPECT_EQ(slurp(target.string()), "new\n");
 }
 
+// /dev/stdout and /proc/self/fd/N name an open descriptor: written into, never replaced (the
+// magic link of a descriptor on a regular file would otherwise lead to a rename over it).
+TEST(OutputFileRules, ADescriptorPathIsWrittenIntoTheDescriptor) {
+  const TempDir dir("descriptor");
+  const auto file = dir / "held.txt";
+  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  ASSERT_GE(fd, 0);
+  struct stat before {}, after {};
+  ::fstat(fd, &before);
+  write_file_atomically("/proc/self/fd/" + std::to_string(fd), "via the descriptor\n");
+  ::close(fd);
+  EXPECT_EQ(slurp(file.string()), "via the descriptor\n");
+  ::stat(file.c_str(), &after);
+  EXPECT_EQ(before.st_ino, after.st_ino);  // the same file, not a renamed one
+}
+
 TEST(OutputFileRules, ADashIsStandardOutputAndAFailedWriteThereIsAnError) {
   std::cout.flush();
   std::fflush(stdout);

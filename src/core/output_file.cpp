@@ -32,12 +32,26 @@ int write_all(int fd, std::string_view text) {
   return 0;
 }
 
+/// The descriptor N named by "/proc/self/fd/N" or "/dev/fd/N" (what /dev/stdout leads to), or -1.
+int named_descriptor(const std::filesystem::path& p) {
+  const std::string s = p.string();
+  for (const std::string_view prefix : {std::string_view("/proc/self/fd/"), std::string_view("/dev/fd/")}) {
+    if (!s.starts_with(prefix) || s.size() == prefix.size() || s.size() > prefix.size() + 9) continue;
+    const std::string digits = s.substr(prefix.size());
+    if (digits.find_first_not_of("0123456789") == std::string::npos) return std::stoi(digits);
+  }
+  return -1;
+}
+
 /// `path` with every symbolic link along the last component followed (the link itself is
 /// kept, its target written), so that a link to a regular file is replaced at the target and
 /// a link to a device is written into.
 std::filesystem::path resolve_links(const std::filesystem::path& path) {
   std::filesystem::path p = path;
   for (int hops = 0; hops < 40; ++hops) {  // 40: the kernel's own limit on a chain of links
+    // An open descriptor is written into, whatever it leads to: following its magic link to
+    // a regular file would replace the file behind the descriptor instead of writing to it.
+    if (named_descriptor(p) >= 0) return p;
     std::error_code ec;
     if (!std::filesystem::is_symlink(std::filesystem::symlink_status(p, ec))) return p;
     const std::filesystem::path target = std::filesystem::read_symlink(p, ec);
@@ -85,9 +99,20 @@ int first_stdout_error = 0;
 
 }  // namespace
 
+namespace {
+
+/// Writes into the open descriptor `fd` (standard output's stdio buffer first, to keep order).
+void write_descriptor(const std::string& path, int fd, const std::string& text) {
+  if (fd == STDOUT_FILENO) check_standard_output();
+  if (const int err = write_all(fd, text)) fail_write(path, err);
+}
+
+}  // namespace
+
 void write_file_atomically(const std::string& path, const std::string& text) {
   if (path == "-") return write_standard_output(text);
   const std::filesystem::path target = resolve_links(path);
+  if (const int fd = named_descriptor(target); fd >= 0) return write_descriptor(path, fd, text);
   struct stat st {};
   if (::stat(target.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) return write_in_place(path, target, text);
   write_replacing(path, target, text);
