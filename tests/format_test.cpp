@@ -124,6 +124,36 @@ TEST_F(OutputFile, AnUnwritableDirectoryIsAnErrorNamingThePath) {
   }
 }
 
+TEST_F(OutputFile, StreamedFileIsInvisibleUntilCommittedAndGoneIfAbandoned) {
+  const auto path = dir_ / "stream.csv";
+  write_file_atomically(path.string(), "old\n");
+  {
+    AtomicFile f(path.string());
+    f.write("new ");
+    f.write("rows\n");
+    EXPECT_EQ(read(path), "old\n");  // readers see the old file while the new one is written
+  }  // abandoned: an error or an interrupt
+  EXPECT_EQ(read(path), "old\n");
+  std::size_t files = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir_)) ++files;
+  EXPECT_EQ(files, 1u);  // no temporary left behind
+  AtomicFile f(path.string());
+  f.write("new rows\n");
+  f.commit();
+  EXPECT_EQ(read(path), "new rows\n");
+}
+
+TEST_F(OutputFile, StreamedFileThroughASymlinkKeepsTheLink) {
+  const auto target = dir_ / "target.csv", link = dir_ / "link.csv";
+  write_file_atomically(target.string(), "old\n");
+  std::filesystem::create_symlink(target, link);
+  AtomicFile f(link.string());
+  f.write("a,b\n");
+  f.commit();
+  EXPECT_TRUE(std::filesystem::is_symlink(link));
+  EXPECT_EQ(read(target), "a,b\n");
+}
+
 TEST(RobustReport, CurvePointCountIsBounded) {
   EXPECT_THROW(check_curve_points(1), UsageError);
   EXPECT_THROW(check_curve_points(kMaxCurvePoints + 1), UsageError);

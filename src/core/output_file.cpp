@@ -61,15 +61,6 @@ std::filesystem::path resolve_links(const std::filesystem::path& path) {
   return p;
 }
 
-/// Writes into an existing file that is not a regular file (a device, a FIFO): directly.
-void write_in_place(const std::string& path, const std::filesystem::path& target, const std::string& text) {
-  const int fd = ::open(target.c_str(), O_WRONLY | O_CLOEXEC);
-  if (fd < 0) fail_write(path, errno);
-  const int err = write_all(fd, text);
-  if (::close(fd) != 0 && err == 0 && errno != EINTR) fail_write(path, errno);
-  if (err) fail_write(path, err);
-}
-
 /// The mode a new file gets from open(2) with 0666: mkstemp's 0600 would hide results from
 /// other users, unlike every earlier release.
 mode_t default_file_mode() {
@@ -78,44 +69,69 @@ mode_t default_file_mode() {
   return 0666 & ~mask;
 }
 
-/// Writes a regular (or absent) file through a fsynced temporary file and a rename.
-void write_replacing(const std::string& path, const std::filesystem::path& target, const std::string& text) {
-  std::string tmp = target.string() + ".tmp-XXXXXX";
-  const int fd = ::mkstemp(tmp.data());
-  if (fd < 0) fail_write(path, errno);
-  int err = write_all(fd, text);
-  if (!err && ::fchmod(fd, default_file_mode()) != 0) err = errno;
-  if (!err && ::fsync(fd) != 0) err = errno;
-  if (::close(fd) != 0 && !err) err = errno;
-  if (!err && std::rename(tmp.c_str(), target.c_str()) != 0) err = errno;
-  if (err) {
-    ::unlink(tmp.c_str());
-    fail_write(path, err);
-  }
-}
-
 /// The reason of the first failed write to standard output that was seen as it happened.
 int first_stdout_error = 0;
 
 }  // namespace
 
-namespace {
-
-/// Writes into the open descriptor `fd` (standard output's stdio buffer first, to keep order).
-void write_descriptor(const std::string& path, int fd, const std::string& text) {
-  if (fd == STDOUT_FILENO) check_standard_output();
-  if (const int err = write_all(fd, text)) fail_write(path, err);
+AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
+  if (path_ == "-") {
+    kind_ = Kind::standard_output;
+    return;
+  }
+  const std::filesystem::path target = resolve_links(path_);
+  if (const int fd = named_descriptor(target); fd >= 0) {
+    kind_ = Kind::descriptor;
+    fd_ = fd;  // not ours to close
+    if (fd == STDOUT_FILENO) check_standard_output();  // stdio's buffer first, to keep the order
+    return;
+  }
+  struct stat st {};
+  if (::stat(target.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    kind_ = Kind::in_place;  // a device or a FIFO: written into, never renamed over
+    fd_ = ::open(target.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd_ < 0) fail_write(path_, errno);
+    return;
+  }
+  kind_ = Kind::replacing;
+  target_ = target.string();
+  temp_ = target_ + ".tmp-XXXXXX";
+  fd_ = ::mkstemp(temp_.data());
+  if (fd_ < 0) fail_write(path_, errno);
 }
 
-}  // namespace
+AtomicFile::~AtomicFile() {
+  if (committed_) return;
+  if (kind_ == Kind::in_place || kind_ == Kind::replacing) ::close(fd_);
+  if (kind_ == Kind::replacing) ::unlink(temp_.c_str());
+}
+
+void AtomicFile::write(std::string_view text) {
+  if (kind_ == Kind::standard_output) return write_standard_output(text);
+  if (const int err = write_all(fd_, text)) fail_write(path_, err);
+}
+
+void AtomicFile::commit() {
+  int err = 0;
+  if (kind_ == Kind::replacing) {
+    if (::fchmod(fd_, default_file_mode()) != 0) err = errno;
+    if (!err && ::fsync(fd_) != 0) err = errno;  // the rename must not expose unwritten data
+  }
+  if ((kind_ == Kind::in_place || kind_ == Kind::replacing) && ::close(fd_) != 0 && !err && errno != EINTR) err = errno;
+  if (kind_ == Kind::in_place || kind_ == Kind::replacing) fd_ = -1;
+  if (!err && kind_ == Kind::replacing && std::rename(temp_.c_str(), target_.c_str()) != 0) err = errno;
+  if (kind_ == Kind::standard_output) check_standard_output();
+  committed_ = true;
+  if (err) {
+    if (kind_ == Kind::replacing) ::unlink(temp_.c_str());
+    fail_write(path_, err);
+  }
+}
 
 void write_file_atomically(const std::string& path, const std::string& text) {
-  if (path == "-") return write_standard_output(text);
-  const std::filesystem::path target = resolve_links(path);
-  if (const int fd = named_descriptor(target); fd >= 0) return write_descriptor(path, fd, text);
-  struct stat st {};
-  if (::stat(target.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) return write_in_place(path, target, text);
-  write_replacing(path, target, text);
+  AtomicFile file(path);
+  file.write(text);
+  file.commit();
 }
 
 void buffer_standard_output() {

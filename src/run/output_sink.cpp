@@ -1,6 +1,7 @@
 #include "formpursuit/run/output_sink.hpp"
 
 #include "formpursuit/core/format.hpp"
+#include "formpursuit/core/output_file.hpp"
 
 #include <unistd.h>
 
@@ -54,24 +55,12 @@ Eigen::MatrixXd MemorySink::values() const {
 // ---------------------------------------------------------------------------------------
 // CsvSink
 
-/// The CSV goes to a temporary file beside the destination and is renamed over it only when
-/// complete, so a failed or interrupted run never leaves a half-written file.
+/// The CSV through the one output-file writer (core/output_file: a temporary file renamed
+/// over the destination when complete, devices and FIFOs written into), buffered in 64 kB
+/// pieces so that a row costs no system call.
 class CsvSink::File {
  public:
-  explicit File(std::string path) : path_(std::move(path)) {
-    const std::filesystem::path dest(path_);
-    const std::string base = dest.filename().string();
-    temp_ = (dest.parent_path() / ("." + base + ".tmp-" + std::to_string(::getpid()))).string();
-    file_ = std::fopen(temp_.c_str(), "wx");  // exclusive: never clobber another file
-    if (!file_) throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
-    buffer_.reserve(1 << 16);
-  }
-  ~File() {
-    if (file_) std::fclose(file_);
-    if (!committed_) std::remove(temp_.c_str());
-  }
-  File(const File&) = delete;
-  File& operator=(const File&) = delete;
+  explicit File(std::string path) : file_(std::move(path)) { buffer_.reserve(1 << 16); }
 
   void text(std::string_view s) { buffer_.append(s); flush_if_full(); }
   /// One number, round-trip exact (%.17g), preceded by a comma unless first in its row.
@@ -83,25 +72,18 @@ class CsvSink::File {
 
   void commit() {
     write_out();
-    if (std::fflush(file_) != 0 || std::ferror(file_)) fail();
-    if (std::fclose(file_) != 0) { file_ = nullptr; fail(); }
-    file_ = nullptr;
-    if (std::rename(temp_.c_str(), path_.c_str()) != 0) fail();
-    committed_ = true;
+    file_.commit();
   }
 
  private:
   void flush_if_full() { if (buffer_.size() > (1 << 16) - 4096) write_out(); }
   void write_out() {
-    if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) fail();
+    if (!buffer_.empty()) file_.write(buffer_);
     buffer_.clear();
   }
-  [[noreturn]] void fail() { throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno)); }
 
-  std::string path_, temp_;
-  std::FILE* file_{nullptr};
+  AtomicFile file_;
   std::string buffer_;
-  bool committed_{false};
 };
 
 CsvSink::CsvSink(std::string path) : path_(std::move(path)) {}

@@ -34,6 +34,35 @@ void buffer_standard_output();
 /// @throws std::runtime_error "cannot write standard output: reason" otherwise.
 void check_standard_output();
 
+/// A result file written in pieces and made visible whole, by the rules of
+/// write_file_atomically: a regular or absent file gets a temporary file in the same
+/// directory, fsynced and renamed over it by commit(); a device, a FIFO or an open descriptor
+/// (/dev/stdout, /proc/self/fd/N) is written into directly; "-" is standard output. Without
+/// commit() (an error, an interrupted run) the temporary file is removed and the old file stays.
+class AtomicFile {
+ public:
+  /// @throws std::runtime_error "cannot write PATH: reason" if it cannot be opened.
+  explicit AtomicFile(std::string path);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  /// @throws std::runtime_error "cannot write PATH: reason" on a failed or short write.
+  void write(std::string_view text);
+  /// Makes the file visible (rename) after an fsync.
+  /// @throws std::runtime_error "cannot write PATH: reason" if that fails (the old file stays).
+  void commit();
+  const std::string& path() const { return path_; }
+
+ private:
+  enum class Kind { standard_output, descriptor, in_place, replacing };
+  std::string path_;
+  Kind kind_{Kind::replacing};
+  int fd_{-1};
+  std::string target_, temp_;
+  bool committed_{false};
+};
+
+
 /// A file that text is appended to and flushed after every append, so that an interruption
 /// (or a crash) loses no finished row: the file is always the text appended so far, except
 /// possibly a partial last append after a crash. A regular file is held under an exclusive
