@@ -315,6 +315,16 @@ TEST(ScenarioParse, NamesWithControlCharactersAreRefused) {
   EXPECT_EQ(parse_scenario(minimal_with(R"("name": "ok name")")).name, "ok name");
 }
 
+TEST(ScenarioParse, ALongStringValueIsQuotedWithoutCuttingACharacter) {
+  // Found by scenario_fuzzer: the "got ..." part cut a string after 29 bytes, inside a
+  // two-byte UTF-8 character, and dumping the cut string threw a json type_error instead of
+  // the ScenarioError. Byte 28 here is the lead byte of "\u00fc" (0xC3 0xBC).
+  const std::string text = "\"" + std::string(28, 'a') + "\xC3\xBC" + std::string(10, 'b') + "\"";
+  const ScenarioError e = error_of([&] { (void)parse_scenario(text); });
+  const std::string what = e.what();
+  EXPECT_NE(what.find("the string \"" + std::string(28, 'a') + "...\""), std::string::npos) << what;
+}
+
 TEST(ScenarioParse, IdsAboveTheIntRangeNameTheLimit) {
   std::string text = kMinimal;
   text.replace(text.find(R"("id": 2,)"), 8, R"("id": 2147483648,)");

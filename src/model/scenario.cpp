@@ -57,8 +57,13 @@ std::string describe(const json& j) {
     case json::value_t::boolean: return j.get<bool>() ? "true" : "false";
     case json::value_t::string: {
       std::string s = j.get<std::string>();
-      if (s.size() > 32) s = s.substr(0, 29) + "...";
-      return "the string " + json(s).dump();
+      if (s.size() > 32) {
+        // Cut before a UTF-8 continuation byte (10xxxxxx), never inside a character.
+        std::size_t cut = 29;
+        while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;
+        s = s.substr(0, cut) + "...";
+      }
+      return "the string " + json(s).dump(-1, ' ', false, json::error_handler_t::replace);
     }
     case json::value_t::array: return j.empty() ? "an empty array" : "an array of " + entries(j.size());
     case json::value_t::object: return "an object";
