@@ -116,8 +116,8 @@ TEST(Cli, AFullStandardOutputIsAnErrorForEveryCommand) {
 
 // Counts are refused beyond their documented bounds (core/limits.hpp), before any work.
 TEST(Cli, CountsBeyondTheirBoundsAreUsageErrors) {
-  expect_error(run_cli("montecarlo --samples 18446744073709551615"), 2, "--samples must be 1 .. 100000000");
-  expect_error(run_cli("sweep --param mu_theta --from 0 --to 1 --count 1000000000"), 2, "--count must be 1 .. 1000000");
+  expect_error(run_cli("montecarlo --samples 18446744073709551615"), 2, "--samples: expected a whole number 1 .. 100000000");
+  expect_error(run_cli("sweep --param mu_theta --from 0 --to 1 --count 1000000000"), 2, "--count: expected a whole number 1 .. 1000000");
   expect_error(run_cli("montecarlo --samples 10 --w-dist uniform:-1e308:1e308"), 2, "overflows");
 }
 

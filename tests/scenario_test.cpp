@@ -456,7 +456,7 @@ const InvalidCase kInvalidCases[] = {
   {"initial-theta-wrong-length", "initial.theta[1] (id 2)", "expected an array of 6 entries (3(order + 1) with order 1), got 3 entries"},
   {"dt-exceeds-t-end", "simulation.dt", "expected dt <= t_end (1), got 2"},
   {"too-many-outputs", "simulation.dt", "t_end / dt = 1e+12 output steps; at most 10000000 are supported (raise dt)"},
-  {"non-positive-rtol", "simulation.rtol", "expected a positive number (> 0), got 0"},
+  {"non-positive-rtol", "simulation.rtol", "expected a number >= 1e-15, got 0"},
   {"duplicate-key", "drones[0].k_nominal", "duplicate key; JSON keeps only the last value"},
 };
 // clang-format on

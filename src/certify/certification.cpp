@@ -151,8 +151,63 @@ void require_nominal_hurwitz(const Drone& drone, double abscissa_nominal) {
                       ")");
 }
 
+bool riccati_residual_ok(const RiccatiSolution& r) { return r.residual < kNominalResidualTolerance; }
+
+bool theta_positive_definite(const RiccatiSolution& r) { return r.min_eigenvalue > 0.0; }
+
+bool placement_ok(const DroneCertificate& d) { return d.placement_error < kPlacementTolerance; }
+
+bool regulator_residual_ok(const DroneCertificate& d, const DroneDesign& design) {
+  return d.regulator.solvable && d.regulator.residual < kNominalResidualTolerance * std::max(1.0, design.Gin.norm());
+}
+
+bool output_residual_ok(const DroneCertificate& d) {
+  return d.regulator.solvable && d.regulator.output_residual < kNominalResidualTolerance;
+}
+
 bool NetworkCertificate::all_robust() const {
-  return std::all_of(drones.begin(), drones.end(), [](const DroneCertificate& d) { return d.robust(); });
+  return certified() && std::all_of(drones.begin(), drones.end(), [](const DroneCertificate& d) { return d.robust(); });
+}
+
+std::vector<std::string> NetworkCertificate::nominal_failures() const {
+  const auto g = [](double x) {
+    std::ostringstream os;
+    os << x;  // 6 significant digits, as the report
+    return os.str();
+  };
+  std::vector<std::string> out;
+  const RiccatiSolution& r = design.riccati;
+  if (!riccati_residual_ok(r))
+    out.push_back("ARE residual " + g(r.residual) + " (tolerance " + g(kNominalResidualTolerance) + ")");
+  if (!theta_positive_definite(r)) out.push_back("Theta not positive definite (min eigenvalue " + g(r.min_eigenvalue) + ")");
+  if (!(theta_error_abscissa < 0.0))
+    out.push_back("theta-error matrix not Hurwitz (abscissa " + g(theta_error_abscissa) + ")");
+  for (std::size_t i = 0; i < drones.size(); ++i) {
+    const DroneCertificate& d = drones[i];
+    const std::string who = "drone " + std::to_string(d.id) + ": ";
+    if (!placement_ok(d))
+      out.push_back(who + "Abar_ci(0) eigenvalues differ from the requested poles by " + g(d.placement_error) +
+                    " (relative; tolerance " + g(kPlacementTolerance) + ")");
+    if (!is_hurwitz(d.abscissa_nominal)) out.push_back(who + "Abar_ci(0) not Hurwitz (abscissa " + g(d.abscissa_nominal) + ")");
+    if (i < design.drones.size() && !regulator_residual_ok(d, design.drones[i]))
+      out.push_back(who + (d.regulator.solvable ? "regulator equations residual " + g(d.regulator.residual)
+                                                : std::string("regulator equations not solvable")));
+    if (d.regulator.solvable && !output_residual_ok(d))
+      out.push_back(who + "output residual ||C X - Pi_i||_F " + g(d.regulator.output_residual));
+  }
+  return out;
+}
+
+void require_certified(const NetworkCertificate& certificate, const std::string& what) {
+  const std::vector<std::string> failures = certificate.nominal_failures();
+  if (failures.empty()) return;
+  std::string message = "the nominal design is not certified: " + std::to_string(failures.size()) +
+                        (failures.size() == 1 ? " check fails: " : " checks fail: ");
+  const std::size_t shown = std::min<std::size_t>(failures.size(), 4);
+  for (std::size_t k = 0; k < shown; ++k) message += (k ? "; " : "") + failures[k];
+  if (failures.size() > shown) message += "; and " + std::to_string(failures.size() - shown) + " more";
+  if (!what.empty()) message += " (" + what + ")";
+  throw DesignError(message);
 }
 
 NetworkCertificate certify_network(const Scenario& scenario, unsigned threads) {

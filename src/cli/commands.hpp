@@ -8,6 +8,8 @@
 #include <string>
 
 #include "formpursuit/batch/transport.hpp"
+#include "formpursuit/core/progress.hpp"
+#include "formpursuit/model/ranges.hpp"
 #include "formpursuit/model/scenario.hpp"
 
 namespace formpursuit::cli {
@@ -30,9 +32,24 @@ CLI::Validator thread_count();
 /// always one process.
 int run_with_ranks(const std::function<int(ChunkTransport*)>& body);
 
-/// --samples and other counts: digits only, at least `minimum` (CLI11 would silently wrap
-/// "-5" into a huge unsigned value).
-CLI::Validator whole_number(unsigned minimum);
+/// A count of the range table: digits only, range.lo .. range.hi, count_text_violation's words
+/// ("--samples: expected a whole number 1 .. 100000000, got '1e9'").
+CLI::Validator count_in(const CountRange& range);
+
+/// A real number of the range table, read strictly (decimal only: no hexadecimal, no trailing
+/// junk, inf only where the table allows it) and checked against the same bounds and words as
+/// the scenario file ("--rtol: expected a number >= 1e-15, got 1e-300; ...", exit 2).
+CLI::Validator real_in(const RealRange& range);
+
+/// --progress / --no-progress (core/progress.hpp says what each prints).
+struct ProgressFlags {
+  bool on{false};
+  bool off{false};
+  ProgressMode mode() const { return off ? ProgressMode::never : on ? ProgressMode::always : ProgressMode::automatic; }
+};
+
+/// Adds --progress and --no-progress (mutually exclusive) to `command`.
+void add_progress_flags(CLI::App& command, ProgressFlags& flags);
 
 Action register_analyze(CLI::App& app);
 Action register_simulate(CLI::App& app);

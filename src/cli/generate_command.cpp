@@ -43,11 +43,11 @@ Action register_generate(CLI::App& app) {
       "the same seed: N drones circling points of a circle (the paper's Phi, one global design block),\n"
       "k_i* in [0.5, 4], |w_i| <= 0.2 k_i*, and a local acyclic graph: drone i > 1 hears i - 1 and 1-2\n"
       "random drones among i - 5 .. i - 2 (in-degree <= 3); S seers at evenly spaced ids, drone 1 first.");
-  cmd->add_option("--drones", args->options.drones, "number of drones N (>= 1)")->required();
-  cmd->add_option("--seers", args->options.seers, "number of seers S (1 <= S <= N)")->required();
+  cmd->add_option("--drones", args->options.drones, "number of drones N, 1 .. 1000000")->required()->check(count_in(ranges::generate_drones));
+  cmd->add_option("--seers", args->options.seers, "number of seers S (1 <= S <= N)")->required()->check(count_in(ranges::generate_seers));
   cmd->add_option("--seed", args->options.seed, "seed of the SplitMix64 generator, 0 .. 2^64 - 1")
       ->capture_default_str()
-      ->check(whole_number(0));  // the validator montecarlo uses: "-1" is refused, not wrapped
+      ->check(count_in(ranges::seed));  // the validator montecarlo uses: "-1" is refused, not wrapped
   cmd->add_option("--graph", args->graph,
                   "window (default): i hears i - 1 and 1-2 of i - 5 .. i - 2, depth >= (N-1)/5;\n"
                   "lattice: drones on a cube lattice (10 m spacing, the formation offsets), each\n"

@@ -10,12 +10,17 @@
 
 #include "commands.hpp"
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/format.hpp"
+#include "formpursuit/core/interrupt.hpp"
 #include "formpursuit/core/output_file.hpp"
 
 namespace {
 
+/// The one `error:` line of every failure. Its text quotes user input (file names, JSON keys,
+/// command-line words), so control characters are escaped: a crafted input cannot end the line
+/// and forge one of its own, nor send terminal escapes.
 int fail(int code, const std::string& message) {
-  std::cerr << "error: " << message << '\n';
+  std::cerr << "error: " << formpursuit::escape_control(message) << '\n';
   return code;
 }
 
@@ -44,6 +49,7 @@ bool has_subcommand(const CLI::App& app, const std::string& name) {
 
 int main(int argc, char** argv) {
   formpursuit::buffer_standard_output();  // before any output: see check_standard_output
+  formpursuit::exit_on_interrupt();       // Ctrl-C outside a run that polls it: `error: interrupted`, 130
   CLI::App app{
       "formpursuit: design, certify and simulate a robust cooperative formation-pursuit protocol for drone\n"
       "swarms without GPS (Gao, Zhang, Li, Cai, Drones 2024, 8, 455).\n\n"

@@ -33,28 +33,8 @@ struct MonteCarloArguments {
   bool simulate{false};
   std::string out;
   bool resume{false};
+  ProgressFlags progress;
 };
-
-/// A one-line progress bar with rate and ETA, only when stderr is a terminal.
-std::function<void(std::uint64_t, std::uint64_t)> progress_bar(Clock::time_point start) {
-  if (!::isatty(STDERR_FILENO)) return {};
-  auto last = std::make_shared<Clock::time_point>();
-  return [=](std::uint64_t done, std::uint64_t todo) {
-    const auto now = Clock::now();
-    if (todo == 0) return;
-    if (done < todo && now - *last < std::chrono::milliseconds(100)) return;
-    *last = now;
-    const double elapsed = std::chrono::duration<double>(now - start).count();
-    const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
-    const double eta = rate > 0 ? static_cast<double>(todo - done) / rate : 0.0;
-    const int width = 30, filled = static_cast<int>(width * static_cast<double>(done) / static_cast<double>(todo));
-    std::fprintf(stderr, "\r[%.*s%*s] %5.1f %% %llu/%llu  %.0f samples/s  ETA %.0f s ", filled,
-                 "##############################", width - filled, "", 100.0 * static_cast<double>(done) / static_cast<double>(todo),
-                 static_cast<unsigned long long>(done), static_cast<unsigned long long>(todo), rate, eta);
-    if (done >= todo) std::fprintf(stderr, "\r%*s\r", 90, "");
-    std::fflush(stderr);
-  };
-}
 
 MonteCarloSpec make_spec(const MonteCarloArguments& a) {
   MonteCarloSpec spec;
@@ -78,7 +58,7 @@ void print_statistics(const MonteCarloEvaluator& ev, const MonteCarloSummary& s)
   auto kept = [](const Distribution& d, double value) {
     return d.kind == Distribution::Kind::keep ? "scenario (" + format_significant(value) + ")" : d.describe();
   };
-  std::cout << "formpursuit montecarlo: scenario \"" << sc.name << "\", " << s.samples << " samples, seed " << spec.seed
+  std::cout << "formpursuit montecarlo: scenario \"" << escape_control(sc.name) << "\", " << s.samples << " samples, seed " << spec.seed
             << '\n'
             << "  w_i:      " << (spec.w.kind == Distribution::Kind::keep ? "scenario values" : spec.w.describe() + " (each drone independently)")
             << "\n  mu_eta:   " << kept(spec.mu_eta, sc.gains.mu_eta) << "\n  mu_theta: " << kept(spec.mu_theta, sc.gains.mu_theta)
@@ -126,8 +106,14 @@ int run_batch_command(const MonteCarloEvaluator& ev, const MonteCarloArguments& 
   if (guard) o.cancelled = [&guard] { return guard->cancelled(); };
   const auto start = Clock::now();
   const std::clock_t cpu_start = std::clock();
-  o.progress = progress_bar(start);
+  // Under MPI every rank counts its own share: only rank 0 (or one process) reports.
+  ProgressReporter progress(ranks && ranks->rank() != 0 ? ProgressMode::never : a.progress.mode(), "montecarlo", "samples");
+  if (const auto report = progress.callback())
+    o.progress = [report](std::uint64_t done, std::uint64_t todo) {
+      report(static_cast<double>(done), static_cast<double>(todo));
+    };
   const MonteCarloRun run = run_montecarlo(ev, o);
+  progress.finish();
   if (!run.batch.root) return 0;
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   const double cpu_seconds = ranks ? 0.0 : static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
@@ -179,8 +165,8 @@ Action register_montecarlo(CLI::App& app) {
   auto a = std::make_shared<MonteCarloArguments>();
   CLI::App* cmd = app.add_subcommand("montecarlo", kDescription);
   add_scenario_option(*cmd, a->scenario);
-  cmd->add_option("--samples", a->samples, "number of samples, 1 .. 100000000 (kMaxSamples)")->type_name("N")->required()->check(whole_number(1));
-  cmd->add_option("--seed", a->seed, "random seed, 0 .. 2^64 - 1 (default 1)")->type_name("S")->check(whole_number(0));
+  cmd->add_option("--samples", a->samples, "number of samples, 1 .. 100000000 (kMaxSamples)")->type_name("N")->required()->check(count_in(ranges::samples));
+  cmd->add_option("--seed", a->seed, "random seed, 0 .. 2^64 - 1 (default 1)")->type_name("S")->check(count_in(ranges::seed));
   cmd->add_option("--w-dist", a->w_dist, "distribution of each drone's w_i (default: the scenario's values)")->type_name("DIST");
   cmd->add_option("--mu-eta-dist", a->mu_eta_dist, "distribution of mu_eta (default: the scenario's)")->type_name("DIST");
   cmd->add_option("--mu-theta-dist", a->mu_theta_dist, "distribution of mu_theta (default: the scenario's)")->type_name("DIST");
@@ -188,6 +174,7 @@ Action register_montecarlo(CLI::App& app) {
   cmd->add_flag("--simulate", a->simulate, "also simulate every sample: final_error, settling_time, peak_u (slow)");
   cmd->add_option("--out", a->out, "append the rows to this CSV as they finish")->type_name("FILE.csv");
   cmd->add_flag("--resume", a->resume, "complete an interrupted --out file instead of starting over");
+  add_progress_flags(*cmd, a->progress);
   return [a] { return run_command(*a); };
 }
 

@@ -18,6 +18,7 @@ struct RobustArguments {
   std::string out;
   std::string curve;
   long long curve_points{2001};
+  ProgressFlags progress;
 };
 
 int run_robust(const RobustArguments& args) {
@@ -26,14 +27,19 @@ int run_robust(const RobustArguments& args) {
   RobustnessOptions options;
   options.w_min = args.w_min;
   options.w_max = args.w_max;
-  const RobustAnalysis analysis = robust_analysis(scenario, options);
+  ProgressReporter sets_progress(args.progress.mode(), "robust: W_i", "drones");
+  const RobustAnalysis analysis = robust_analysis(scenario, options, sets_progress.callback());
+  sets_progress.finish();
   write_robust_text(std::cout, scenario, analysis);
   if (!args.out.empty()) {
     write_file_atomically(args.out, robust_intervals_csv(scenario, analysis));
     std::cout << "intervals written to " << args.out << '\n';
   }
   if (!args.curve.empty()) {
-    write_file_atomically(args.curve, abscissa_curve_csv(scenario, analysis, args.curve_points));
+    ProgressReporter curve_progress(args.progress.mode(), "robust: --curve", "points");
+    const std::string curve = abscissa_curve_csv(scenario, analysis, args.curve_points, curve_progress.callback());
+    curve_progress.finish();
+    write_file_atomically(args.curve, curve);
     std::cout << "abscissa curve (" << args.curve_points << " points) written to " << args.curve << '\n';
   }
   return 0;
@@ -59,12 +65,13 @@ Action register_robust(CLI::App& app) {
   auto a = std::make_shared<RobustArguments>();
   CLI::App* cmd = app.add_subcommand("robust", kDescription);
   add_scenario_option(*cmd, a->scenario);
-  cmd->add_option("--w-min", a->w_min, "lower edge of the w search range (default -100)")->type_name("LO");
-  cmd->add_option("--w-max", a->w_max, "upper edge of the w search range (default 100)")->type_name("HI");
+  cmd->add_option("--w-min", a->w_min, "lower edge of the w search range (default -100)")->type_name("LO")->check(real_in(ranges::w_min));
+  cmd->add_option("--w-max", a->w_max, "upper edge of the w search range (default 100)")->type_name("HI")->check(real_in(ranges::w_max));
   cmd->add_option("--out", a->out, "write the intervals as CSV drone,w_lo,w_hi,margin,w_at_margin")->type_name("FILE.csv");
   cmd->add_option("--curve", a->curve, "write the abscissa of every Abar_ci(w) on a grid: w,abscissa_<id>...")
       ->type_name("FILE.csv");
-  cmd->add_option("--curve-points", a->curve_points, "number of grid points of --curve (default 2001, at most 10000000)")->type_name("K");
+  cmd->add_option("--curve-points", a->curve_points, "number of grid points of --curve, 2 .. 10000000 (default 2001)")->type_name("K")->check(count_in(ranges::curve_points));
+  add_progress_flags(*cmd, a->progress);
   return [a] { return run_robust(*a); };
 }
 

@@ -1,6 +1,8 @@
-// Options shared by several commands: the SCENARIO positional, --threads, whole numbers.
+// Options shared by several commands: the SCENARIO positional, --threads, whole numbers, and
+// the validators that read numbers by the one range table (model/ranges.hpp).
 
 #include <algorithm>
+#include <cstdint>
 
 #include "commands.hpp"
 
@@ -17,32 +19,28 @@ Scenario load_scenario_or_default(const std::string& path) {
   return path.empty() ? paper_scenario() : load_scenario(path);
 }
 
-CLI::Validator thread_count() {
-  return CLI::Validator(
-      [](std::string& text) -> std::string {
-        const bool digits = !text.empty() && text.size() <= 4 &&
-                            std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
-        if (!digits || std::stoul(text) > 4096) return "expected a whole number 0 .. 4096, got '" + text + "'";
-        return {};
-      },
-      "", "thread count");
+void add_progress_flags(CLI::App& command, ProgressFlags& flags) {
+  CLI::Option* on = command.add_flag(
+      "--progress", flags.on,
+      "report progress on stderr even when it is not a terminal: a line 'progress: ...' at the\n"
+      "start, at most every 5 s and at the end (default: on a terminal one line rewritten in place;\n"
+      "otherwise a line every 5 s once the run has taken 5 s, nothing for a shorter run)");
+  CLI::Option* off = command.add_flag("--no-progress", flags.off, "no progress display on stderr");
+  on->excludes(off);
 }
 
-CLI::Validator whole_number(unsigned minimum) {
+CLI::Validator thread_count() { return count_in(ranges::threads); }
+
+CLI::Validator count_in(const CountRange& range) {
   return CLI::Validator(
-      [minimum](std::string& text) -> std::string {
-        bool ok = !text.empty() && text.size() <= 20 &&
-                  std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
-        try {
-          ok = ok && std::stoull(text) >= minimum;
-        } catch (const std::out_of_range&) {
-          ok = false;  // beyond 2^64 - 1
-        }
-        if (!ok)
-          return "expected a whole number >= " + std::to_string(minimum) + ", got '" + text + "'";
-        return {};
-      },
-      "", "whole number");
+      [range](std::string& text) -> std::string { return count_text_violation(range, text).value_or(""); }, "",
+      "whole number");
+}
+
+CLI::Validator real_in(const RealRange& range) {
+  return CLI::Validator(
+      [range](std::string& text) -> std::string { return option_text_violation(range, text).value_or(""); }, "",
+      "number");
 }
 
 }  // namespace formpursuit::cli

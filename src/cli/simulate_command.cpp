@@ -36,10 +36,15 @@ struct SimulateArguments {
   std::string drones_out;
   std::string out;
   std::string export_dir;
+  bool force{false};
+  ProgressFlags progress;
   // Which of the scenario's `simulation` settings the command line overrides.
   CLI::Option *t_end_opt{nullptr}, *dt_opt{nullptr}, *rtol_opt{nullptr}, *atol_opt{nullptr},
       *sample_opt{nullptr}, *drones_opt{nullptr}, *export_opt{nullptr};
 };
+
+/// Drone ids are ints (the scenario file's limit, scenario-format.md).
+constexpr const char* kExpectedIds = "expected comma-separated drone ids (whole numbers 1 .. 2147483647) or 'none'";
 
 /// "1,5,9" -> {1, 5, 9}; "none" -> {}.
 std::vector<int> parse_drone_ids(const std::string& text) {
@@ -56,10 +61,10 @@ std::vector<int> parse_drone_ids(const std::string& text) {
       used = 0;
     }
     if (item.empty() || used != item.size() || id <= 0)
-      throw UsageError("--drones-out: expected comma-separated positive drone ids or 'none', got '" + text + "'");
+      throw UsageError("--drones-out: " + std::string(kExpectedIds) + ", got '" + text + "'");
     ids.push_back(id);
   }
-  if (ids.empty()) throw UsageError("--drones-out: expected comma-separated positive drone ids or 'none', got ''");
+  if (ids.empty()) throw UsageError("--drones-out: " + std::string(kExpectedIds) + ", got ''");
   return ids;
 }
 
@@ -77,24 +82,11 @@ SimulationOptions make_options(const SimulateArguments& a, const Scenario& scena
   o.coords = *parse_enum<Coordinates>(a.coords);
   o.controller = *parse_enum<Controller>(a.controller);
   o.verify = a.verify;
+  o.force = a.force;
   if (a.drones_opt->count()) o.drones_out = parse_drone_ids(a.drones_out);
   o.csv_path = a.out;
   if (a.sample_opt->count() > 0) o.sample_period = a.sample_period;
   return o;
-}
-
-/// A one-line progress display, only on a terminal and at most ten times a second.
-std::function<void(double, double)> terminal_progress() {
-  if (!::isatty(STDERR_FILENO)) return {};
-  auto last = std::make_shared<std::chrono::steady_clock::time_point>();
-  return [last](double t, double t_end) {
-    const auto now = std::chrono::steady_clock::now();
-    if (t < t_end && now - *last < std::chrono::milliseconds(100)) return;
-    *last = now;
-    std::fprintf(stderr, "\rsimulating: t = %8.3f / %g s", t, t_end);
-    if (t >= t_end) std::fprintf(stderr, "\r%*s\r", 40, "");
-    std::fflush(stderr);
-  };
 }
 
 int run_simulate(const SimulateArguments& args) {
@@ -106,13 +98,15 @@ int run_simulate(const SimulateArguments& args) {
       throw UsageError("--export-system exports the continuous loop x' = A x; it does not combine with --sample-period");
     export_dir = prepare_export_dir(args.export_dir);
   }
-  options.progress = terminal_progress();
+  ProgressReporter progress(args.progress.mode(), "simulate", "s");
+  options.progress = progress.callback();
   // SIGINT is polled at every output time, so an interrupted run removes its temporary CSV
   // instead of dying with it on disk.
   const InterruptGuard guard;
   options.cancelled = [&guard] { return guard.cancelled(); };
   const PreparedSimulation prepared = prepare_simulation(scenario, options);
   const SimulationSummary summary = simulate(scenario, prepared, options);
+  progress.finish();
   if (summary.interrupted) {
     std::cerr << "\nerror: interrupted at t = " << summary.t_reached << " s; no CSV written\n";
     return 130;
@@ -151,14 +145,18 @@ Action register_simulate(CLI::App& app) {
   auto a = std::make_shared<SimulateArguments>();
   CLI::App* cmd = app.add_subcommand("simulate", kDescription);
   add_scenario_option(*cmd, a->scenario);
-  a->t_end_opt = cmd->add_option("--t-end", a->t_end, "final time in s (default: the scenario's, 60 for the paper)")
-                     ->type_name("S");
-  a->dt_opt = cmd->add_option("--dt", a->dt, "output interval in s; rows at k * dt (default: the scenario's, 0.05)")
-                  ->type_name("S");
-  a->rtol_opt = cmd->add_option("--rtol", a->rtol, "CVODE relative tolerance (default: the scenario's, 1e-10)")
-                    ->type_name("R");
-  a->atol_opt = cmd->add_option("--atol", a->atol, "CVODE absolute tolerance (default: the scenario's, 1e-10)")
-                    ->type_name("A");
+  a->t_end_opt = cmd->add_option("--t-end", a->t_end, "final time in s, > 0 (default: the scenario's, 60 for the paper)")
+                     ->type_name("S")
+                     ->check(real_in(ranges::t_end));
+  a->dt_opt = cmd->add_option("--dt", a->dt, "output interval in s, 0 < dt <= t_end; rows at k * dt (default: the scenario's, 0.05)")
+                  ->type_name("S")
+                  ->check(real_in(ranges::dt));
+  a->rtol_opt = cmd->add_option("--rtol", a->rtol, "CVODE relative tolerance, >= 1e-15 (default: the scenario's, 1e-10)")
+                    ->type_name("R")
+                    ->check(real_in(ranges::rtol));
+  a->atol_opt = cmd->add_option("--atol", a->atol, "CVODE absolute tolerance, > 0 (default: the scenario's, 1e-10)")
+                    ->type_name("A")
+                    ->check(real_in(ranges::atol));
   cmd->add_option("--method", a->method,
                   "integrator: bdf (CVODE BDF + Newton + KLU), adams (CVODE Adams-Moulton + Newton + KLU),\n"
                   "expm (exact dense propagator expm(A dt), up to 3000 states), auto (expm up to 100\n"
@@ -188,7 +186,8 @@ Action register_simulate(CLI::App& app) {
                                   "(up to 3000 states), auto: expm up to 1000 states, bdf above; --dt and --t-end must\n"
                                   "be multiples of T; u at t = kT is the value held over [kT, (k+1)T); --verify compares\n"
                                   "with the exact sampled propagation")
-                      ->type_name("T");
+                      ->type_name("T")
+                      ->check(real_in(ranges::sample_period));
   cmd->add_option("--coords", a->coords,
                   "state coordinates integrated: physical (x, eta, theta, z, v0, h) or error (eta_tilde,\n"
                   "theta_tilde, delta_bar: model.md section 6); the CSV holds physical quantities either way")
@@ -211,6 +210,11 @@ Action register_simulate(CLI::App& app) {
                                   "up to 3000 states, reference.txt (expm(A t_k) x0, one row per time); not with\n"
                                   "--sample-period")
                       ->type_name("DIR");
+  add_progress_flags(*cmd, a->progress);
+  cmd->add_flag("--force", a->force,
+                "run a design that is not certified (a failing nominal check of analyze: ARE residual,\n"
+                "Theta, pole placement, Abar_ci(0), regulator or output residual, theta-error matrix),\n"
+                "which is refused otherwise (exit 4); the summary then has a line 'certificate: UNCERTIFIED'");
   return [a] { return run_simulate(*a); };
 }
 

@@ -26,6 +26,7 @@ struct SweepArguments {
   bool simulate{false};
   std::string out;
   bool resume{false};
+  ProgressFlags progress;
 };
 
 std::string fmt(double v) { return format_padded(v, 12); }
@@ -46,7 +47,7 @@ void print_table_header(const Scenario& scenario, bool simulate, bool sampled) {
 
 void print_preamble(const SweepEvaluator& ev, const SweepArguments& args) {
   const NetworkModel& model = ev.model();
-  std::cout << "formpursuit sweep: scenario \"" << model.scenario.name << "\", " << args.param << " from " << args.from
+  std::cout << "formpursuit sweep: scenario \"" << escape_control(model.scenario.name) << "\", " << args.param << " from " << args.from
             << " to " << args.to << " (" << args.count << (args.count == 1 ? " point" : " points")
             << (args.simulate ? ", with a simulation per point" : "") << ")\n";
   std::cout << "mu_theta: exact threshold mu_theta > " << model.mu_theta_threshold
@@ -93,9 +94,16 @@ int run_points(const SweepEvaluator& ev, const SweepArguments& args, ChunkTransp
   std::optional<InterruptGuard> guard;  // under MPI, Ctrl-C is the launcher's
   if (!ranks) guard.emplace();
   if (guard) o.cancelled = [&guard] { return guard->cancelled(); };
+  ProgressReporter progress(ranks && ranks->rank() != 0 ? ProgressMode::never : args.progress.mode(), "sweep", "points");
+  std::uint64_t shown = 0;
   o.on_start = [&] { print_preamble(ev, args); };
-  o.on_point = print_point;
+  o.on_point = [&](const SweepPoint& p) {
+    progress.clear_line();  // the table row, not the progress line, goes on
+    print_point(p);
+    progress.update(static_cast<double>(++shown), static_cast<double>(args.count));
+  };
   const SweepRun run = run_sweep(ev, o);
+  progress.finish();
   if (!run.batch.root) return 0;
   if ((guard && guard->cancelled()) || !run.complete) {
     std::cout.flush();
@@ -151,12 +159,13 @@ Action register_sweep(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("sweep", kDescription);
   add_scenario_option(*cmd, a->scenario);
   cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta or T")->type_name("NAME")->required();
-  cmd->add_option("--from", a->from, "first value")->type_name("A")->required();
-  cmd->add_option("--to", a->to, "last value")->type_name("B")->required();
-  cmd->add_option("--count,--points", a->count, "number of values, 1 .. 1000000 (kMaxSweepPoints)")->type_name("K")->required();
+  cmd->add_option("--from", a->from, "first value")->type_name("A")->required()->check(real_in(ranges::sweep_from));
+  cmd->add_option("--to", a->to, "last value")->type_name("B")->required()->check(real_in(ranges::sweep_to));
+  cmd->add_option("--count,--points", a->count, "number of values, 1 .. 1000000 (kMaxSweepPoints)")->type_name("K")->required()->check(count_in(ranges::sweep_count));
   cmd->add_flag("--simulate", a->simulate, "also simulate every point: final_error, settling_time, peak_u");
   cmd->add_option("--out", a->out, "write the sweep as CSV")->type_name("FILE.csv");
   cmd->add_flag("--resume", a->resume, "complete an interrupted --out file instead of starting over");
+  add_progress_flags(*cmd, a->progress);
   return [a] { return run_command(*a); };
 }
 

@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <system_error>
 
 
 namespace formpursuit {
@@ -16,6 +17,61 @@ const char* non_finite(double value) {
 }
 
 }  // namespace
+
+std::string escape_control(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte >= 0x20 && byte != 0x7f) {
+      out += c;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else {
+      static constexpr char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[byte >> 4];
+      out += kHex[byte & 0xf];
+    }
+  }
+  return out;
+}
+
+std::optional<double> parse_decimal(std::string_view text, bool allow_infinity) {
+  std::string_view body = text;
+  const bool negative = !body.empty() && body.front() == '-';
+  if (!body.empty() && (body.front() == '-' || body.front() == '+')) body.remove_prefix(1);
+  if (body == "inf" || body == "infinity") {
+    if (!allow_infinity) return std::nullopt;
+    return negative ? -HUGE_VAL : HUGE_VAL;
+  }
+  // The grammar, checked by hand: std::from_chars alone would take "inf", "nan" and, with
+  // other flags, hexadecimal.
+  auto digit = [](char c) { return c >= '0' && c <= '9'; };
+  std::size_t i = 0, mantissa_digits = 0;
+  while (i < body.size() && digit(body[i])) ++i, ++mantissa_digits;
+  if (i < body.size() && body[i] == '.') {
+    ++i;
+    while (i < body.size() && digit(body[i])) ++i, ++mantissa_digits;
+  }
+  if (mantissa_digits == 0) return std::nullopt;
+  if (i < body.size() && (body[i] == 'e' || body[i] == 'E')) {
+    ++i;
+    if (i < body.size() && (body[i] == '+' || body[i] == '-')) ++i;
+    std::size_t exponent_digits = 0;
+    while (i < body.size() && digit(body[i])) ++i, ++exponent_digits;
+    if (exponent_digits == 0) return std::nullopt;
+  }
+  if (i != body.size()) return std::nullopt;
+  double value = 0.0;
+  const auto [end, error] = std::from_chars(body.data(), body.data() + body.size(), value, std::chars_format::general);
+  if (error != std::errc() || end != body.data() + body.size()) return std::nullopt;  // out of range: 1e999
+  return negative ? -value : value;
+}
 
 std::string format_exact(double value) {
   if (const char* s = non_finite(value)) return s;

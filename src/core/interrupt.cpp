@@ -1,6 +1,8 @@
 #include "formpursuit/core/interrupt.hpp"
 
 #include <atomic>
+#include <unistd.h>
+
 #include <csignal>
 
 namespace formpursuit {
@@ -12,7 +14,16 @@ static_assert(std::atomic<bool>::is_always_lock_free);
 
 extern "C" void on_interrupt(int) { g_interrupted.store(true); }
 
+extern "C" void exit_interrupted(int) {
+  static constexpr char kMessage[] = "error: interrupted\n";
+  const ssize_t written = ::write(STDERR_FILENO, kMessage, sizeof kMessage - 1);
+  (void)written;  // nothing to do if stderr is gone: the exit code still says it
+  ::_exit(130);
+}
+
 }  // namespace
+
+void exit_on_interrupt() { std::signal(SIGINT, exit_interrupted); }
 
 InterruptGuard::InterruptGuard() {
   g_interrupted.store(false);

@@ -16,10 +16,6 @@ namespace {
 using nlohmann::json;
 using Complex = std::complex<double>;
 
-// Tolerances of the PASS lines; docs/report.md says why each is what it is.
-constexpr double kResidualTol = 1e-9;   // residuals of equations solved to machine precision
-constexpr double kPlacementTol = 1e-8;  // relative eigenvalue error of the pole placement
-
 json matrix_json(const Eigen::MatrixXd& M) {
   json rows = json::array();
   for (Eigen::Index i = 0; i < M.rows(); ++i) {
@@ -105,9 +101,10 @@ void write_estimator(std::ostream& out, int& failures, const Scenario& s, const 
   out << "\nTarget estimator (Riccati equation, eq. 5)\n";
   write_matrix(out, "Theta per axis (Theta = theta kron I3)", per_axis(r.Theta, s.target.order));
   write_matrix(out, "F = Theta Pi^T per axis", per_axis(r.F, s.target.order));
-  check(out, failures, "ARE residual ||.||_F", format_significant(r.residual), r.residual < kResidualTol);
+  // The verdicts are the certificate's (certify/certification.hpp): one decision for every command.
+  check(out, failures, "ARE residual ||.||_F", format_significant(r.residual), riccati_residual_ok(r));
   check(out, failures, "Theta positive definite (min eigenvalue)", format_significant(r.min_eigenvalue),
-        r.min_eigenvalue > 0.0);
+        theta_positive_definite(r));
 }
 
 void write_graph(std::ostream& out, int& failures, const Scenario& s, const NetworkCertificate& c) {
@@ -155,15 +152,15 @@ void write_drone(std::ostream& out, int& failures, const Scenario& s, const Netw
   write_matrix(out, "K = [K1, K2]", d.K);
   write_matrix(out, "L", d.L);
   check(out, failures, "Abar_ci(0) eigenvalues = requested poles", format_significant(cert.placement_error),
-        cert.placement_error < kPlacementTol, "(max relative error)");
+        placement_ok(cert), "(max relative error)");
   check(out, failures, "Abar_ci(0) Hurwitz (abscissa)", format_significant(cert.abscissa_nominal), cert.abscissa_nominal < 0.0);
   check(out, failures, "Abar_ci(w_i) Hurwitz (abscissa)", format_significant(cert.abscissa), cert.robust(),
         cert.robust() ? "w_i in W_i" : "w_i outside the robustness set W_i: the loop diverges");
   const auto& reg = cert.regulator;
   check(out, failures, "regulator equations residual", format_significant(reg.residual),
-        reg.solvable && reg.residual < kResidualTol * std::max(1.0, d.Gin.norm()));
+        regulator_residual_ok(cert, d));
   check(out, failures, "output residual ||C_i X_i - Pi_i||_F", format_significant(reg.output_residual),
-        reg.solvable && reg.output_residual < kResidualTol);
+        output_residual_ok(cert));
 }
 
 /// --sample-period: the sampled loop's spectral radius at T and the largest stable T.
@@ -237,6 +234,8 @@ json report_json(const Scenario& s, const NetworkCertificate& c) {
   j["network_abscissa"] = number_json(c.network_abscissa);
   j["consensus_bias"] = vector_json(c.consensus_bias);
   j["all_robust"] = c.all_robust();
+  j["certified"] = c.certified();
+  j["nominal_failures"] = c.nominal_failures();
   j["warnings"] = c.warnings;
   json drones = json::array();
   for (std::size_t i = 0; i < s.drones.size(); ++i) {
@@ -267,7 +266,7 @@ json report_json(const Scenario& s, const NetworkCertificate& c) {
 
 void write_report_text(std::ostream& out, const Scenario& s, const NetworkCertificate& c) {
   int failures = 0;
-  out << "formpursuit analyze: scenario \"" << s.name << "\", " << s.drones.size() << " drones ("
+  out << "formpursuit analyze: scenario \"" << escape_control(s.name) << "\", " << s.drones.size() << " drones ("
       << c.graph.seers.size() << (c.graph.seers.size() == 1 ? " seer, " : " seers, ") << c.graph.blind.size()
       << " blind), target order " << s.target.order << '\n';
   write_estimator(out, failures, s, c);

@@ -34,7 +34,7 @@ void print_drone(std::ostream& out, const Drone& drone, const AbscissaEvaluator&
 }  // namespace
 
 void write_robust_text(std::ostream& out, const Scenario& scenario, const RobustAnalysis& analysis) {
-  out << "formpursuit robust: scenario \"" << scenario.name << "\", " << scenario.drones.size()
+  out << "formpursuit robust: scenario \"" << escape_control(scenario.name) << "\", " << scenario.drones.size()
       << " drones, w searched in [" << format_significant(analysis.options.w_min) << ", "
       << format_significant(analysis.options.w_max) << "]\n"
       << "W_i = { w : Abar_ci(w) Hurwitz } with true damping k_i = k_i* + w; margin = max of -abscissa on "
@@ -61,6 +61,11 @@ void check_curve_points(long long points) {
 }
 
 std::string abscissa_curve_csv(const Scenario& scenario, const RobustAnalysis& analysis, long long points) {
+  return abscissa_curve_csv(scenario, analysis, points, {});
+}
+
+std::string abscissa_curve_csv(const Scenario& scenario, const RobustAnalysis& analysis, long long points,
+                               const std::function<void(double, double)>& progress) {
   check_curve_points(points);
   const double lo = analysis.options.w_min, hi = analysis.options.w_max;
   std::string csv = "w";
@@ -74,6 +79,7 @@ std::string abscissa_curve_csv(const Scenario& scenario, const RobustAnalysis& a
       append_exact(csv, ev.abscissa(w));
     }
     csv += '\n';
+    if (progress) progress(static_cast<double>(k + 1), static_cast<double>(points));
   }
   return csv;
 }

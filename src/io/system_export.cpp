@@ -46,7 +46,7 @@ ExportInfo export_system(const Scenario& scenario, const ClosedLoopSystem& syste
       ++info.nonzeros;
     }
   std::string mtx = "%%MatrixMarket matrix coordinate real general\n";
-  mtx += "% formpursuit closed loop x' = A x: scenario " + scenario.name + ", coordinates " +
+  mtx += "% formpursuit closed loop x' = A x: scenario " + escape_control(scenario.name) + ", coordinates " +
          std::string(to_string(o.coords)) + ", controller " + std::string(to_string(o.controller)) + "\n";
   mtx += std::to_string(info.dim) + " " + std::to_string(info.dim) + " " + std::to_string(info.nonzeros) + "\n";
   mtx += entries;

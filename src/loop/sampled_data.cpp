@@ -13,9 +13,13 @@
 #include "formpursuit/design/design.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/model/exosystem.hpp"
+#include "formpursuit/model/ranges.hpp"
 #include "formpursuit/numerics/spectral.hpp"
 
 namespace formpursuit {
+
+// The command line reads --sample-period by the range table: its lower bound is this one.
+static_assert(ranges::sample_period.lo == kMinSamplePeriod);
 namespace {
 
 using Eigen::Index;

@@ -9,8 +9,12 @@
 #include <vector>
 
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/model/ranges.hpp"
 
 namespace formpursuit {
+
+// generate --drones is read by the range table: its bound is this one.
+static_assert(ranges::generate_drones.hi == static_cast<std::uint64_t>(kMaxGeneratedDrones));
 namespace {
 
 using Json = nlohmann::ordered_json;

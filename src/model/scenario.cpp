@@ -26,6 +26,7 @@
 
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
+#include "formpursuit/model/ranges.hpp"
 
 namespace formpursuit {
 namespace {
@@ -138,9 +139,10 @@ double read_number(const Field& f) {
   return x;
 }
 
-double read_positive(const Field& f, std::string_view fix) {
+/// A number in its range of the one table (model/ranges.hpp) that the command line reads too.
+double read_in_range(const Field& f, const RealRange& range) {
   const double x = read_number(f);
-  if (!(x > 0)) f.fail("expected a positive number (> 0), got " + fmt(x) + "; " + std::string(fix));
+  if (const auto why = range_violation(range, x)) f.fail(*why);
   return x;
 }
 
@@ -410,9 +412,8 @@ Drone read_drone(const Field& f, int file_index, std::vector<DroneDesignBlock>& 
   d.file_index = file_index;
   d.id = read_int(Object{f}.required("id", "a positive integer"), 1, "a positive integer id");
   const Object o = read_object(Field{f.value, d.json_path()}, keys);
-  d.k_nominal = read_positive(o.required("k_nominal", "the nominal damping k_i* > 0"),
-                              "the nominal damping k_i* must be > 0 (put a deviation into \"w\")");
-  if (const auto w = o.get("w")) d.w = read_number(*w);
+  d.k_nominal = read_in_range(o.required("k_nominal", "the nominal damping k_i* > 0"), ranges::k_nominal);
+  if (const auto w = o.get("w")) d.w = read_in_range(*w, ranges::w);
   d.sees_target = read_bool(o.required("sees_target", "true or false"));
   d.p0 = read_vector(o.required("p0", "the initial position [x, y, z]"), 3, " (x, y, z)");
   if (const auto v0 = o.get("v0")) d.v0 = read_vector(*v0, 3, " (x, y, z)");
@@ -469,7 +470,7 @@ std::vector<Edge> read_edges(const Field& f, const Scenario& s) {
     Edge edge;
     edge.from = read_endpoint(o.required("from", "the id of the sending drone"), s);
     edge.to = read_endpoint(o.required("to", "the id of the receiving drone"), s);
-    if (const auto w = o.get("weight")) edge.weight = read_positive(*w, "remove the edge instead of giving it weight 0");
+    if (const auto w = o.get("weight")) edge.weight = read_in_range(*w, ranges::weight);
     if (edge.from == edge.to)
       e.fail("self-loop: drone " + std::to_string(edge.from) + " cannot receive from itself; remove this edge");
     const auto [it, fresh] = seen.emplace(std::pair{edge.from, edge.to}, k);
@@ -484,11 +485,8 @@ std::vector<Edge> read_edges(const Field& f, const Scenario& s) {
 Gains read_gains(const Field& f) {
   const Object o = read_object(f, {"mu_eta", "mu_theta"});
   Gains g;
-  g.mu_eta = read_positive(o.required("mu_eta", "the position-estimator gain > 0"),
-                           "the position-estimator gain mu_eta must be > 0");
-  g.mu_theta = read_positive(o.required("mu_theta", "the target-estimator gain > 0"),
-                             "the target-estimator gain mu_theta must be > 0 (and > 1/delta(L1) for the "
-                             "sufficient condition)");
+  g.mu_eta = read_in_range(o.required("mu_eta", "the position-estimator gain > 0"), ranges::mu_eta);
+  g.mu_theta = read_in_range(o.required("mu_theta", "the target-estimator gain > 0"), ranges::mu_theta);
   return g;
 }
 
@@ -530,25 +528,19 @@ void read_initial(const Field& f, Scenario& s) {
 SimulationSettings read_simulation(const Field& f) {
   const Object o = read_object(f, {"t_end", "dt", "rtol", "atol"});
   SimulationSettings s;
-  const auto set = [&](std::string_view key, double& out, std::string_view fix) {
-    if (const auto v = o.get(key)) out = read_positive(*v, fix);
+  const auto set = [&](std::string_view key, double& out, const RealRange& range) {
+    if (const auto v = o.get(key)) out = read_in_range(*v, range);
   };
-  set("t_end", s.t_end, "the simulated horizon must be > 0 s");
-  set("dt", s.dt, "the output step must be > 0 s");
-  set("rtol", s.rtol, "the integrator's relative tolerance must be > 0");
-  set("atol", s.atol, "the integrator's absolute tolerance must be > 0");
-  if (s.dt > s.t_end) {
-    if (const auto dt = o.get("dt")) dt->fail("expected dt <= t_end (" + fmt(s.t_end) + "), got " + fmt(s.dt));
-    throw ScenarioError(join(f.path, "t_end"),  // only an explicit t_end can undercut the default dt
-                        "expected t_end >= dt (" + fmt(s.dt) + ", the default), got " + fmt(s.t_end));
-  }
-  if (s.t_end / s.dt > kMaxOutputSteps) {
-    char steps[32];
-    std::snprintf(steps, sizeof steps, "%.3g", s.t_end / s.dt);
-    const std::string why =
-        std::string("t_end / dt = ") + steps + " output steps; at most " + fmt(kMaxOutputSteps) + " are supported (raise dt)";
-    if (const auto dt = o.get("dt")) dt->fail(why);
-    throw ScenarioError(join(f.path, "t_end"), why);
+  set("t_end", s.t_end, ranges::t_end);
+  set("dt", s.dt, ranges::dt);
+  set("rtol", s.rtol, ranges::rtol);
+  set("atol", s.atol, ranges::atol);
+  if (const auto why = output_grid_violation(s.t_end, s.dt)) {
+    if (const auto dt = o.get("dt")) dt->fail(*why);
+    // Only an explicit t_end can undercut the default dt.
+    if (s.dt > s.t_end)
+      throw ScenarioError(join(f.path, "t_end"), "expected t_end >= dt (" + fmt(s.dt) + ", the default), got " + fmt(s.t_end));
+    throw ScenarioError(join(f.path, "t_end"), *why);
   }
   return s;
 }

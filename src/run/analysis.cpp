@@ -3,12 +3,14 @@
 #include <cmath>
 
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/model/ranges.hpp"
 
 namespace formpursuit {
 
 Analysis analyze(const Scenario& scenario, const AnalysisOptions& options) {
-  if (options.sample_period && !(std::isfinite(*options.sample_period) && *options.sample_period > 0.0))
-    throw UsageError("--sample-period must be a positive number");
+  if (options.sample_period)
+    if (const auto why = range_violation(ranges::sample_period, *options.sample_period))
+      throw UsageError("--sample-period: " + *why);
   Analysis a{certify_network(scenario, options.threads), {}, std::nullopt};
   a.baseline.drones = feedforward_steady_errors(scenario, a.certificate.design);
   a.baseline.abscissa = feedforward_abscissa(scenario, a.certificate);

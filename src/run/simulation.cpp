@@ -14,6 +14,7 @@
 #include "formpursuit/loop/feedforward.hpp"
 #include "formpursuit/loop/loop_factory.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/model/ranges.hpp"
 #include "formpursuit/numerics/spectral.hpp"
 
 namespace formpursuit {
@@ -45,15 +46,16 @@ std::string vec3(const Eigen::Vector3d& v, int precision = 6) {
 }
 
 void validate(const Scenario& scenario, const SimulationOptions& o) {
-  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  if (!(std::isfinite(o.t_end) && o.t_end >= 0.0)) throw UsageError("--t-end must be a finite number >= 0, got " + format_significant(o.t_end));
-  if (!positive(o.dt)) throw UsageError("--dt must be a positive number, got " + format_significant(o.dt));
-  if (o.t_end / o.dt > kMaxOutputSteps)
-    throw UsageError("--t-end / --dt = " + format_significant(o.t_end / o.dt) + " output steps; at most " +
-                     std::to_string(static_cast<long long>(kMaxOutputSteps)) + " are supported (raise --dt)");
-  if (!positive(o.rtol)) throw UsageError("--rtol must be a positive number, got " + format_significant(o.rtol));
-  if (!positive(o.atol)) throw UsageError("--atol must be a positive number, got " + format_significant(o.atol));
-  if (o.rtol < 1e-15) throw UsageError("--rtol below 1e-15 asks for more than double precision can give");
+  // The ranges of the one table the scenario file is read by (model/ranges.hpp): the same
+  // value gets the same words here (exit 2, the option) as in the file (exit 3, the JSON path).
+  const auto check = [](const RealRange& range, double value) {
+    if (const auto why = range_violation(range, value)) throw UsageError(std::string(range.option) + ": " + *why);
+  };
+  check(ranges::t_end, o.t_end);
+  check(ranges::dt, o.dt);
+  check(ranges::rtol, o.rtol);
+  check(ranges::atol, o.atol);
+  if (const auto why = output_grid_violation(o.t_end, o.dt)) throw UsageError("--t-end / --dt: " + *why);
   if (o.drones_out)
     for (int id : *o.drones_out)
       if (scenario.index_of(id) < 0) throw UsageError("--drones-out: no drone with id " + std::to_string(id) + " in the scenario");
@@ -123,7 +125,7 @@ bool multiple_of(double v, double T) {
 /// only; the CVODE sampled integrator is sparse.
 void validate_sampled(const SimulationOptions& o, Index dim) {
   const double T = *o.sample_period;
-  if (!(std::isfinite(T) && T > 0.0)) throw UsageError("--sample-period must be a positive number, got " + format_significant(T));
+  if (const auto why = range_violation(ranges::sample_period, T)) throw UsageError("--sample-period: " + *why);
   if (o.t_end / T > kMaxOutputSteps)
     throw UsageError("--sample-period " + format_significant(T) + ": --t-end / T = " + format_significant(o.t_end / T) + " sampling periods; at most " +
                      std::to_string(static_cast<long long>(kMaxOutputSteps)) + " are supported");
@@ -239,6 +241,8 @@ SimulationSummary summary_header(const Scenario& scenario, const NetworkCertific
   s.unstable = !is_hurwitz(s.network_abscissa);
   s.bias_predicted = cert.consensus_bias;
   for (const Drone& d : scenario.drones) s.ids.push_back(d.id);
+  s.nominal_failures = cert.nominal_failures();
+  s.certified = s.nominal_failures.empty();
   return s;
 }
 
@@ -393,10 +397,14 @@ ClosedLoopSystem assemble_run_loop(const Scenario& scenario, const NetworkCertif
 
 }  // namespace
 
+/// What simulate says when it refuses an uncertified design.
+constexpr const char* kRefusal = "simulate refuses to run it; --force runs it anyway, labelled UNCERTIFIED";
+
 PreparedSimulation prepare_simulation(const Scenario& scenario, NetworkCertificate certificate,
                                       const SimulationOptions& o) {
   const auto start = Clock::now();
   validate(scenario, o);
+  if (!o.force) require_certified(certificate, kRefusal);
   ClosedLoopSystem system = assemble_run_loop(scenario, certificate, o);
   return PreparedSimulation{std::move(certificate), std::move(system), seconds_since(start)};
 }
@@ -405,6 +413,7 @@ PreparedSimulation prepare_simulation(const Scenario& scenario, const Simulation
   const auto start = Clock::now();
   validate(scenario, o);
   NetworkCertificate cert = certify_network(scenario, o.threads);
+  if (!o.force) require_certified(cert, kRefusal);
   ClosedLoopSystem system = assemble_run_loop(scenario, cert, o);
   return PreparedSimulation{std::move(cert), std::move(system), seconds_since(start)};
 }
@@ -494,7 +503,7 @@ void print_verification(std::ostream& out, const SimulationSummary& s) {
 }  // namespace
 
 void print_summary(std::ostream& out, const SimulationSummary& s) {
-  out << "scenario: " << s.scenario << " (" << s.drones << " drones, " << s.seers << " seeing the target)\n";
+  out << "scenario: " << escape_control(s.scenario) << " (" << s.drones << " drones, " << s.seers << " seeing the target)\n";
   out << "coordinates: " << to_string(s.coords) << " (" << s.state_dim << " states)\n";
   if (s.controller == Controller::feedforward)
     out << "controller: feedforward baseline (model.md section 8; not robust to w_i)\n";
@@ -522,6 +531,14 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
   if (s.diverged && !s.integrator_failure.empty())
     out << "diverged: the integrator gave up after t = " << format_significant(s.t_reached) << " s on the unstable network ("
         << s.integrator_failure << ")\n";
+  if (!s.certified) {
+    out << "certificate: UNCERTIFIED (forced): " << s.nominal_failures.size() << " nominal check"
+        << (s.nominal_failures.size() == 1 ? "" : "s") << " fail";
+    for (std::size_t k = 0; k < std::min<std::size_t>(s.nominal_failures.size(), 3); ++k)
+      out << (k ? "; " : ": ") << s.nominal_failures[k];
+    if (s.nominal_failures.size() > 3) out << "; and " << s.nominal_failures.size() - 3 << " more";
+    out << "\n";
+  }
   if (s.interrupted) out << "interrupted at t = " << format_significant(s.t_reached) << " s\n";
   print_statistics(out, s);
   if (s.verification) print_verification(out, s);

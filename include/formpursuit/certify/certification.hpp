@@ -62,6 +62,21 @@ double sampled_theta_error_radius(const std::vector<std::complex<double>>& L1_ei
 double mu_theta_threshold(const std::vector<std::complex<double>>& L1_eigenvalues,
                           const RiccatiSolution& riccati, int target_order);
 
+/// Tolerances of the nominal checks (docs/report.md says why each is what it is): residuals of
+/// equations solved to machine precision, and the relative eigenvalue error of the placement.
+inline constexpr double kNominalResidualTolerance = 1e-9;
+inline constexpr double kPlacementTolerance = 1e-8;
+
+/// The nominal checks one by one, the PASS/FAIL lines of the report: ||ARE residual||_F <
+/// 1e-9; Theta > 0 (smallest eigenvalue); the eigenvalues of Abar_ci(0) within 1e-8 (relative)
+/// of the requested poles; the regulator equations solvable with residual < 1e-9 max(1,
+/// ||Gin||_F); ||C X - Pi_i||_F < 1e-9.
+bool riccati_residual_ok(const RiccatiSolution& riccati);
+bool theta_positive_definite(const RiccatiSolution& riccati);
+bool placement_ok(const DroneCertificate& drone);
+bool regulator_residual_ok(const DroneCertificate& drone, const DroneDesign& design);
+bool output_residual_ok(const DroneCertificate& drone);
+
 /// Everything `analyze` reports.
 struct NetworkCertificate {
   GraphAnalysis graph;
@@ -74,8 +89,25 @@ struct NetworkCertificate {
   double network_abscissa{0.0};
   Eigen::Vector3d consensus_bias{Eigen::Vector3d::Zero()};  ///< eta_c* predicted
   std::vector<std::string> warnings;
+  /// Every drone's w_i lies in its W_i and the design is certified(): false whenever the
+  /// nominal design failed, even if every Abar_ci(w_i) happens to be Hurwitz.
   bool all_robust() const;
+  /// The failing nominal checks (extensions.md section 2), one text each naming the check, the
+  /// drone and the value ("drone 4: Abar_ci(0) eigenvalues differ from the requested poles by
+  /// 1.67 (relative; tolerance 1e-08)"): the ARE residual, Theta positive definite, per drone
+  /// the placement error, Abar_ci(0) Hurwitz and the regulator and output residuals, and the
+  /// theta-error matrix Hurwitz. A w_i outside W_i is not among them: that is a finding.
+  std::vector<std::string> nominal_failures() const;
+  /// The one decision "certified or not" for analyze (exit 4), simulate (refused without
+  /// --force, else labelled UNCERTIFIED), the batch commands and the Python package:
+  /// nominal_failures() is empty.
+  bool certified() const { return nominal_failures().empty(); }
 };
+
+/// @throws DesignError "the nominal design is not certified: <n> check(s) fail: <first
+///         failures>" unless certificate.certified(); `what` names the refusing stage
+///         ("simulate refuses it (--force runs it anyway, labelled UNCERTIFIED)").
+void require_certified(const NetworkCertificate& certificate, const std::string& what = "");
 
 /// Runs the whole analysis: graph (Assumptions required), design, per-drone and network
 /// certification. The per-drone certificates (certify_drone) are computed by

@@ -11,6 +11,7 @@
 ///   - format_significant: a value for reading in a report or summary (%.<digits>g).
 
 #include <complex>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -39,6 +40,21 @@ std::string format_complex(std::complex<double> value, int digits = 6);
 
 /// The fields of `text` between `separator`s, empty ones included ("a::b" has three).
 std::vector<std::string_view> split_text(std::string_view text, char separator);
+
+/// User text (a scenario name, a JSON key, a file name, a command-line word) made safe to print:
+/// every control character (below 0x20, and 0x7f) becomes an escape (`\n`, `\t`, `\r`, `\x1b`),
+/// so that a crafted file cannot start a line of its own (a fake `error:` line) or send terminal
+/// escape sequences. Everything else, UTF-8 included, is kept byte for byte. Used wherever the
+/// library or the CLI prints text it did not write itself (every `error:` line goes through it).
+std::string escape_control(std::string_view text);
+
+/// The strict reading of a number typed by a user: an optional sign, decimal digits with an
+/// optional fraction and an optional exponent (`12`, `-0.5`, `.5`, `1e-3`, `2.5E+4`), and
+/// nothing else: no hexadecimal (`0x10`), no leading or trailing blanks or junk (`1e-2x`), no
+/// `nan`; `inf` / `+inf` / `-inf` / `infinity` only when `allow_infinity`. A decimal literal
+/// beyond the double range (`1e999`) is refused too (it is not the number written).
+/// @return the value, or nullopt when the text is not such a number.
+std::optional<double> parse_decimal(std::string_view text, bool allow_infinity = false);
 
 /// Items joined by ", "; a list of more than 24 shows its first 10 and last 4 items and the
 /// count, so that text reports stay readable for swarms of thousands (the JSON keeps all).

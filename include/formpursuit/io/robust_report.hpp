@@ -2,6 +2,7 @@
 /// @file
 /// Robust report (io): `robust`'s text summary and its two CSV exports (docs/robustness.md).
 
+#include <functional>
 #include <ostream>
 #include <string>
 
@@ -22,5 +23,9 @@ void check_curve_points(long long points);
 /// included), numbers round-trip exact.
 /// @throws UsageError unless 2 <= points <= kMaxCurvePoints.
 std::string abscissa_curve_csv(const Scenario& scenario, const RobustAnalysis& analysis, long long points);
+
+/// The same, reporting progress(rows done, points) as it goes (an empty function: nothing).
+std::string abscissa_curve_csv(const Scenario& scenario, const RobustAnalysis& analysis, long long points,
+                               const std::function<void(double, double)>& progress);
 
 }  // namespace formpursuit

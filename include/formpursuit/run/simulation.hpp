@@ -88,6 +88,10 @@ struct SimulationOptions {
   std::function<void(double, double)> progress;
   /// Polled at every output time; true stops the run (no CSV is left behind).
   std::function<bool()> cancelled;
+  /// `--force`: run a design that is not certified (NetworkCertificate::certified() false:
+  /// a failing nominal check); the summary then says UNCERTIFIED. Without it
+  /// prepare_simulation refuses such a design (DesignError, exit 4).
+  bool force{false};
 
   /// The scenario's `simulation` block as options (everything else at its default).
   static SimulationOptions from_settings(const SimulationSettings& settings);
@@ -141,6 +145,10 @@ struct SimulationSummary {
   std::optional<VerificationResult> verification;
   std::string csv_path;                 ///< written file, empty if none
   std::size_t csv_drones{0};
+  /// The certificate's verdict (NetworkCertificate::certified()): false only for a run forced
+  /// through (`--force`); the summary text then has a line `certificate: UNCERTIFIED ...`.
+  bool certified{true};
+  std::vector<std::string> nominal_failures;  ///< the failing nominal checks (empty when certified)
 };
 
 /// The stages a run consumes, each computed once and handed on: the certificate (network
@@ -154,6 +162,7 @@ struct PreparedSimulation {
 
 /// Validates the options, certifies (certify_network with options.threads) and assembles the loop.
 /// @throws UsageError for invalid options (see simulate).
+/// @throws DesignError (require_certified) if the design is not certified and not options.force.
 /// @throws ScenarioError / DesignError from the design (invalid poles, failed assumptions).
 /// @throws NumericalError (error coordinates) if a regulator equation is singular.
 PreparedSimulation prepare_simulation(const Scenario& scenario, const SimulationOptions& options);
