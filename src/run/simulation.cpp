@@ -532,8 +532,8 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
     out << "diverged: the integrator gave up after t = " << format_significant(s.t_reached) << " s on the unstable network ("
         << s.integrator_failure << ")\n";
   if (!s.certified) {
-    out << "certificate: UNCERTIFIED (forced): " << s.nominal_failures.size() << " nominal check"
-        << (s.nominal_failures.size() == 1 ? "" : "s") << " fail";
+    out << "certificate: UNCERTIFIED (forced): " << s.nominal_failures.size()
+        << (s.nominal_failures.size() == 1 ? " nominal check fails" : " nominal checks fail");
     for (std::size_t k = 0; k < std::min<std::size_t>(s.nominal_failures.size(), 3); ++k)
       out << (k ? "; " : ": ") << s.nominal_failures[k];
     if (s.nominal_failures.size() > 3) out << "; and " << s.nominal_failures.size() - 3 << " more";
