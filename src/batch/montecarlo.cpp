@@ -11,6 +11,7 @@
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/core/limits.hpp"
+#include "formpursuit/model/ranges.hpp"
 
 namespace formpursuit {
 namespace {
@@ -213,8 +214,8 @@ MonteCarloSummary SummaryAccumulator::finish() {
 }
 
 void check_sample_count(std::uint64_t samples) {
-  if (samples < 1 || samples > kMaxSamples)
-    throw UsageError("--samples must be 1 .. " + std::to_string(kMaxSamples) + ", got " + std::to_string(samples));
+  if (const auto why = count_text_violation(ranges::samples, std::to_string(samples)))
+    throw UsageError("--samples: " + *why);  // the command line's words (model/ranges.hpp)
 }
 
 MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes) {

@@ -10,6 +10,7 @@
 #include "formpursuit/core/limits.hpp"
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/model/ranges.hpp"
 
 namespace formpursuit {
 namespace {
@@ -60,9 +61,10 @@ void validate_periods(const Scenario& scenario, const std::vector<double>& value
 
 /// The swept values, checked: --count equally spaced from --from to --to, both included.
 std::vector<double> sweep_values(const SweepSpec& s, const SweepParameter& p, const Scenario& scenario) {
-  if (s.count < 1 || s.count > kMaxSweepPoints)
-    throw UsageError("--count must be 1 .. " + std::to_string(kMaxSweepPoints) + ", got " + std::to_string(s.count));
-  if (!std::isfinite(s.from) || !std::isfinite(s.to)) throw UsageError("--from and --to must be finite numbers");
+  // The command line's words (model/ranges.hpp), for library callers too.
+  if (const auto why = count_text_violation(ranges::sweep_count, std::to_string(s.count))) throw UsageError("--count: " + *why);
+  if (const auto why = range_violation(ranges::sweep_from, s.from)) throw UsageError("--from: " + *why);
+  if (const auto why = range_violation(ranges::sweep_to, s.to)) throw UsageError("--to: " + *why);
   std::vector<double> v;
   for (int k = 0; k < s.count; ++k)
     v.push_back(s.count == 1       ? s.from

@@ -5,6 +5,7 @@
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/core/limits.hpp"
+#include "formpursuit/model/ranges.hpp"
 
 namespace formpursuit {
 namespace {
@@ -54,10 +55,8 @@ std::string robust_intervals_csv(const Scenario& scenario, const RobustAnalysis&
 }
 
 void check_curve_points(long long points) {
-  if (points < 2) throw UsageError("--curve-points must be at least 2, got " + std::to_string(points));
-  if (points > kMaxCurvePoints)
-    throw UsageError("--curve-points must be at most " + std::to_string(kMaxCurvePoints) + ", got " +
-                     std::to_string(points));
+  if (const auto why = count_text_violation(ranges::curve_points, std::to_string(points)))
+    throw UsageError("--curve-points: " + *why);  // the command line's words (model/ranges.hpp)
 }
 
 std::string abscissa_curve_csv(const Scenario& scenario, const RobustAnalysis& analysis, long long points) {

@@ -144,7 +144,7 @@ class SummaryAccumulator {
 
 MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes);
 
-/// @throws UsageError "--samples must be 1 .. kMaxSamples, got N" outside that range.
+/// @throws UsageError "--samples: expected a whole number 1 .. 100000000, got 'N'" outside that range.
 void check_sample_count(std::uint64_t samples);
 
 /// The Monte-Carlo batch over samples [0, samples) (engine.hpp, batch_run.hpp): chunks of 256
