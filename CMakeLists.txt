@@ -14,6 +14,8 @@ endif()
 option(FORMPURSUIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FORMPURSUIT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FORMPURSUIT_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; scripts/fuzz)" OFF)
+# FORMPURSUIT_PYTHON (the pybind11 module, docs/python.md) is declared below, once pybind11 and
+# Python have been looked for: ON by default when both are found.
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -62,6 +64,10 @@ target_link_libraries(formpursuit_lib
           ${LAPACKE_LIBRARY} ${LAPACK_LIBRARY})
 target_include_directories(formpursuit_lib PRIVATE ${FORMPURSUIT_KLU_INCLUDE_DIR})
 target_link_libraries(formpursuit_lib PUBLIC formpursuit_options)
+# -fPIC, so that the Python extension module (a shared object) can link the static library.
+# Always on, whether or not the module is built, so that the CLI is one binary for both: the
+# golden tests and docs/CHANGES.md record that its output is unchanged by it.
+set_target_properties(formpursuit_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 file(GLOB FORMPURSUIT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(formpursuit ${FORMPURSUIT_CLI_SOURCES})
@@ -76,6 +82,26 @@ endif()
 
 if(FORMPURSUIT_FUZZ)
   add_subdirectory(fuzz)
+endif()
+
+# The Python package (python/, docs/python.md): the pybind11 module formpursuit._core, built
+# into build/python/formpursuit/ beside the pure-Python layer; `export PYTHONPATH=build/python`.
+# Debian's interpreter, where Debian's python3-numpy, -pytest, -pandas and -matplotlib are
+# (a pyenv or virtualenv python3 first on PATH would have none of them); -DPython3_EXECUTABLE=
+# chooses another.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+find_package(pybind11 CONFIG QUIET)
+if(Python3_FOUND AND pybind11_FOUND)
+  set(FORMPURSUIT_PYTHON_DEFAULT ON)
+else()
+  set(FORMPURSUIT_PYTHON_DEFAULT OFF)
+endif()
+option(FORMPURSUIT_PYTHON "Build the Python package formpursuit (pybind11) into build/python" ${FORMPURSUIT_PYTHON_DEFAULT})
+if(FORMPURSUIT_PYTHON)
+  add_subdirectory(python)
 endif()
 
 if(FORMPURSUIT_BUILD_TESTS)

@@ -23,11 +23,23 @@ namespace fs = std::filesystem;
 /// path (relative to the source root, '/' separated) -> file text.
 using SourceTree = std::map<std::string, std::string>;
 
+/// The faces over the library (src only, no public headers): the CLI and the Python module
+/// (src/python, docs/python.md). A face may include every library layer but no other face.
+const std::vector<std::string>& faces() {
+  static const std::vector<std::string> names{"cli", "python"};
+  return names;
+}
+
+bool is_face(const std::string& layer) {
+  return std::find(faces().begin(), faces().end(), layer) != faces().end();
+}
+
 std::vector<std::string> layer_order() {
   std::vector<std::string> layers;
   std::stringstream list(FORMPURSUIT_LAYERS);
   for (std::string layer; std::getline(list, layer, ',');) layers.push_back(layer);
-  layers.push_back("cli");  // the executable's face sits on top of every library layer
+  // The faces sit on top of every library layer: the executable and the Python module.
+  for (const std::string& face : faces()) layers.push_back(face);
   return layers;
 }
 
@@ -75,7 +87,8 @@ Findings check_layers(const SourceTree& tree, const std::vector<std::string>& la
         f.misplaced.push_back(path + " -> " + (*it)[1].str());
         continue;
       }
-      if (rank[target_layer] > rank[layer]) f.upward.push_back(path + " -> " + (*it)[1].str());
+      const bool other_face = is_face(target_layer) && target_layer != layer;
+      if (rank[target_layer] > rank[layer] || other_face) f.upward.push_back(path + " -> " + (*it)[1].str());
       const std::string from = component_of(layer, path), to = component_of(target_layer, target);
       if (from != to) edges[from].insert(to);
     }
@@ -140,7 +153,7 @@ TEST(Layering, EveryLibraryFileIsInALayerFolderAndIncludesOnlyLowerLayers) {
 TEST(Layering, EveryLayerHasAFolderInBothTrees) {
   const fs::path root(FORMPURSUIT_SOURCE_DIR);
   for (const std::string& layer : layer_order()) {
-    if (layer == "cli") continue;  // the executable has no public headers
+    if (is_face(layer)) continue;  // the faces have no public headers
     EXPECT_TRUE(fs::is_directory(root / "include/formpursuit" / layer)) << layer;
     EXPECT_TRUE(fs::is_directory(root / "src" / layer)) << layer;
   }
@@ -148,7 +161,7 @@ TEST(Layering, EveryLayerHasAFolderInBothTrees) {
 
 // The checker itself must be able to fail: a synthetic tree with each kind of violation.
 TEST(Layering, CheckerFindsUpwardIncludesLoopsAndStrayFiles) {
-  const std::vector<std::string> layers{"core", "model", "run", "cli"};
+  const std::vector<std::string> layers{"core", "model", "run", "cli", "python"};
   SourceTree tree;
   tree["include/formpursuit/core/a.hpp"] = "#include \"formpursuit/model/b.hpp\"\n";  // upward
   tree["include/formpursuit/model/b.hpp"] = "#include \"formpursuit/core/a.hpp\"\n";
@@ -156,8 +169,11 @@ TEST(Layering, CheckerFindsUpwardIncludesLoopsAndStrayFiles) {
   tree["include/formpursuit/run/d.hpp"] = "#include \"run/private.hpp\"\n";          // private in public
   tree["src/run/private.hpp"] = "#include \"formpursuit/run/c.hpp\"\n";              // loop c -> d -> private -> c
   tree["src/stray.cpp"] = "";                                                          // outside a layer
+  tree["src/cli/main.cpp"] = "#include \"formpursuit/run/d.hpp\"\n";                       // a face on the library: fine
+  tree["src/python/module.cpp"] = "#include \"cli/commands.hpp\"\n";                      // a face on another face
   const Findings f = check_layers(tree, layers);
-  EXPECT_EQ(f.upward, std::vector<std::string>{"include/formpursuit/core/a.hpp -> formpursuit/model/b.hpp"});
+  EXPECT_EQ(f.upward, (std::vector<std::string>{"include/formpursuit/core/a.hpp -> formpursuit/model/b.hpp",
+                                                "src/python/module.cpp -> cli/commands.hpp"}));
   EXPECT_EQ(f.private_in_public, std::vector<std::string>{"include/formpursuit/run/d.hpp -> run/private.hpp"});
   EXPECT_EQ(f.misplaced, std::vector<std::string>{"src/stray.cpp"});
   ASSERT_EQ(f.cycles.size(), 2u);  // core/a <-> model/b, and run/c -> run/d -> run/private -> run/c

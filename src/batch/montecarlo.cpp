@@ -283,7 +283,8 @@ MonteCarloRun run_montecarlo(const MonteCarloEvaluator& ev, const MonteCarloRunO
   b.progress = o.progress;
   b.transport = o.transport;
   MonteCarloRun run;
-  run.batch = run_batch(montecarlo_job(ev, o.samples), b, [&summary](const Chunk& c) {
+  run.batch = run_batch(montecarlo_job(ev, o.samples), b, [&summary, &o](const Chunk& c) {
+    if (o.on_chunk) o.on_chunk(c);
     for (std::uint64_t i = 0; i < c.count; ++i)
       summary.add({c.first + i, c.values[kValuesPerSample * i], c.values[kValuesPerSample * i + 1] != 0.0});
   });

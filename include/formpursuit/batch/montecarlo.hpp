@@ -162,6 +162,9 @@ struct MonteCarloRunOptions {
   std::function<bool()> cancelled;  ///< stops the run with a gap-free prefix (not under ranks)
   std::function<void(std::uint64_t done, std::uint64_t todo)> progress;
   ChunkTransport* transport{nullptr};  ///< the ranks of a distributed run; null: one process
+  /// Rank 0: every chunk in sample order, as the file receives it (the resumed rows first, as
+  /// one chunk without text): where a caller keeps the rows in memory (the Python package).
+  std::function<void(const Chunk&)> on_chunk;
 };
 
 struct MonteCarloRun {

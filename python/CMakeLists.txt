@@ -1,0 +1,42 @@
+# The Python package formpursuit (docs/python.md): the extension module formpursuit._core
+# (src/python/, a face over the library like src/cli/) and the pure-Python layer of
+# python/formpursuit/, both laid out in ${CMAKE_BINARY_DIR}/python/formpursuit so that
+# `export PYTHONPATH=$PWD/build/python` makes `import formpursuit` work, offline.
+
+set(FORMPURSUIT_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/formpursuit)
+file(GLOB FORMPURSUIT_PYTHON_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/python/*.cpp)
+# NO_EXTRAS: no link-time optimisation (minutes of link time on a 2-core machine for a thin
+# binding whose work is all in formpursuit_lib) and no stripping.
+pybind11_add_module(formpursuit_python MODULE NO_EXTRAS ${FORMPURSUIT_PYTHON_SOURCES})
+set_target_properties(formpursuit_python PROPERTIES
+  OUTPUT_NAME _core
+  LIBRARY_OUTPUT_DIRECTORY ${FORMPURSUIT_PYTHON_DIR})
+target_link_libraries(formpursuit_python PRIVATE formpursuit_lib formpursuit_options)
+
+# The pure-Python files, copied next to the module at every build (a changed file is copied again).
+file(GLOB FORMPURSUIT_PYTHON_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/formpursuit/*.py
+     ${CMAKE_CURRENT_SOURCE_DIR}/formpursuit/py.typed)
+set(copied)
+foreach(file IN LISTS FORMPURSUIT_PYTHON_FILES)
+  get_filename_component(name ${file} NAME)
+  add_custom_command(OUTPUT ${FORMPURSUIT_PYTHON_DIR}/${name}
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${file} ${FORMPURSUIT_PYTHON_DIR}/${name}
+    DEPENDS ${file} VERBATIM)
+  list(APPEND copied ${FORMPURSUIT_PYTHON_DIR}/${name})
+endforeach()
+add_custom_target(formpursuit_python_files ALL DEPENDS ${copied})
+add_dependencies(formpursuit_python formpursuit_python_files)
+
+# The pytest suite (python/tests) against the CLI, when pytest is installed. Not under the
+# sanitizers: scripts/test configures the ASan build with FORMPURSUIT_PYTHON=OFF.
+if(FORMPURSUIT_BUILD_TESTS)
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import pytest, numpy"
+                  RESULT_VARIABLE FORMPURSUIT_PYTEST_MISSING OUTPUT_QUIET ERROR_QUIET)
+  if(FORMPURSUIT_PYTEST_MISSING EQUAL 0)
+    add_test(NAME python_pytest
+      COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_BINARY_DIR}/python
+              FORMPURSUIT_BINARY=$<TARGET_FILE:formpursuit>
+              ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+    set_tests_properties(python_pytest PROPERTIES TIMEOUT 300)
+  endif()
+endif()

@@ -1,0 +1,93 @@
+import numpy as np
+import pytest
+
+import formpursuit as fp
+from conftest import read_csv, same
+
+
+def without_wall_time(text):
+    return "\n".join(line for line in text.splitlines() if not line.startswith("wall time:"))
+
+
+def check_against_cli(run, columns, values):
+    assert run.columns == columns
+    assert same(run.t, values[:, 0])
+    assert same(run.values, values[:, 1:])
+    n, big_n = len(run.t), len(run.ids)
+    for k, q in enumerate(("p", "v", "u", "e", "eta", "rhat")):
+        for j, i in enumerate(run.ids):
+            for a, axis in enumerate("xyz"):
+                assert same(getattr(run, q)[:, j, a], values[:, columns.index(f"{q}{i}_{axis}")])
+    assert same(run.r0, values[:, [columns.index(f"r0_{a}") for a in "xyz"]])
+
+
+def test_paper_bit_for_bit(cli, paper, tmp_path):
+    csv = tmp_path / "cli.csv"
+    stdout = cli("simulate", "--out", csv).decode()
+    out = tmp_path / "py.csv"
+    run = fp.simulate(paper, out=out)
+    columns, values = read_csv(csv)
+    check_against_cli(run, columns, values)
+    assert out.read_bytes() == csv.read_bytes()
+    # the summary lines are the CLI's but for the wall time and the CSV's name
+    assert without_wall_time(run.summary_text).replace(str(out), str(csv)) == without_wall_time(stdout)
+    s = run.summary
+    assert s["outputs"] == 1201 and s["t_end"] == 60.0 and s["integrator"] == "cvode-bdf"
+    assert s["ids"] == [1, 2, 3, 4] and not s["diverged"] and not s["unstable"]
+    assert s["csv_path"] == str(out) and s["csv_drones"] == 4
+    assert s["final_error"] < 1e-5 and 0 < s["settling_time"] < 60
+
+
+def test_shapes_dtypes_views_and_pandas(paper):
+    run = fp.simulate(paper, t_end=2, dt=0.1)
+    n = 21
+    assert run.t.shape == (n,) and run.t.dtype == np.float64
+    for q in ("p", "v", "u", "e", "eta", "rhat"):
+        a = getattr(run, q)
+        assert a.shape == (n, 4, 3) and a.dtype == np.float64
+        assert np.shares_memory(a, run.values)  # a view, not a copy
+        assert not a.flags.writeable
+    assert run.r0.shape == (n, 3) and np.shares_memory(run.r0, run.values)
+    assert run.values.shape == (n, 18 * 4 + 3)
+    df = run.to_pandas()
+    assert list(df.columns) == run.columns and df.shape == (n, 1 + 18 * 4 + 3)
+    assert same(df["p3_y"].to_numpy(), run.p[:, 2, 1])
+    assert same(df["t"].to_numpy(), run.t)
+    assert "Run(scenario='paper-sec4'" in repr(run)
+
+
+@pytest.mark.parametrize("options, args", [
+    (dict(method="expm", t_end=10), ["--method", "expm", "--t-end", 10]),
+    (dict(coords="error", t_end=10, rtol=1e-8, atol=1e-9), ["--coords", "error", "--t-end", 10, "--rtol", 1e-8, "--atol", 1e-9]),
+    (dict(controller="feedforward", t_end=10, method="adams"), ["--controller", "feedforward", "--t-end", 10, "--method", "adams"]),
+    (dict(sample_period=0.01, t_end=5), ["--sample-period", 0.01, "--t-end", 5]),
+    (dict(drones_out=[3, 1], t_end=5, dt=0.25), ["--drones-out", "3,1", "--t-end", 5, "--dt", 0.25]),
+])
+def test_options_like_the_cli(cli, paper, tmp_path, options, args):
+    csv = tmp_path / "cli.csv"
+    cli("simulate", "--out", csv, *args)
+    run = fp.simulate(paper, **options)
+    check_against_cli(run, *read_csv(csv))
+
+
+def test_no_drones_and_verify(cli, paper):
+    run = fp.simulate(paper, t_end=1, drones_out="none", verify=True)
+    assert run.ids == [] and run.p.shape == (21, 0, 3) and run.r0.shape == (21, 3)
+    assert run.summary["verification"]["relative_error"] < 1e-6
+
+
+def test_generated_swarm_bit_for_bit(cli, swarm, tmp_path):
+    s, path = swarm
+    csv = tmp_path / "cli.csv"
+    cli("simulate", path, "--t-end", 20, "--out", csv)
+    run = fp.simulate(s, t_end=20)
+    check_against_cli(run, *read_csv(csv))
+    assert run.p.shape == (401, 12, 3)
+
+
+def test_export_system(cli, paper, tmp_path):
+    run = fp.simulate(paper, t_end=1, export_system=tmp_path / "py")
+    cli("simulate", "--t-end", 1, "--export-system", tmp_path / "cli")
+    assert run.export["dim"] == 144 and run.export["reference"]
+    for name in ("A.mtx", "x0.txt", "times.txt", "reference.txt"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
