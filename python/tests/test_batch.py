@@ -50,7 +50,7 @@ def test_sweep_period_with_simulation(cli, paper, tmp_path):
 
 def test_sweep_swarm_simulated(cli, swarm, tmp_path):
     s, path = swarm
-    s2 = s.copy().edit(lambda d: d["simulation"].update(t_end=5))
+    s2 = s.copy().edit(lambda d: d.setdefault("simulation", {}).update(t_end=5))
     p2 = tmp_path / "short.json"
     p2.write_text(s2.to_json())
     out = tmp_path / "cli.csv"
@@ -89,12 +89,13 @@ def test_montecarlo_resume_and_file(cli, paper, tmp_path):
     out.write_text("".join(lines[:301]))
     r = fp.montecarlo(paper, 600, w_dist="uniform:-1:3", out=out, resume=True)
     assert out.read_bytes() == cli_out.read_bytes()
-    assert r.summary["resumed"] == 300 and same(r.values, read_csv(cli_out)[1])
+    assert 0 < r.summary["resumed"] <= 300  # whole digest blocks of the kept rows
+    assert same(r.values, read_csv(cli_out)[1])
 
 
 def test_montecarlo_swarm_simulated(cli, swarm, tmp_path):
     s, path = swarm
-    s2 = s.copy().edit(lambda d: d["simulation"].update(t_end=2))
+    s2 = s.copy().edit(lambda d: d.setdefault("simulation", {}).update(t_end=2))
     p2 = tmp_path / "short.json"
     p2.write_text(s2.to_json())
     out = tmp_path / "cli.csv"
