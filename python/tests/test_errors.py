@@ -40,9 +40,10 @@ def test_from_json_errors():
 
 
 def test_design_error(paper):
-    # Without the links 1 -> 2 and 4 -> 2, blind drone 2 hears nobody: Assumption 2 fails.
+    # Without the links 1 -> 2 and 4 -> 2, blind drone 2 hears nobody: a second source
+    # component, Assumption 1 fails.
     s = paper.copy().edit(lambda d: d.update(edges=[e for e in d["edges"] if e["to"] != 2]))
-    with pytest.raises(fp.DesignError, match="Assumption 2"):
+    with pytest.raises(fp.DesignError, match="Assumption 1"):
         fp.analyze(s)
     with pytest.raises(fp.DesignError):
         fp.simulate(s, t_end=1)

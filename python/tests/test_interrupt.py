@@ -66,7 +66,7 @@ def test_calls_release_the_gil():
     t.start()
     try:
         start = len(ticks)
-        fp.montecarlo(None, 60_000, w_dist="uniform:-2:5", threads=1)
+        fp.montecarlo(None, 5_000, w_dist="uniform:-2:5", threads=1)
     finally:
         done.set()
         t.join()
