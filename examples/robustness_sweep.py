@@ -5,7 +5,7 @@
     python3 examples/robustness_sweep.py [OUTPUT_DIR]   # default: figures/
 
 1. robust(): each drone's exact robustness set W_i and the abscissa curves of Abar_ci(w).
-2. sweep() of every w_i together and of mu_theta: the network abscissa (stable where < 0).
+2. sweep() of every w_i together and of mu_eta: the network abscissa (stable where < 0).
 3. montecarlo(): P(stable) for w_i ~ uniform(-2, 5), with its Wilson interval.
 Writes OUTPUT_DIR/robustness.png (three panels) and prints the numbers.
 """
@@ -32,7 +32,7 @@ def main(out_dir):
     w, abscissa = r.curve(601)
 
     sw = fp.sweep(s, "w", -5, 10, 61)
-    mu = fp.sweep(s, "mu_theta", 0.5, 40, 80)
+    mu = fp.sweep(s, "mu_eta", 0.02, 1.0, 50)  # the consensus term -mu_eta delta(L) limits below ~0.33
     report = fp.analyze(s)  # the analyze JSON's keys (docs/report.md)
     print(f"network abscissa {report['network_abscissa']:.6g} 1/s, exact mu_theta threshold "
           f"{report['mu_theta_threshold']:.6g} (sufficient bound {report['mu_theta_bound']:.6g})")
@@ -41,7 +41,7 @@ def main(out_dir):
     lo, hi = mc.summary["wilson_interval"]
     print(f"P(stable) for w_i ~ uniform(-2, 5): {mc.p_stable:.4f}, 95 % Wilson [{lo:.4f}, {hi:.4f}]")
     print(f"sweep of every w_i: stable at {sw.stable_points} of {len(sw.values)} values; "
-          f"mu_theta: stable at {mu.stable_points} of {len(mu.values)}")
+          f"mu_eta: stable at {mu.stable_points} of {len(mu.values)}")
 
     fig, axes = plt.subplots(3, 1, figsize=(8, 10))
     for j, i in enumerate(s.ids):
@@ -60,9 +60,9 @@ def main(out_dir):
     axes[1].set_title(f"sweep w: stable at {sw.stable_points} of {len(sw.values)} values")
     axes[2].plot(mu.column("value"), mu.column("network_abscissa"), "o-", ms=3)
     axes[2].axhline(0, color="k", lw=0.8)
-    axes[2].set_xlabel("mu_theta")
+    axes[2].set_xlabel("mu_eta")
     axes[2].set_ylabel("network abscissa (1/s)")
-    axes[2].set_title(f"sweep mu_theta; Monte Carlo w ~ U(-2, 5): P(stable) = {mc.p_stable:.3f}")
+    axes[2].set_title(f"sweep mu_eta; Monte Carlo w ~ U(-2, 5): P(stable) = {mc.p_stable:.3f}")
     for ax in axes:
         ax.grid(True, alpha=0.3)
     fig.tight_layout()
