@@ -64,12 +64,18 @@ def main():
         return fp.simulate(s, method="bdf", rtol=args.rtol, atol=args.atol, threads=1)
 
     def scipy_run(method):
-        jac = A if method == "BDF" else A_dense
+        # BDF takes the constant sparse Jacobian; LSODA wants a callable (its `jac or ...`
+        # test fails on an array) returning a dense matrix.
+        jac = A if method == "BDF" else (lambda t, x: A_dense)
         return solve_ivp(lambda t, x: A @ x, (times[0], times[-1]), x0, method=method, t_eval=times,
                          rtol=args.rtol, atol=args.atol, jac=jac)
 
     t_ours, run = median_time(ours, args.repeat)
-    rows = [("formpursuit.simulate (CVODE BDF + KLU)", t_ours, run.summary["stats"]["steps"], None)]
+    # The call does the whole pipeline (design, certification, assembly, integration, the rows
+    # into NumPy); the integration alone is the summary's integration_seconds.
+    t_integration = statistics.median(ours().summary["integration_seconds"] for _ in range(args.repeat))
+    rows = [("formpursuit.simulate (whole call)", t_ours, run.summary["stats"]["steps"], None),
+            ("  of which CVODE BDF + KLU integration", t_integration, run.summary["stats"]["steps"], None)]
     for method in ("LSODA", "BDF"):
         t, sol = median_time(lambda: scipy_run(method), args.repeat)
         if not sol.success:
