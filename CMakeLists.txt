@@ -84,7 +84,13 @@ if(FORMPURSUIT_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# The Python package (python/, docs/python.md): the pybind11 module formpursuit._core, built
+
+if(FORMPURSUIT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# The Python package (python/, docs/python.md; after enable_testing, for its pytest test): the pybind11 module formpursuit._core, built
 # into build/python/formpursuit/ beside the pure-Python layer; `export PYTHONPATH=build/python`.
 # Debian's interpreter, where Debian's python3-numpy, -pytest, -pandas and -matplotlib are
 # (a pyenv or virtualenv python3 first on PATH would have none of them); -DPython3_EXECUTABLE=
@@ -102,11 +108,6 @@ endif()
 option(FORMPURSUIT_PYTHON "Build the Python package formpursuit (pybind11) into build/python" ${FORMPURSUIT_PYTHON_DEFAULT})
 if(FORMPURSUIT_PYTHON)
   add_subdirectory(python)
-endif()
-
-if(FORMPURSUIT_BUILD_TESTS)
-  enable_testing()
-  add_subdirectory(tests)
 endif()
 
 # Google Benchmark target bench/formpursuit_bench (docs/performance.md), on when found.
