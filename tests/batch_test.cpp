@@ -288,6 +288,29 @@ MonteCarloRun mc_run(const MonteCarloEvaluator& ev, const std::string& out, unsi
   return run_montecarlo(ev, o);
 }
 
+// on_chunk (the Python package keeps the rows in memory with it): every row in sample order,
+// the file's bytes after its header, for any thread count.
+TEST(BatchMonteCarlo, OnChunkHandsOverTheFileRowsInOrder) {
+  const MonteCarloEvaluator ev = mc_evaluator();
+  const TempFile file("mc-chunks");
+  for (unsigned threads : {1u, 2u}) {
+    MonteCarloRunOptions o;
+    o.samples = 1500;
+    o.threads = threads;
+    o.out = file.path();
+    std::string rows;
+    std::uint64_t next = 0;
+    o.on_chunk = [&](const Chunk& c) {
+      EXPECT_EQ(c.first, next);
+      next += c.count;
+      rows += c.text;
+    };
+    ASSERT_TRUE(run_montecarlo(ev, o).complete);
+    EXPECT_EQ(next, 1500u);
+    EXPECT_EQ(ev.header() + rows, slurp(file.path()));
+  }
+}
+
 TEST(BatchMonteCarlo, SameBytesForOneAndTwoThreadsAndOneToThreeRanks) {
   const MonteCarloEvaluator ev = mc_evaluator();
   const TempFile one("mc-1"), two("mc-2");
