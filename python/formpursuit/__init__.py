@@ -539,18 +539,35 @@ class Sweep(_Table):
         return f"Sweep(param={self.param!r}, points={len(self.values)}, stable_points={self.stable_points})"
 
 
-def sweep(scenario: Optional[Scenario], param: str, start: float, stop: float, count: int,
-          simulate: bool = False, out: Optional[PathLike] = None, resume: bool = False) -> Sweep:
+def _sweep_range(values) -> Tuple[float, float, int]:
+    """(from, to, count) of values that are the sweep's own equally spaced ones."""
+    v = [float(x) for x in values]
+    if not v:
+        raise UsageError("sweep: values is empty")
+    n = len(v)
+    expected = [v[0] if n == 1 else v[-1] if k + 1 == n else v[0] + (v[-1] - v[0]) * k / (n - 1)
+                for k in range(n)]  # the library's formula, operation for operation
+    if any(a != b for a, b in zip(v, expected)):
+        raise UsageError("sweep: values must be the equally spaced values from the first to the last, "
+                         "as sweep(s, param, start, stop, count) makes them (the CLI's --from/--to/--count)")
+    return v[0], v[-1], n
+
+
+def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float] = None,
+          count: Optional[int] = None, simulate: bool = False, out: Optional[PathLike] = None,
+          resume: bool = False) -> Sweep:
     """Sweeps one parameter over ``count`` equally spaced values from ``start`` to ``stop``
     (both included; the CLI's --from, --to, --count) and evaluates at each every drone's
     abscissa of Abar_ci(w_i), the network abscissa and stable = (network abscissa < 0)
-    (``formpursuit sweep``).
+    (``formpursuit sweep``). ``sweep(s, param, values)`` with a sequence of values takes the
+    range from them: they must be the equally spaced values (value k = first + (last - first)
+    k / (count - 1), exactly last for the last), e.g. ``np.arange(-3, 7)``.
 
     Args:
         scenario: the scenario (None: the paper scenario).
         param: ``"w_<id>"`` (one drone's w_i), ``"w"`` (every w_i), ``"mu_eta"``,
             ``"mu_theta"`` or ``"T"`` (the sample period: spectral radii of the sampled loop).
-        start, stop: the first and last value.
+        start, stop: the first and last value (or ``start`` = the sequence of values).
         count: number of values, 1 .. 1,000,000.
         simulate: also simulate every point (final_error, settling_time, peak_u).
         out: also append the CSV here as points finish.
@@ -563,6 +580,10 @@ def sweep(scenario: Optional[Scenario], param: str, start: float, stop: float, c
         UsageError, ScenarioError, DesignError; KeyboardInterrupt on Ctrl-C (``out`` then
         holds every finished row: complete it with resume=True).
     """
+    if stop is None and count is None and np.ndim(start) == 1:
+        start, stop, count = _sweep_range(start)
+    elif stop is None or count is None:
+        raise TypeError("sweep: give start, stop and count, or one sequence of values")
     raw = _core.sweep(_handle(scenario), str(param), float(start), float(stop), int(count), bool(simulate),
                       _path(out), bool(resume))
     return Sweep(raw, str(param))

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 import formpursuit as fp
 from conftest import read_csv, same
@@ -40,7 +41,17 @@ def test_sweep(cli, paper, tmp_path):
     assert r.values.shape == (10, len(columns)) and r.values.dtype == np.float64
 
 
-def test_sweep_period_with_simulation(cli, paper, tmp_path):
+def test_sweep_of_values(paper):
+    a = fp.sweep(paper, "w_3", np.arange(-3.0, 7.0))
+    assert same(a.values, fp.sweep(paper, "w_3", -3, 6, 10).values)
+    assert same(fp.sweep(paper, "mu_eta", [2.5]).values, fp.sweep(paper, "mu_eta", 2.5, 2.5, 1).values)
+    with pytest.raises(fp.UsageError, match="equally spaced"):
+        fp.sweep(paper, "w_3", [0.0, 1.0, 5.0])
+    with pytest.raises(TypeError):
+        fp.sweep(paper, "w_3", 0.0, 1.0)
+
+
+def test_sweep_period(cli, paper, tmp_path):
     out = tmp_path / "cli.csv"
     cli("sweep", "--param", "T", "--from", 0.01, "--to", 0.05, "--count", 3, "--out", out)
     r = fp.sweep(paper, "T", 0.01, 0.05, 3, out=tmp_path / "py.csv")
