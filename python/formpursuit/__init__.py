@@ -372,7 +372,7 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
              controller: str = "robust", sample_period: Optional[float] = None, coords: str = "physical",
              *, linear_solver: str = "klu", verify: bool = False,
              drones_out: Optional[Union[str, Iterable[int]]] = None, out: Optional[PathLike] = None,
-             export_system: Optional[PathLike] = None, threads: int = 0) -> Run:
+             export_system: Optional[PathLike] = None, threads: int = 0, force: bool = False) -> Run:
     """Simulates the networked closed loop x' = A x (``formpursuit simulate``, model.md
     section 5) from t = 0 to t_end with outputs at 0, dt, 2 dt, ..., t_end. Options left at
     None take the scenario's ``simulation`` block (60 s, 0.05 s, 1e-10, 1e-10 for the paper).
@@ -399,13 +399,17 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
         export_system: also write the run's A.mtx, x0.txt, times.txt (and, up to 3000 states,
             reference.txt) into this directory; not with sample_period.
         threads: workers of the per-drone certification (0: every core).
+        force: run a design that is not certified (a failing nominal check of analyze);
+            the run is then labelled UNCERTIFIED: ``summary["certified"]`` is False and
+            ``summary["nominal_failures"]`` names the failing checks (the CLI's ``--force``).
 
     Returns:
         :class:`Run`. A diverging run (some w_i outside its robustness set) is a result
         (``summary["diverged"]``), not an error.
 
     Raises:
-        UsageError: an invalid option. ScenarioError, DesignError: from the design.
+        UsageError: an invalid option. ScenarioError, DesignError: from the design (also a
+            design that is not certified, unless ``force``).
         NumericalError: the integrator failed on a stable network.
         KeyboardInterrupt: Ctrl-C during the run (no CSV is left behind).
     """
@@ -417,7 +421,8 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
         ids = [int(x) for x in drones_out]
     raw = _core.simulate(_handle(scenario), t_end, dt, rtol, atol, method, linear_solver, controller,
                          sample_period, coords, bool(verify), ids, _path(out),
-                         None if export_system is None else _os.fspath(export_system), int(threads))
+                         None if export_system is None else _os.fspath(export_system), int(threads),
+                         bool(force))
     return Run(raw)
 
 

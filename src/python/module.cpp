@@ -254,6 +254,8 @@ py::dict summary_dict(const SimulationSummary& s) {
   d["unstable"] = s.unstable;
   d["diverged"] = s.diverged;
   d["integrator_failure"] = s.integrator_failure;
+  d["certified"] = s.certified;
+  d["nominal_failures"] = s.nominal_failures;
   py::dict st;
   st["steps"] = s.stats.steps;
   st["rhs_evals"] = s.stats.rhs_evals;
@@ -292,7 +294,7 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
                       const std::string& linear_solver, const std::string& controller,
                       std::optional<double> sample_period, const std::string& coords, bool verify,
                       std::optional<std::vector<int>> drones_out, const std::string& out,
-                      std::optional<std::string> export_dir, unsigned threads) {
+                      std::optional<std::string> export_dir, unsigned threads, bool force) {
   const Scenario& scenario = *h.scenario;
   // The CLI's make_options (src/cli/simulate_command.cpp): the scenario's `simulation` block,
   // overridden by what the caller gives.
@@ -312,6 +314,7 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
   o.csv_path = out;
   o.sample_period = sample_period;
   o.threads = threads;
+  o.force = force;
   if (export_dir && o.sample_period)
     throw UsageError("export_system exports the continuous loop x' = A x; it does not combine with sample_period");
 
@@ -597,7 +600,7 @@ PYBIND11_MODULE(_core, m) {
   m.def("simulate", &run_simulate, py::arg("scenario"), py::arg("t_end"), py::arg("dt"), py::arg("rtol"),
         py::arg("atol"), py::arg("method"), py::arg("linear_solver"), py::arg("controller"), py::arg("sample_period"),
         py::arg("coords"), py::arg("verify"), py::arg("drones_out"), py::arg("out"), py::arg("export_dir"),
-        py::arg("threads"));
+        py::arg("threads"), py::arg("force"));
 
   py::class_<RobustHandle>(m, "RobustHandle", "robust's analysis (wrapped by formpursuit.Robust).")
       .def("text",
