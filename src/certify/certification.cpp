@@ -7,11 +7,13 @@
 #include <exception>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 #include <system_error>
 #include <thread>
 
 #include "formpursuit/design/closed_loop.hpp"
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/format.hpp"
 #include "formpursuit/numerics/affine_family.hpp"
 #include "formpursuit/numerics/sylvester.hpp"
 
@@ -48,24 +50,112 @@ Eigen::VectorXd axis_gain(const RiccatiSolution& r, int order) {
   return f;
 }
 
-// The per-axis theta-error block J - mu lambda f e_1^T for one eigenvalue lambda of L1.
-CMatrix theta_block(const Eigen::VectorXd& f, Complex lambda, double mu) {
+// The per-axis theta-error block J - c f e_1^T, c = mu lambda for one eigenvalue lambda of L1.
+CMatrix theta_block(const Eigen::VectorXd& f, Complex c) {
   const auto n = f.size();
   CMatrix M = CMatrix::Zero(n, n);
   for (Eigen::Index k = 0; k + 1 < n; ++k) M(k, k + 1) = 1.0;
-  M.col(0) -= mu * lambda * f.cast<Complex>();
+  M.col(0) -= c * f.cast<Complex>();
   return M;
 }
 
-// Real positive mu at which J - mu lambda f e1^T has an eigenvalue on the imaginary axis: the
-// crossings of the complex family theta_block(mu) = A0 + mu E (mu = 0, where the block is the
-// nilpotent J, bounds the domain mu_theta > 0 and is not a crossing inside it).
+// Up to |c| max_k |f_k| = 1e6 the block's eigenvalues come from the block itself: a
+// backward-stable eigen-solver errs by ~eps ||M|| <= 2.2e-16 * 1e6 ~ 2e-10 absolutely, far
+// below the slow roots' distance to the axis (e.g. 0.577 for the ramp target). Beyond it that
+// absolute error grows with |c| (mu_theta 1e16 moves the slow root -0.577 by ~2) and the
+// closed form below takes over.
+constexpr double kDirectBlockLimit = 1e6;
+
+// Newton's iteration on the scaled fast root converges quadratically from -f_0; the loop
+// stops when the step falls to a few ulps of the root (in practice after 2-5 steps).
+constexpr int kNewtonSteps = 60;
+
+/// sigma(J - c f e_1^T) for an (n+1)-vector f (f_0 > 0 in the large regime), exactly in closed
+/// form. The characteristic polynomial is chi(s) = s^(n+1) + c q(s), q(s) = f_0 s^n + f_1
+/// s^(n-1) + ... + f_n (expand det(sI - J + c f e_1^T) by the matrix determinant lemma:
+/// e_1^T (sI - J)^(-1) f = sum_k f_k s^(-k-1)). For |c| max|f| <= kDirectBlockLimit the
+/// eigenvalues of the block itself are returned (unchanged from before). For larger |c| one root
+/// is fast, r ~ -c f_0, and n are slow, tending to the zeros of q: in t = s / c,
+/// chi(c t) / c^(n+1) = P(t) = t^(n+1) + f_0 t^n + (f_1 / c) t^(n-1) + ... + f_n / c^n, whose
+/// root t* near -f_0 is simple and well conditioned (Newton from -f_0; r = c t*). Dividing it out
+/// of chi(s) / c = s^(n+1) / c + q(s) = (s - r) h(s) by backward (constant-term-first)
+/// deflation, stable for the largest root, gives h~ = -r h with h~_0 = f_n and
+/// h~_k = f_(n-k) + h~_(k-1) / r (k = 1 .. n), a polynomial with coefficients of the size of
+/// f's whose roots (the companion eigenvalues) are the slow roots to relative accuracy,
+/// however large |c|: as |c| -> inf, h~ -> q.
+/// @throws DesignError if |c| max|f| or the fast root overflow the double range.
+std::vector<Complex> theta_block_eigenvalues(const Eigen::VectorXd& f, Complex c) {
+  const double scale = std::abs(c) * f.cwiseAbs().maxCoeff();
+  if (!(scale <= kDirectBlockLimit)) {
+    if (!std::isfinite(scale)) throw std::overflow_error("mu_theta |lambda| max|f| overflows the double range");
+  } else {
+    return complex_eigenvalues(theta_block(f, c));
+  }
+  const Eigen::Index n = f.size() - 1;
+  if (n == 0) return {-c * f(0)};
+  if (!(f(0) > 0.0)) throw std::logic_error("theta_block_eigenvalues: f_0 must be > 0");
+  // P(t) = t^(n+1) + sum_k a_k t^(n-k), a_k = f_k / c^k.
+  std::vector<Complex> a(static_cast<std::size_t>(n + 1));
+  Complex inverse_power(1.0, 0.0);
+  for (Eigen::Index k = 0; k <= n; ++k) {
+    a[static_cast<std::size_t>(k)] = f(k) * inverse_power;
+    inverse_power /= c;
+  }
+  Complex t(-f(0), 0.0);
+  for (int step = 0; step < kNewtonSteps; ++step) {
+    Complex p(1.0, 0.0), dp(0.0, 0.0);  // Horner on t^(n+1) + a_0 t^n + ... + a_n
+    for (Eigen::Index k = 0; k <= n; ++k) {
+      dp = dp * t + p;
+      p = p * t + a[static_cast<std::size_t>(k)];
+    }
+    const Complex dt = p / dp;
+    t -= dt;
+    if (!(std::abs(dt) > 4.0 * std::numeric_limits<double>::epsilon() * std::abs(t))) break;
+  }
+  const Complex r = c * t;
+  if (!std::isfinite(r.real()) || !std::isfinite(r.imag()))
+    throw std::overflow_error("the fast theta-error root mu_theta lambda f_0 overflows the double range");
+  // h~_k, k = 0 .. n (coefficient of s^k).
+  std::vector<Complex> h(static_cast<std::size_t>(n + 1));
+  h[0] = f(n);
+  for (Eigen::Index k = 1; k <= n; ++k) h[static_cast<std::size_t>(k)] = f(n - k) + h[static_cast<std::size_t>(k - 1)] / r;
+  std::vector<Complex> roots{r};
+  const Complex lead = h[static_cast<std::size_t>(n)];
+  if (n == 1) {
+    roots.push_back(-h[0] / lead);
+  } else {
+    CMatrix companion = CMatrix::Zero(n, n);  // first row -h~_(n-1..0) / h~_n, subdiagonal ones
+    for (Eigen::Index j = 0; j < n; ++j) companion(0, j) = -h[static_cast<std::size_t>(n - 1 - j)] / lead;
+    for (Eigen::Index j = 1; j < n; ++j) companion(j, j - 1) = 1.0;
+    for (const Complex& z : complex_eigenvalues(companion)) roots.push_back(z);
+  }
+  return roots;
+}
+
+/// theta_block_eigenvalues with the overflow reported as a design error naming the gain.
+std::vector<Complex> checked_block_eigenvalues(const Eigen::VectorXd& f, Complex lambda, double mu) {
+  try {
+    return theta_block_eigenvalues(f, mu * lambda);
+  } catch (const std::overflow_error& e) {
+    throw DesignError("gains.mu_theta = " + format_shortest(mu) + " with the eigenvalue " + format_complex(lambda) +
+                      " of L1 (set by the edge weights): " + e.what() +
+                      "; the theta-error spectrum cannot be computed (mu_theta |lambda| must stay below about 1e300)");
+  }
+}
+
+// Real positive mu at which J - mu lambda f e1^T has an eigenvalue on the imaginary axis. Only
+// c = mu lambda enters, so the crossings rho of the family in rho = mu |lambda| are computed for
+// the unit lambda / |lambda| (entries of order f, whatever the edge weights: a weight of 1e300
+// would otherwise put 1e300 into the pencil) and mu = rho / |lambda|. mu = 0, where the block
+// is the nilpotent J, bounds the domain mu_theta > 0 and is not a crossing inside it.
 std::vector<double> positive_crossings(const Eigen::VectorXd& f, Complex lambda) {
-  const CMatrix A0 = theta_block(f, lambda, 0.0);
-  const CMatrix E = theta_block(f, lambda, 1.0) - A0;
+  const double modulus = std::abs(lambda);
+  const Complex unit = lambda / modulus;
+  const CMatrix A0 = theta_block(f, Complex(0.0, 0.0));
+  const CMatrix E = theta_block(f, unit) - A0;
   std::vector<double> mus;
-  for (double mu : imaginary_axis_crossings(ComplexAffineFamily{A0, E}))
-    if (mu > 1e-12) mus.push_back(mu);
+  for (double rho : imaginary_axis_crossings(ComplexAffineFamily{A0, E}))
+    if (rho > 1e-12) mus.push_back(rho / modulus);
   return mus;
 }
 
@@ -107,7 +197,7 @@ double theta_error_abscissa(const std::vector<Complex>& L1_eigenvalues, const Ri
   const Eigen::VectorXd f = axis_gain(riccati, target_order);
   double a = -kInf;
   for (const Complex& lambda : L1_eigenvalues)
-    a = std::max(a, spectral_abscissa(complex_eigenvalues(theta_block(f, lambda, mu_theta))));
+    a = std::max(a, spectral_abscissa(checked_block_eigenvalues(f, lambda, mu_theta)));
   return a;
 }
 
@@ -116,7 +206,7 @@ double sampled_theta_error_radius(const std::vector<Complex>& L1_eigenvalues, co
   const Eigen::VectorXd f = axis_gain(riccati, target_order);
   double r = 0.0;
   for (const Complex& lambda : L1_eigenvalues) {
-    CMatrix M = T * theta_block(f, lambda, mu_theta);
+    CMatrix M = T * theta_block(f, mu_theta * lambda);
     M += CMatrix::Identity(M.rows(), M.cols());
     for (const Complex& z : complex_eigenvalues(M)) r = std::max(r, std::abs(z));
   }
@@ -147,7 +237,7 @@ double mu_theta_threshold(const std::vector<Complex>& L1_eigenvalues, const Ricc
 
 void require_nominal_hurwitz(const Drone& drone, double abscissa_nominal) {
   if (!is_hurwitz(abscissa_nominal))
-    throw DesignError(drone.json_path() + ": Abar_ci(0) is not Hurwitz (abscissa " + std::to_string(abscissa_nominal) +
+    throw DesignError(drone.json_path() + ": Abar_ci(0) is not Hurwitz (abscissa " + format_significant(abscissa_nominal) +
                       ")");
 }
 
@@ -180,16 +270,21 @@ NetworkCertificate certify_network(const Scenario& scenario, GraphAnalysis graph
   net.mu_theta_bound = 1.0 / net.graph.delta_L1;
   net.mu_theta_threshold = mu_theta_threshold(net.graph.L1_eigenvalues, net.design.riccati, order);
   net.theta_error_abscissa = theta_error_abscissa(net.graph.L1_eigenvalues, net.design.riccati, order, mu);
-  if (net.theta_error_abscissa >= 0.0) {
+  if (!(net.theta_error_abscissa < 0.0)) {
     std::ostringstream os;
-    os << "gains.mu_theta = " << mu << ": I kron Ups - mu_theta L1 kron F Pi is not Hurwitz (abscissa "
-       << net.theta_error_abscissa << "); the exact threshold is mu_theta > " << net.mu_theta_threshold;
+    os << "gains.mu_theta = " << format_shortest(mu) << ": I kron Ups - mu_theta L1 kron F Pi is not Hurwitz (abscissa "
+       << format_significant(net.theta_error_abscissa) << "); ";
+    if (std::isfinite(net.mu_theta_threshold))
+      os << "the exact threshold is mu_theta > " << format_significant(net.mu_theta_threshold);
+    else
+      os << "no mu_theta makes it Hurwitz";
     throw DesignError(os.str());
   }
   if (mu <= net.mu_theta_bound) {
     std::ostringstream os;
-    os << "mu_theta = " << mu << " is below the sufficient bound 1/delta(L1) = " << net.mu_theta_bound
-       << " but the theta-error matrix is still Hurwitz (exact threshold " << net.mu_theta_threshold << ")";
+    os << "mu_theta = " << format_shortest(mu) << " is below the sufficient bound 1/delta(L1) = "
+       << format_significant(net.mu_theta_bound) << " but the theta-error matrix is still Hurwitz (exact threshold "
+       << format_significant(net.mu_theta_threshold) << ")";
     net.warnings.push_back(os.str());
   }
   net.consensus_abscissa = consensus_abscissa(net.graph, scenario.gains.mu_eta);

@@ -8,11 +8,13 @@
 #include <unsupported/Eigen/KroneckerProduct>
 
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/format.hpp"
 
 namespace formpursuit {
 namespace {
 
 constexpr int kAxes = 3;
+constexpr const char* kAxisName[3] = {"x", "y", "z"};
 
 // Per-axis blocks of model.md section 1: a = [[0, 1], [0, -k]], b = e_2, c = e_1^T.
 Eigen::Matrix2d axis_A(double k) { return (Eigen::Matrix2d() << 0.0, 1.0, 0.0, -k).finished(); }
@@ -45,6 +47,20 @@ std::array<PoleList, 3> dealt_poles(const PoleSpec& spec, int per_axis, const st
 std::string pole_path(const Scenario& s, std::size_t index, const char* key) {
   const Drone& d = s.drones[index];
   return d.design ? d.json_path() + ".design." + key : std::string("design.") + key;
+}
+
+/// One axis's placement; a DesignError of place_single_input is rethrown naming the drone (its
+/// JSON path with the id), the axis, the pole list and k_i*, which is what makes an
+/// otherwise well-posed placement ill-conditioned (observer gains grow like k_i*^2).
+template <class Place>
+Eigen::RowVectorXd place_axis(const Drone& drone, const std::string& poles_path, int axis, const char* what,
+                              Place&& place) {
+  try {
+    return place();
+  } catch (const DesignError& e) {
+    throw DesignError(drone.json_path() + ": cannot place the " + what + " poles of axis " + kAxisName[axis] + " (" +
+                      poles_path + ", k_nominal = " + format_shortest(drone.k_nominal) + "): " + e.what());
+  }
 }
 
 // The exact bytes of everything design_drone reads, apart from the drone's id (and the JSON
@@ -128,13 +144,18 @@ DroneDesign design_drone(const Scenario& scenario, std::size_t index) {
   d.K = Eigen::MatrixXd::Zero(kAxes, 6 + kAxes * m);
   d.L = Eigen::MatrixXd::Zero(6, kAxes);
   for (int a = 0; a < kAxes; ++a) {
-    const Eigen::RowVectorXd k = place_single_input(A_aug, b_aug, d.controller_poles[static_cast<std::size_t>(a)]);
+    const Eigen::RowVectorXd k =
+        place_axis(drone, pole_path(scenario, index, "controller_poles"), a, "controller", [&] {
+          return place_single_input(A_aug, b_aug, d.controller_poles[static_cast<std::size_t>(a)]);
+        });
     d.K(a, a) = k(0);
     d.K(a, 3 + a) = k(1);
     d.K.block(a, 6 + a * m, 1, m) = k.tail(m);
     // Observer by duality: eig(a_o^T + c^T k) = eig(a_o + k^T c), so l = -k^T.
-    const Eigen::RowVectorXd l = place_single_input(axis_A(drone.k_nominal).transpose(), kAxisC.transpose(),
-                                                    d.observer_poles[static_cast<std::size_t>(a)]);
+    const Eigen::RowVectorXd l = place_axis(drone, pole_path(scenario, index, "observer_poles"), a, "observer", [&] {
+      return place_single_input(axis_A(drone.k_nominal).transpose(), kAxisC.transpose(),
+                                d.observer_poles[static_cast<std::size_t>(a)]);
+    });
     d.L(a, a) = -l(0);
     d.L(3 + a, a) = -l(1);
   }

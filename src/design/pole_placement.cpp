@@ -3,7 +3,6 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -25,6 +24,34 @@ constexpr double kConjugateTol = 1e-12;
 // has sigma_min / sigma_max ~ eps after rounding; below 1e-14 the pair is not controllable
 // to working precision (Ackermann's gain would be dominated by rounding).
 constexpr double kControllabilityRcond = 1e-14;
+
+// The gain is accepted when every requested pole p is an exact eigenvalue of a matrix within
+// 1e-8 max_j |p_j| (2-norm) of the computed closed loop A + b k: sigma_min(A + b k - p I) is
+// that distance (a backward error, meaningful for repeated poles too, whose computed
+// eigenvalues would scatter like eps^(1/r)). A correct gain leaves rounding of the closed-loop
+// entries, ~eps times the largest of them: 1e-8 admits entries up to ~1e7 times the poles,
+// while a gain whose cancellation lost the poles (|k_i*| ~ 1e16 or more against poles of
+// order 1, or an observer gain ~k_i*^2 beyond ~1e8) leaves a residual of the order of the poles.
+constexpr double kPlacementResidualTol = 1e-8;
+
+void verify_placement(const Eigen::MatrixXd& closed_loop, const PoleList& poles, double gain_max) {
+  double scale = 0.0;
+  for (const Complex& p : poles) scale = std::max(scale, std::abs(p));
+  const Eigen::Index n = closed_loop.rows();
+  const Eigen::MatrixXcd M = closed_loop.cast<Complex>();
+  for (const Complex& p : poles) {
+    const Eigen::MatrixXcd D = M - p * Eigen::MatrixXcd::Identity(n, n);
+    const double residual = Eigen::JacobiSVD<Eigen::MatrixXcd>(D).singularValues()(n - 1);
+    if (!(residual <= kPlacementResidualTol * scale)) {
+      throw DesignError("place_single_input: the requested pole " + format_complex(p) +
+                        " is not achieved to working precision: sigma_min(A + b k - p I) = " +
+                        format_significant(residual) + " exceeds " + format_significant(kPlacementResidualTol) +
+                        " x max |pole| = " + format_significant(kPlacementResidualTol * scale) +
+                        "; the gain has entries up to " + format_significant(gain_max) +
+                        ", which cancel the plant's entries only to rounding (2.2e-16 relative to their size)");
+    }
+  }
+}
 
 bool is_conjugate(Complex a, Complex b) {
   return std::abs(a - std::conj(b)) <= kConjugateTol * std::max(1.0, std::abs(a));
@@ -157,11 +184,29 @@ Eigen::RowVectorXd place_single_input(const Eigen::Ref<const Eigen::MatrixXd>& A
                                 std::to_string(b.size()) + ", " + std::to_string(poles.size()) + " poles");
   }
   if (n == 0) return Eigen::RowVectorXd(0);
+  // Inf or NaN would reach the SVD below (Eigen's JacobiSVD does not terminate sanely on
+  // them): refuse first.
+  if (!A.allFinite() || !b.allFinite()) throw DesignError("place_single_input: A or b has an entry that is not finite");
+  for (const Complex& p : poles) {
+    if (!std::isfinite(p.real()) || !std::isfinite(p.imag()))
+      throw DesignError("place_single_input: the pole " + format_complex(p) + " is not finite");
+  }
+  const double bb = b.squaredNorm();
+  if (!(bb > 0.0) || !std::isfinite(bb)) throw DesignError("place_single_input: (A, b) is not controllable (b = 0)");
+  // Preliminary feedback k0 = -b^T A / b^T b removes from A its component along b, the one
+  // any feedback changes anyway: A0 = (I - b b^T / b^T b) A. (A0, b) has the same
+  // controllable subspace as (A, b) (feedback invariance) and A + b (k1 + k0) = A0 + b k1, so
+  // placing for (A0, b) places for (A, b). Entries of A in b's rows (the drone's damping
+  // -k_i* in the row its input drives) no longer enter the controllability matrix, whose
+  // condition would otherwise grow like |k_i*|^(n-1) and overflow for |k_i*| ~ 1e60.
+  const Eigen::RowVectorXd k0 = -(b.transpose() * A) / bb;
+  const Eigen::MatrixXd A0 = A + b * k0;
   // Controllability matrix with columns scaled to unit norm: the scaling removes the growth
   // ||A^k b|| ~ ||A||^k from the conditioning test without changing the kernel.
   Eigen::MatrixXd C(n, n);
   C.col(0) = b;
-  for (Eigen::Index k = 1; k < n; ++k) C.col(k) = A * C.col(k - 1);
+  for (Eigen::Index k = 1; k < n; ++k) C.col(k) = A0 * C.col(k - 1);
+  if (!C.allFinite()) throw DesignError("place_single_input: the controllability matrix overflows the double range");
   const Eigen::VectorXd col_norms = C.colwise().norm().transpose();
   if (!(col_norms.minCoeff() > 0.0)) throw DesignError("place_single_input: (A, b) is not controllable (some A^k b vanishes)");
   const Eigen::MatrixXd Cs = C * col_norms.cwiseInverse().asDiagonal();
@@ -169,22 +214,24 @@ Eigen::RowVectorXd place_single_input(const Eigen::Ref<const Eigen::MatrixXd>& A
   const Eigen::VectorXd sv = svd.singularValues();
   const double rcond = sv(n - 1) / sv(0);
   if (!(rcond >= kControllabilityRcond)) {
-    std::ostringstream msg;
-    msg << "place_single_input: (A, b) is not controllable: the controllability matrix is numerically singular "
-        << "(reciprocal condition number " << rcond << " < " << kControllabilityRcond << ")";
-    throw DesignError(msg.str());
+    throw DesignError("place_single_input: (A, b) is not controllable: the controllability matrix is numerically "
+                      "singular (reciprocal condition number " + format_significant(rcond) + " < " +
+                      format_significant(kControllabilityRcond) + ")");
   }
   // Cs = C D^{-1} with D = diag(col_norms): C^T y = e_n  <=>  Cs^T y = e_n / col_norms(n-1);
-  // then k = -y^T p(A) (Ackermann).
+  // then k1 = -y^T p(A0) (Ackermann).
   const Eigen::VectorXd rhs = Eigen::VectorXd::Unit(n, n - 1) / col_norms(n - 1);
   const Eigen::VectorXd y = svd.solve(rhs);
   const Eigen::VectorXd p = real_polynomial(poles);
   Eigen::MatrixXd pA = Eigen::MatrixXd::Zero(n, n);
   for (Eigen::Index j = 0; j < p.size(); ++j) {
-    pA = pA * A;
+    pA = pA * A0;
     pA.diagonal().array() += p(j);
   }
-  return -(y.transpose() * pA);
+  const Eigen::RowVectorXd k = -(y.transpose() * pA) + k0;
+  if (!k.allFinite()) throw DesignError("place_single_input: the gain overflows the double range");
+  verify_placement(A + b * k, poles, k.cwiseAbs().maxCoeff());
+  return k;
 }
 
 }  // namespace formpursuit

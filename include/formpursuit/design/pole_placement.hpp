@@ -31,11 +31,18 @@ std::array<PoleList, 3> deal_poles(const PoleSpec& spec, int per_axis, const std
 Eigen::VectorXd real_polynomial(const PoleList& poles);
 
 /// The row k (1 x n) with eig(A + b k) = poles, for single-input (A, b): Ackermann's
-/// formula k = -e_n^T C^{-1} p(A) with C the controllability matrix (exact for repeated poles),
-/// computed as k = -y^T p(A) with C^T y = e_n. Meant for small n (<= ~12): cond(C) grows
-/// quickly with n.
-/// @throws DesignError if (A, b) is not controllable: the column-equilibrated C has reciprocal
-///         condition number below 1e-14.
+/// formula (exact for repeated poles) after the preliminary feedback k0 = -b^T A / b^T b,
+/// which removes A's component along b: with A0 = A + b k0 = (I - b b^T / b^T b) A,
+/// k1 = -e_n^T C0^{-1} p(A0) (C0 the controllability matrix of (A0, b), computed as
+/// k1 = -y^T p(A0) with C0^T y = e_n) and k = k1 + k0. Entries in b's rows of A (a plant's own
+/// damping) thus never enter C0, whose condition would grow like their (n-1)-th power.
+/// Meant for small n (<= ~14): cond(C0) grows quickly with n. The result is verified: every
+/// pole p must satisfy sigma_min(A + b k - p I) <= 1e-8 max |pole| (p is an exact eigenvalue
+/// of a matrix that close to the computed closed loop).
+/// @throws DesignError if an entry of A, b or a pole is not finite; if (A, b) is not
+///         controllable (the column-equilibrated C0 has reciprocal condition number below
+///         1e-14); if C0 or k overflow; or if the verification fails ("the requested pole p is
+///         not achieved to working precision").
 /// @throws std::invalid_argument if the sizes of A, b and poles disagree.
 Eigen::RowVectorXd place_single_input(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                       const Eigen::Ref<const Eigen::VectorXd>& b,
