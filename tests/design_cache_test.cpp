@@ -82,7 +82,9 @@ TEST(DesignCache, OwnDesignBlockFormationAndOrderArePartOfTheKey) {
   EXPECT_EQ(net.drones[2].K, net.drones[0].K);
   EXPECT_NE(net.drones[3].K, net.drones[0].K);
   EXPECT_NE(net.drones[4].Gc, net.drones[0].Gc);
-  EXPECT_NE(net.drones[5].K, net.drones[0].K);
+  // One ulp of k* need not change K (K's damping entry k1 + k* rounds to the same double):
+  // the design is still its own, as A_nominal = drone_A(k*) shows.
+  EXPECT_NE(net.drones[5].A_nominal, net.drones[0].A_nominal);
 }
 
 TEST(DesignCache, PaperScenarioUnchanged) {

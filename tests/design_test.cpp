@@ -122,5 +122,59 @@ TEST(Design, AbarDerivativeIsTheAffineSlope) {
   EXPECT_EQ(slope, Abar_c_derivative(d));
 }
 
+// Issue 10 item 2: k_nominal 1e62 crashed every command; now a DesignError that names the
+// drone (path and id), the axis, the pole list and k_nominal.
+TEST(Design, HugeDampingIsRefusedNamingDroneAndAxis) {
+  Scenario s = paper_scenario();
+  s.drones[3].k_nominal = 1e62;
+  try {
+    design_network(s);
+    FAIL() << "expected DesignError";
+  } catch (const DesignError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("drones[3] (id 4)"), std::string::npos) << what;
+    EXPECT_NE(what.find("axis x"), std::string::npos) << what;
+    EXPECT_NE(what.find("design.controller_poles"), std::string::npos) << what;
+    EXPECT_NE(what.find("k_nominal = 1e+62"), std::string::npos) << what;
+  }
+  // An internal model with huge frequencies names the drone too (was "(A, b) is not controllable").
+  s = paper_scenario();
+  s.drones[2].formation.Phi << 0, 0, -1e10, 0, 0, 0, 1e10, 0, 0;
+  try {
+    design_network(s);
+    FAIL() << "expected DesignError";
+  } catch (const DesignError& e) {
+    EXPECT_NE(std::string(e.what()).find("drones[2] (id 3)"), std::string::npos) << e.what();
+  }
+}
+
+// k_nominal 500 used to be "not controllable": each axis now places its poles.
+TEST(Design, LargeDampingPlacesEveryAxis) {
+  Scenario s = paper_scenario();
+  s.drones[3].k_nominal = 500;
+  const DroneDesign d = design_drone(s, 3);
+  EXPECT_TRUE(d.K.allFinite());
+  EXPECT_TRUE(d.L.allFinite());
+}
+
+// Per-axis lists whose total is right but whose axes are not (3/1/2): each axis named.
+TEST(Design, PerAxisPoleCountsNameEachAxis) {
+  Scenario s = paper_scenario();
+  PoleSpec spec;
+  spec.per_axis = true;
+  spec.axes[0] = {-1.0, -2.0, -2.5};
+  spec.axes[1] = {-3.0};
+  spec.axes[2] = {-3.5, -4.0};
+  s.design.observer_poles = spec;
+  try {
+    design_network(s);
+    FAIL() << "expected ScenarioError";
+  } catch (const ScenarioError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("expected 2 poles on each axis"), std::string::npos) << what;
+    EXPECT_NE(what.find("x: 3 (too many), y: 1 (too few), z: 2"), std::string::npos) << what;
+  }
+}
+
 }  // namespace
 }  // namespace formpursuit

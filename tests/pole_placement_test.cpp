@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -226,6 +228,55 @@ TEST(PlaceSingleInput, ThrowsForAnUncontrollablePair) {
   // The augmented plant without the drone's input is uncontrollable too.
   const Augmented sys = paper_augmented(1.0);
   EXPECT_THROW(place_single_input(sys.A, Eigen::VectorXd::Unit(6, 2), reals({-1, -2, -3, -4, -5, -6})),
+               DesignError);
+}
+
+// The drone's damping sits in the row its input drives: after the preliminary feedback it no
+// longer enters the controllability matrix, so k* = 500 (before: "not controllable", rcond
+// 9e-15) places as accurately as k* = 1. The gain cancels -k* to rounding eps * 500 ~ 1e-13,
+// far inside the 1e-8 relative tolerance of the paper test above.
+TEST(PlaceSingleInput, LargeDampingPlacesAccurately) {
+  const PoleList poles = reals({-0.5, -0.8, -1.1, -1.4, -1.7, -2.0});
+  for (double k_star : {450.0, 500.0, 1e4}) {
+    const Augmented sys = paper_augmented(k_star);
+    const Eigen::RowVectorXd k = place_single_input(sys.A, sys.b, poles);
+    const PoleList eig = sorted_eigenvalues(sys.A + sys.b * k);
+    PoleList expected = poles;
+    std::reverse(expected.begin(), expected.end());
+    for (std::size_t i = 0; i < expected.size(); ++i)
+      EXPECT_LE(std::abs(eig[i] - expected[i]), 1e-8 * std::abs(expected[i])) << k_star << " " << i;
+  }
+}
+
+// k* = 1e62 used to overflow the controllability matrix (k*^5 > 1e308) and crash inside
+// JacobiSVD; 1e20 lost the poles to the cancellation -k* + (k* + k1) silently. Both are refused
+// now by the backward check (the cancellation leaves a residual of the order of the poles).
+TEST(PlaceSingleInput, HugeDampingIsRefusedNotCrashed) {
+  const PoleList poles = reals({-0.5, -0.8, -1.1, -1.4, -1.7, -2.0});
+  for (double k_star : {1e20, 1e62, 1e300}) {
+    const Augmented sys = paper_augmented(k_star);
+    try {
+      place_single_input(sys.A, sys.b, poles);
+      FAIL() << "expected DesignError for k* = " << k_star;
+    } catch (const DesignError& e) {
+      EXPECT_NE(std::string(e.what()).find("not achieved to working precision"), std::string::npos) << e.what();
+    }
+  }
+  // The observer's gain grows like k*^2: refused long before it overflows.
+  Eigen::Matrix2d a;
+  a << 0, 1, 0, -1e62;
+  EXPECT_THROW(place_single_input(a.transpose(), Eigen::Vector2d(1, 0), reals({-1, -3})), DesignError);
+}
+
+TEST(PlaceSingleInput, NonFiniteInputIsRefused) {
+  Augmented sys = paper_augmented(1.0);
+  sys.A(1, 1) = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(place_single_input(sys.A, sys.b, reals({-1, -2, -3, -4, -5, -6})), DesignError);
+  sys = paper_augmented(1.0);
+  sys.A(5, 4) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(place_single_input(sys.A, sys.b, reals({-1, -2, -3, -4, -5, -6})), DesignError);
+  sys = paper_augmented(1.0);
+  EXPECT_THROW(place_single_input(sys.A, sys.b, reals({-1, -2, -3, -4, -5, -std::numeric_limits<double>::infinity()})),
                DesignError);
 }
 

@@ -490,5 +490,20 @@ TEST(ScenarioInvalidFiles, EveryFileHasAnExpectation) {
     EXPECT_TRUE(covered.count(entry.path().stem().string())) << entry.path() << " is not in kInvalidCases";
 }
 
+// Issue 10 item 11: a pole of -1e300 was accepted (and printed as 300 digits downstream);
+// poles are bounded by 1e6 rad/s in magnitude (docs/interface.md).
+TEST(ScenarioPoles, MagnitudeAboveTheBoundIsRefused) {
+  std::string text(embedded_paper_scenario());
+  const std::string from = "\"observer_poles\": [-1,";
+  const auto at = text.find(from);
+  ASSERT_NE(at, std::string::npos);
+  const ScenarioError e = error_of([&] {
+    (void)parse_scenario(std::string(text).replace(at, from.size(), "\"observer_poles\": [-1e300,"));
+  });
+  EXPECT_EQ(e.path(), "design.observer_poles[0]");
+  EXPECT_NE(std::string(e.what()).find("above 1e6 rad/s"), std::string::npos) << e.what();
+  EXPECT_NO_THROW((void)parse_scenario(std::string(text).replace(at, from.size(), "\"observer_poles\": [-1e6,")));
+}
+
 }  // namespace
 }  // namespace formpursuit

@@ -35,8 +35,20 @@ Eigen::MatrixXd augmented_axis_A(double k_nominal, const InternalModel& im) {
 std::array<PoleList, 3> dealt_poles(const PoleSpec& spec, int per_axis, const std::string& path,
                                     const std::string& why) {
   const auto needed = static_cast<std::size_t>(kAxes * per_axis);
-  if (spec.size() != needed || (spec.per_axis && (spec.axes[0].size() != spec.axes[1].size() ||
-                                                  spec.axes[1].size() != spec.axes[2].size()))) {
+  if (spec.per_axis) {
+    // Per axis the total may be right with the axes wrong (3/1/2 for 2 each): name each axis.
+    const auto want = static_cast<std::size_t>(per_axis);
+    if (spec.axes[0].size() != want || spec.axes[1].size() != want || spec.axes[2].size() != want) {
+      std::ostringstream os;
+      os << "expected " << per_axis << " poles on each axis (" << why << "), got";
+      for (int a = 0; a < kAxes; ++a) {
+        const std::size_t got = spec.axes[static_cast<std::size_t>(a)].size();
+        os << (a == 0 ? " " : ", ") << kAxisName[a] << ": " << got << (got == want ? "" : got < want ? " (too few)" : " (too many)");
+      }
+      throw ScenarioError(path, os.str());
+    }
+  }
+  if (spec.size() != needed) {
     std::ostringstream os;
     os << "expected " << needed << " poles (" << per_axis << " per axis: " << why << "), got " << spec.size();
     throw ScenarioError(path, os.str());

@@ -3,6 +3,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -37,6 +38,17 @@ constexpr double kPlacementResidualTol = 1e-8;
 void verify_placement(const Eigen::MatrixXd& closed_loop, const PoleList& poles, double gain_max) {
   double scale = 0.0;
   for (const Complex& p : poles) scale = std::max(scale, std::abs(p));
+  // The SVD resolves sigma_min only to ~eps ||A + b k||: the test below means something only if
+  // that is a tenth of the tolerance, i.e. ||A + b k||_F <= 4.5e6 max |pole|. A larger closed loop
+  // (an observer gain ~k_i*^2 for k_i* >~ 1e3) cannot be checked, hence not trusted.
+  const double norm = closed_loop.norm();
+  if (!(std::numeric_limits<double>::epsilon() * norm <= 0.1 * kPlacementResidualTol * scale)) {
+    throw DesignError("place_single_input: the closed loop A + b k has norm " + format_significant(norm) +
+                      ", more than " + format_significant(0.1 * kPlacementResidualTol / std::numeric_limits<double>::epsilon()) +
+                      " times the largest pole (" + format_significant(scale) +
+                      "): its poles cannot be verified to working precision (the gain must cancel the plant's entries, "
+                      "which are too large against the poles)");
+  }
   const Eigen::Index n = closed_loop.rows();
   const Eigen::MatrixXcd M = closed_loop.cast<Complex>();
   for (const Complex& p : poles) {

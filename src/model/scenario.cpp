@@ -325,6 +325,13 @@ Complex read_pole(const Field& f) {
   if (!(p.real() < 0))
     f.fail("pole " + fmt(p) + " has real part >= 0; the closed loop must be Hurwitz, so every pole needs a negative "
            "real part");
+  // Gains grow like |pole|^n (Ackermann) and must cancel the plant to rounding: beyond 1e6 rad/s
+  // a design is meaningless in double precision (and |pole|^n overflows long before 1e300).
+  constexpr double kMaxPoleMagnitude = 1e6;
+  if (!(std::abs(p) <= kMaxPoleMagnitude))
+    f.fail("pole " + fmt(p) + " has magnitude " + format_significant(std::abs(p)) + " above " +
+           "1e6 rad/s; the gains grow like |pole|^n and the design would be meaningless in "
+           "double precision");
   return p;
 }
 
