@@ -36,6 +36,10 @@ endif()
 if(FORMPURSUIT_SANITIZE)
   target_compile_options(formpursuit_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(formpursuit_options INTERFACE -fsanitize=address,undefined)
+  # Executables linked without PIE: UBSan's check data (~100 MB in .data for the test binary)
+  # then needs no load-time relocations, and each start of a sanitized process (one per
+  # test, one per CLI run of the tests) costs ~0.35 s of CPU instead of ~0.9 s.
+  target_link_options(formpursuit_options INTERFACE $<$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>:-no-pie>)
 endif()
 
 # The paper scenario is embedded so that the tool runs without data files.
@@ -73,6 +77,27 @@ if(MPI_CXX_FOUND)
   target_link_libraries(formpursuit PRIVATE MPI::MPI_CXX)
   target_compile_definitions(formpursuit PRIVATE FORMPURSUIT_WITH_MPI=1)
 endif()
+
+# ---- Build time: precompiled headers (scripts/test) ---------------------------------------
+# Eigen, GoogleTest and CLI11 take 1-3 s of parsing in every translation unit that includes
+# them; a precompiled header per target parses them once. Off by default when a compiler
+# launcher (ccache) is set: ccache runs the compiler uncached for a compile that uses a GCC
+# precompiled header, so a ccache build keeps its cache hits instead.
+if(CMAKE_CXX_COMPILER_LAUNCHER)
+  set(formpursuit_pch_default OFF)
+else()
+  set(formpursuit_pch_default ON)
+endif()
+option(FORMPURSUIT_PCH "Precompiled headers for Eigen, GoogleTest and CLI11 (off with a compiler launcher)" ${formpursuit_pch_default})
+# No source defines a macro before its includes (Eigen's configuration macros included), so
+# including these first changes nothing but the time.
+set(FORMPURSUIT_PCH_HEADERS <algorithm> <cmath> <functional> <map> <memory> <optional> <sstream>
+    <stdexcept> <string> <vector> <Eigen/Dense>)
+if(FORMPURSUIT_PCH)
+  target_precompile_headers(formpursuit_lib PRIVATE ${FORMPURSUIT_PCH_HEADERS} <Eigen/Eigenvalues> <Eigen/SparseCore>)
+  target_precompile_headers(formpursuit PRIVATE ${FORMPURSUIT_PCH_HEADERS} <CLI/CLI.hpp>)
+endif()
+# ---- end of build time --------------------------------------------------------------------
 
 if(FORMPURSUIT_FUZZ)
   add_subdirectory(fuzz)

@@ -13,8 +13,26 @@ target_compile_definitions(formpursuit_tests PRIVATE
   FORMPURSUIT_LAYERS="${FORMPURSUIT_LAYER_LIST}"
   FORMPURSUIT_BINARY="$<TARGET_FILE:formpursuit>")
 add_dependencies(formpursuit_tests formpursuit)
-# A per-test timeout turns a hang into a failure with a name, instead of a CI run that never ends.
-gtest_discover_tests(formpursuit_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
+if(FORMPURSUIT_PCH)
+  target_precompile_headers(formpursuit_tests PRIVATE ${FORMPURSUIT_PCH_HEADERS} <gtest/gtest.h> <Eigen/Eigenvalues>)
+endif()
+if(NOT FORMPURSUIT_SANITIZE)
+  # One ctest test per GoogleTest test. A per-test timeout turns a hang into a failure with a
+  # name, instead of a CI run that never ends.
+  gtest_discover_tests(formpursuit_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
+else()
+  # Under the sanitizers every process start costs CPU (shadow memory, the instrumented
+  # globals): one process per test was ~5 minutes of the CI's ASan phase for starting alone.
+  # GoogleTest's own sharding runs every test, in FORMPURSUIT_TEST_SHARDS processes that ctest
+  # runs in parallel; a failure names its test in the shard's output.
+  set(FORMPURSUIT_TEST_SHARDS 8 CACHE STRING "Processes the sanitized test suite is split into")
+  math(EXPR last_shard "${FORMPURSUIT_TEST_SHARDS} - 1")
+  foreach(shard RANGE ${last_shard})
+    add_test(NAME formpursuit_tests_shard_${shard} COMMAND formpursuit_tests)
+    set_tests_properties(formpursuit_tests_shard_${shard} PROPERTIES TIMEOUT 1800
+      ENVIRONMENT "GTEST_TOTAL_SHARDS=${FORMPURSUIT_TEST_SHARDS};GTEST_SHARD_INDEX=${shard}")
+  endforeach()
+endif()
 
 # The paper's Section-4 numbers: reruns studies/paper-sec4 without figures and checks SUMMARY.md
 # and the numbers README.md and the docs quote against the runs (bash + python3, no test binary).
