@@ -26,6 +26,7 @@
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/limits.hpp"
 #include "formpursuit/core/output_file.hpp"
+#include "test_util.hpp"
 
 namespace formpursuit {
 namespace {
@@ -35,30 +36,8 @@ void copy_digest(const std::string& from, const std::string& to) {
   std::filesystem::copy_file(digest_path(from), digest_path(to), std::filesystem::copy_options::overwrite_existing);
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-/// A per-process file name, removed (with its digest file) when the test ends.
-class TempFile {
- public:
-  explicit TempFile(const std::string& tag)
-      : path_("/tmp/formpursuit-batch-test-" + std::to_string(::getpid()) + "-" + tag + ".csv") {
-    std::filesystem::remove(path_);
-    std::filesystem::remove(digest_path(path_));
-  }
-  ~TempFile() {
-    std::filesystem::remove(path_);
-    std::filesystem::remove(digest_path(path_));
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
+using test::slurp;
+using test::TempFile;
 
 // ---------------------------------------------------------------------------------------
 // A fake transport: P ranks on threads of this process, chunks through per-rank queues.

@@ -4,13 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
 #include <stdexcept>
 #include <vector>
-#include <unistd.h>
 
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/core/errors.hpp"
@@ -54,10 +52,13 @@ TEST(CertificationThreads, CertificateIsBitIdenticalForOneTwoAndFiveThreads) {
 }
 
 TEST(CertificationThreads, AnalyzeJsonIsByteIdenticalForOneAndTwoThreads) {
-  const std::string path = "/tmp/formpursuit-threads-" + std::to_string(::getpid()) + ".json";
+  const test::TempFile file("threads.json");
+  const std::string& path = file.path();
   {
     GenerateOptions o;
-    o.drones = 25;
+    // 8 drones: four per thread with two threads, so the workers interleave as with 25; the
+    // library test above compares the certificates of 37 drones for 1, 2, 5 and all threads.
+    o.drones = 8;
     o.seers = 2;
     o.seed = 9;
     std::ofstream(path) << generate_scenario_text(o);
@@ -65,7 +66,6 @@ TEST(CertificationThreads, AnalyzeJsonIsByteIdenticalForOneAndTwoThreads) {
   const auto a = test::run_cli("analyze " + path + " --threads 1 --json -");
   const auto b = test::run_cli("analyze " + path + " --threads 2 --json -");
   const auto t = test::run_cli("analyze " + path + " --threads 2");
-  std::remove(path.c_str());
   ASSERT_EQ(a.exit_code, 0) << a.err;
   ASSERT_EQ(b.exit_code, 0) << b.err;
   EXPECT_GT(a.out.size(), 1000u);

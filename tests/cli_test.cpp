@@ -18,12 +18,7 @@ namespace {
 
 using test::run_cli;
 
-std::string paper_text() {
-  std::ifstream f(test::source_path("data/scenarios/paper-sec4.json"));
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+std::string paper_text() { return test::slurp(test::source_path("data/scenarios/paper-sec4.json")); }
 
 // Writes a variant of the paper scenario with `from` replaced by `to` (which must occur).
 std::string write_variant(const std::string& name, const std::string& from, const std::string& to) {
@@ -96,10 +91,7 @@ test::CommandResult run_cli_into_full(const std::string& args) {
   const int status = std::system((std::string(FORMPURSUIT_BINARY) + " " + args + " >/dev/full 2>" + err).c_str());
   test::CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream f(err);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  r.err = ss.str();
+  r.err = test::slurp(err);
   std::remove(err.c_str());
   return r;
 }
@@ -132,9 +124,8 @@ TEST(Cli, ANegativeSeedIsRefusedByEveryCommand) {
 
 // Two processes on one montecarlo --out: the second exits 1 at once, the first completes.
 TEST(Cli, TwoMontecarloRunsOnOneFileDoNotInterleave) {
-  const std::string path = "/tmp/formpursuit-cli-lock-" + std::to_string(::getpid()) + ".csv";
-  const std::string err = path + ".err";
-  std::remove(path.c_str());
+  const test::TempFile file("cli-lock.csv"), err_file("cli-lock.err");
+  const std::string &path = file.path(), &err = err_file.path();
   const std::string bin = FORMPURSUIT_BINARY;
   // The first run holds the file (it is long); the second starts once rows exist.
   const std::string cmd = "timeout -k 10 300 sh -c '" + bin + " montecarlo --samples 50000000 --threads 1 --out " + path +
@@ -145,13 +136,7 @@ TEST(Cli, TwoMontecarloRunsOnOneFileDoNotInterleave) {
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 1);
-  std::ifstream f(err);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  EXPECT_EQ(ss.str(), "error: " + path + " is in use by another run\n");
-  std::remove(path.c_str());
-  std::remove((path + ".digest").c_str());
-  std::remove(err.c_str());
+  EXPECT_EQ(test::slurp(err), "error: " + path + " is in use by another run\n");
 }
 
 TEST(Report, ElidedListKeepsShortListsWholeAndCountsLongOnes) {
@@ -214,10 +199,7 @@ TEST(Cli, InfeasibleDesignsExitFour) {
   std::ofstream("/tmp/formpursuit-cli-unreach.json") << swapped;
   expect_error(run_cli("analyze /tmp/formpursuit-cli-unreach.json"), 4, "Assumption 2");
   // An order-2 target with mu_theta far below the exact threshold: theta-error matrix not Hurwitz.
-  std::ifstream f(test::source_path("data/scenarios/swarm-6.json"));
-  std::stringstream ss;
-  ss << f.rdbuf();
-  std::string order2 = ss.str();
+  std::string order2 = test::slurp(test::source_path("data/scenarios/swarm-6.json"));
   const std::regex mu_theta("\"mu_theta\"\\s*:\\s*[0-9.eE+-]+");
   order2 = std::regex_replace(order2, mu_theta, "\"mu_theta\": 0.001");
   std::ofstream("/tmp/formpursuit-cli-mutheta.json") << order2;

@@ -18,30 +18,13 @@
 #include "formpursuit/core/interrupt.hpp"
 #include "formpursuit/core/output_file.hpp"
 #include "formpursuit/core/parallel.hpp"
+#include "test_util.hpp"
 
 namespace formpursuit {
 namespace {
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-/// A per-process file name, removed when the test ends.
-class TempFile {
- public:
-  explicit TempFile(const std::string& tag)
-      : path_("/tmp/formpursuit-core-test-" + std::to_string(::getpid()) + "-" + tag + ".txt") {
-    std::filesystem::remove(path_);
-  }
-  ~TempFile() { std::filesystem::remove(path_); }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
+using test::slurp;
+using test::TempFile;
 
 TEST(AppendedFile, AppendsAndKeepsWhatTheFileHeld) {
   const TempFile file("append");

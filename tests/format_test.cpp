@@ -16,6 +16,7 @@
 #include "formpursuit/core/output_file.hpp"
 #include "formpursuit/io/robust_report.hpp"
 #include "formpursuit/core/errors.hpp"
+#include "test_util.hpp"
 
 namespace formpursuit {
 namespace {
@@ -96,12 +97,7 @@ class OutputFile : public ::testing::Test {
                                ("formpursuit-format-test-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
   void SetUp() override { std::filesystem::create_directories(dir_); }
   void TearDown() override { std::filesystem::remove_all(dir_); }
-  static std::string read(const std::filesystem::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
+  static std::string read(const std::filesystem::path& p) { return test::slurp(p.string()); }
 };
 
 TEST_F(OutputFile, AtomicWriteReplacesTheFileAndLeavesNoTemporary) {

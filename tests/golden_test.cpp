@@ -33,12 +33,7 @@ const GoldenCase kCases[] = {
 
 std::string golden_path(const std::string& file) { return test::source_path("tests/golden/" + file); }
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::slurp;
 
 /// Compares with the golden file, or rewrites it when FORMPURSUIT_UPDATE_GOLDEN is set.
 void expect_golden(const std::string& file, const std::string& actual) {
@@ -46,7 +41,7 @@ void expect_golden(const std::string& file, const std::string& actual) {
     std::ofstream(golden_path(file), std::ios::binary) << actual;
     return;
   }
-  const std::string expected = read_text(golden_path(file));
+  const std::string expected = slurp(golden_path(file));
   ASSERT_FALSE(expected.empty()) << "missing golden file tests/golden/" << file;
   EXPECT_EQ(actual, expected) << "differs from tests/golden/" << file;
 }
@@ -76,10 +71,10 @@ TEST_P(Golden, BinaryTextAndJsonMatchTheGoldenFiles) {
   if (const auto pos = args.find("data/"); pos != std::string::npos) args.replace(pos, 0, test::source_path(""));
   const auto text = test::run_cli(args);
   ASSERT_EQ(text.exit_code, 0) << text.err;
-  EXPECT_EQ(text.out, read_text(golden_path(std::string(c.name) + ".txt")));
+  EXPECT_EQ(text.out, slurp(golden_path(std::string(c.name) + ".txt")));
   const auto json = test::run_cli(args + " --json -");
   ASSERT_EQ(json.exit_code, 0) << json.err;
-  EXPECT_EQ(json.out, read_text(golden_path(std::string(c.name) + ".json")));
+  EXPECT_EQ(json.out, slurp(golden_path(std::string(c.name) + ".json")));
 }
 
 TEST_P(Golden, ReportIsTheSameForEveryThreadCount) {

@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "test_util.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -113,10 +115,7 @@ SourceTree read_library_tree() {
       if (!entry.is_regular_file()) continue;
       const std::string ext = entry.path().extension().string();
       if (ext != ".hpp" && ext != ".cpp") continue;
-      std::ifstream in(entry.path());
-      std::stringstream text;
-      text << in.rdbuf();
-      tree[fs::relative(entry.path(), root).generic_string()] = text.str();
+      tree[fs::relative(entry.path(), root).generic_string()] = formpursuit::test::slurp(entry.path().string());
     }
   return tree;
 }

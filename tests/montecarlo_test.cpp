@@ -17,12 +17,7 @@
 namespace formpursuit {
 namespace {
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test::slurp;
 
 // Removes the files tmp() handed out once the whole suite has run.
 class TempFiles : public ::testing::Environment {
@@ -44,7 +39,11 @@ std::string tmp(const std::string& name) {
   return path;
 }
 
-const char* kArgs = "montecarlo --samples 3000 --w-dist uniform:-2:5 --mu-eta-dist normal:3:1 --mu-theta-dist uniform:0:2";
+// 1000 samples are four chunks of the engine's 256 (batch/montecarlo.cpp): three threads, two
+// ranks and every cut of the resume test (mid-row in the third chunk, at a row boundary in the
+// second, inside the header, empty) still meet complete chunks and a partial one, all that the
+// 3000 samples this used to run exercised, at a third of the cost.
+const char* kArgs = "montecarlo --samples 1000 --w-dist uniform:-2:5 --mu-eta-dist normal:3:1 --mu-theta-dist uniform:0:2";
 
 TEST(Distribution, ParsesTheThreeFormsAndKeep) {
   const auto u = Distribution::parse("uniform:-1:2.5", "--w-dist");
@@ -122,7 +121,7 @@ TEST(MonteCarloCli, SameSeedSameBytesAndThreadCountDoesNotMatter) {
   ASSERT_EQ(two.exit_code, 0) << two.err;
   ASSERT_EQ(again.exit_code, 0) << again.err;
   const std::string a = slurp(tmp("t1"));
-  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 3001);
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 1001);
   EXPECT_EQ(a.rfind("sample,w_1,w_2,w_3,w_4,mu_eta,mu_theta,abscissa_1,abscissa_2,abscissa_3,abscissa_4,"
                     "network_abscissa,stable\n0,",
                     0),

@@ -42,12 +42,7 @@ SimulationOptions short_options(SimulationMethod method = SimulationMethod::bdf)
   return o;
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::slurp;
 
 void expect_same_metrics(const SimulationSummary& a, const SimulationSummary& b) {
   EXPECT_EQ(a.outputs, b.outputs);
@@ -78,7 +73,7 @@ TEST(Pipeline, SimulateFromCertificateEqualsSimulateFromScenario) {
   o2.csv_path = temp_path("from-certificate.csv");
   const SimulationSummary staged = simulate(sc, certify_network(sc, 1), o2);
   expect_same_metrics(direct, staged);
-  EXPECT_EQ(read_file(o.csv_path), read_file(o2.csv_path));
+  EXPECT_EQ(slurp(o.csv_path), slurp(o2.csv_path));
   EXPECT_EQ(staged.csv_path, o2.csv_path);
   std::filesystem::remove(o.csv_path);
   std::filesystem::remove(o2.csv_path);

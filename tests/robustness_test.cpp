@@ -233,12 +233,7 @@ TEST(Robustness, NetworkAbscissaAtTheScenarioEqualsCertifyNetwork) {
   EXPECT_FALSE(network_abscissa(paper_model(), w, 0.0, s.gains.mu_theta).stable());
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test::slurp;
 
 TEST(RobustCli, WritesOneRowPerIntervalAndTheCurve) {
   const std::string base = "/tmp/formpursuit-robust-test-" + std::to_string(::getpid());

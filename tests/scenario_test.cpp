@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "formpursuit/core/errors.hpp"
+#include "test_util.hpp"
 
 namespace formpursuit {
 namespace {
@@ -26,12 +27,7 @@ const fs::path kSourceDir{FORMPURSUIT_SOURCE_DIR};
 const fs::path kScenarioDir = kSourceDir / "data" / "scenarios";
 const fs::path kInvalidDir = kSourceDir / "tests" / "data" / "invalid";
 
-std::string read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+std::string read_file(const fs::path& path) { return test::slurp(path.string()); }
 
 /// A temporary file removed at the end of the test.
 struct TempFile {

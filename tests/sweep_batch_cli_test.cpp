@@ -17,12 +17,7 @@
 namespace formpursuit {
 namespace {
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test::slurp;
 
 std::string tmp(const std::string& tag) {
   return "/tmp/formpursuit-sweep-batch-" + std::to_string(::getpid()) + "-" + tag + ".csv";

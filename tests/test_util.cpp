@@ -3,20 +3,35 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <unistd.h>
 
+#include "formpursuit/batch/resume_file.hpp"
+
 namespace formpursuit::test {
 
-namespace {
 std::string slurp(const std::string& path) {
-  std::ifstream f(path);
+  std::ifstream f(path, std::ios::binary);
   std::stringstream ss;
   ss << f.rdbuf();
   return ss.str();
 }
+
+namespace {
+void remove_with_digest(const std::string& path) {
+  std::filesystem::remove(path);
+  std::filesystem::remove(digest_path(path));
+}
 }  // namespace
+
+TempFile::TempFile(const std::string& name)
+    : path_("/tmp/formpursuit-test-" + std::to_string(::getpid()) + "-" + name) {
+  remove_with_digest(path_);
+}
+
+TempFile::~TempFile() { remove_with_digest(path_); }
 
 CommandResult run_cli(const std::string& args) {
   static int counter = 0;

@@ -1,5 +1,6 @@
 #pragma once
-// Helpers shared by the tests: data paths and running the CLI binary.
+// Helpers shared by the tests: data paths, reading a whole file, temporary files and running
+// the CLI binary.
 
 #include <cstdio>
 #include <string>
@@ -22,6 +23,23 @@ inline Scenario generated_scenario(int drones, int seers, std::uint64_t seed) {
   o.seed = seed;
   return generate_scenario(o);
 }
+
+/// The whole content of the file at `path`, byte for byte; "" when it cannot be opened.
+std::string slurp(const std::string& path);
+
+/// A per-process file name /tmp/formpursuit-test-PID-NAME, removed (with the digest file a
+/// batch run writes beside it, batch/resume_file) on construction and when the test ends.
+class TempFile {
+ public:
+  explicit TempFile(const std::string& name);
+  ~TempFile();
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
 
 struct CommandResult {
   int exit_code{-1};
