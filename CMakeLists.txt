@@ -80,15 +80,13 @@ endif()
 
 # ---- Build time: precompiled headers (scripts/test) ---------------------------------------
 # Eigen, GoogleTest and CLI11 take 1-3 s of parsing in every translation unit that includes
-# them; a precompiled header per target parses them once. Off by default when a compiler
-# launcher (ccache) is set: ccache runs the compiler uncached for a compile that uses a GCC
-# precompiled header, so a ccache build keeps its cache hits instead.
-if(CMAKE_CXX_COMPILER_LAUNCHER)
-  set(formpursuit_pch_default OFF)
-else()
-  set(formpursuit_pch_default ON)
-endif()
-option(FORMPURSUIT_PCH "Precompiled headers for Eigen, GoogleTest and CLI11 (off with a compiler launcher)" ${formpursuit_pch_default})
+# them; a precompiled header per target parses them once (measured: ~2.2 s of CPU less per
+# Eigen-heavy library file in Release, 13 %). Off by default for now: with it, GCC 12 at -O3
+# reports a false -Wstringop-overflow on `"literal" + std::string` (src/batch/montecarlo.cpp,
+# the family of GCC bug 105329 above), and ccache runs every compile that uses a GCC
+# precompiled header uncached. Turn it on for a launcher-free build once the warning is
+# handled.
+option(FORMPURSUIT_PCH "Precompiled headers for Eigen, GoogleTest and CLI11 (see above)" OFF)
 # No source defines a macro before its includes (Eigen's configuration macros included), so
 # including these first changes nothing but the time.
 set(FORMPURSUIT_PCH_HEADERS <algorithm> <cmath> <functional> <map> <memory> <optional> <sstream>
