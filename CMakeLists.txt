@@ -38,6 +38,10 @@ endif()
 if(FORMPURSUIT_SANITIZE)
   target_compile_options(formpursuit_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(formpursuit_options INTERFACE -fsanitize=address,undefined)
+  # Executables linked without PIE: UBSan's check data (~100 MB in .data for the test binary)
+  # then needs no load-time relocations, and each start of a sanitized process (one per
+  # test, one per CLI run of the tests) costs ~0.35 s of CPU instead of ~0.9 s.
+  target_link_options(formpursuit_options INTERFACE $<$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>:-no-pie>)
 endif()
 
 # The paper scenario is embedded so that the tool runs without data files.
@@ -79,6 +83,25 @@ if(MPI_CXX_FOUND)
   target_link_libraries(formpursuit PRIVATE MPI::MPI_CXX)
   target_compile_definitions(formpursuit PRIVATE FORMPURSUIT_WITH_MPI=1)
 endif()
+
+# ---- Build time: precompiled headers (scripts/test) ---------------------------------------
+# Eigen, GoogleTest and CLI11 take 1-3 s of parsing in every translation unit that includes
+# them; a precompiled header per target parses them once (measured: ~2.2 s of CPU less per
+# Eigen-heavy library file in Release, 13 %). Off by default for now: with it, GCC 12 at -O3
+# reports a false -Wstringop-overflow on `"literal" + std::string` (src/batch/montecarlo.cpp,
+# the family of GCC bug 105329 above), and ccache runs every compile that uses a GCC
+# precompiled header uncached. Turn it on for a launcher-free build once the warning is
+# handled.
+option(FORMPURSUIT_PCH "Precompiled headers for Eigen, GoogleTest and CLI11 (see above)" OFF)
+# No source defines a macro before its includes (Eigen's configuration macros included), so
+# including these first changes nothing but the time.
+set(FORMPURSUIT_PCH_HEADERS <algorithm> <cmath> <functional> <map> <memory> <optional> <sstream>
+    <stdexcept> <string> <vector> <Eigen/Dense>)
+if(FORMPURSUIT_PCH)
+  target_precompile_headers(formpursuit_lib PRIVATE ${FORMPURSUIT_PCH_HEADERS} <Eigen/Eigenvalues> <Eigen/SparseCore>)
+  target_precompile_headers(formpursuit PRIVATE ${FORMPURSUIT_PCH_HEADERS} <CLI/CLI.hpp>)
+endif()
+# ---- end of build time --------------------------------------------------------------------
 
 if(FORMPURSUIT_FUZZ)
   add_subdirectory(fuzz)
