@@ -14,13 +14,15 @@ Writes into OUTPUT_DIR (made if missing):
 import os
 import sys
 
+# formpursuit first: it makes Debian's NumPy and matplotlib importable from a pyenv python3 of the
+# same version (docs/python.md).
+import formpursuit as fp
 import matplotlib
 
 matplotlib.use("Agg")  # files only: no display needed
 import matplotlib.pyplot as plt
 import numpy as np
 
-import formpursuit as fp
 
 AXES = "xyz"
 

@@ -13,13 +13,15 @@ Writes OUTPUT_DIR/robustness.png (three panels) and prints the numbers.
 import os
 import sys
 
+# formpursuit first: it makes Debian's NumPy and matplotlib importable from a pyenv python3 of the
+# same version (docs/python.md).
+import formpursuit as fp
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-import formpursuit as fp
 
 
 def main(out_dir):

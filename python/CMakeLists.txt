@@ -13,6 +13,25 @@ set_target_properties(formpursuit_python PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${FORMPURSUIT_PYTHON_DIR})
 target_link_libraries(formpursuit_python PRIVATE formpursuit_lib formpursuit_options)
 
+# _interpreter.py: the interpreter the module is built for and its package folders, where
+# Debian's python3-numpy, -pandas and -matplotlib live. __init__.py adds those folders to
+# sys.path when another interpreter of the same version runs it and lacks NumPy (a pyenv
+# python3 first on PATH, as on this project's machines), so `python3 examples/...` works.
+execute_process(COMMAND ${Python3_EXECUTABLE} -c
+  "import site, sys; print(';'.join(p for p in site.getsitepackages() if p.startswith(sys.base_prefix)))"
+  OUTPUT_VARIABLE FORMPURSUIT_PYTHON_SITE OUTPUT_STRIP_TRAILING_WHITESPACE)
+set(site_list "")
+foreach(dir IN LISTS FORMPURSUIT_PYTHON_SITE)
+  string(APPEND site_list "    \"${dir}\",\n")
+endforeach()
+file(CONFIGURE OUTPUT ${FORMPURSUIT_PYTHON_DIR}/_interpreter.py CONTENT
+"\"\"\"Written by python/CMakeLists.txt: the interpreter formpursuit._core was built for.\"\"\"
+EXECUTABLE = \"${Python3_EXECUTABLE}\"
+VERSION = (${Python3_VERSION_MAJOR}, ${Python3_VERSION_MINOR})
+SITE_PACKAGES = [
+${site_list}]
+")
+
 # The pure-Python files, copied next to the module at every build (a changed file is copied again).
 file(GLOB FORMPURSUIT_PYTHON_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/formpursuit/*.py
      ${CMAKE_CURRENT_SOURCE_DIR}/formpursuit/py.typed)

@@ -20,7 +20,28 @@ import json as _json
 import os as _os
 from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple, Union
 
-import numpy as np
+
+def _borrow_build_site() -> None:
+    """Makes Debian's NumPy (and pandas, matplotlib) importable from another interpreter of the
+    version the module was built for, e.g. a pyenv ``python3`` first on PATH, which has none of
+    them and cannot install them offline: their folders (``_interpreter.SITE_PACKAGES``) are
+    appended to sys.path, after everything of the running interpreter's own."""
+    import sys
+
+    from . import _interpreter
+
+    if tuple(sys.version_info[:2]) != tuple(_interpreter.VERSION):
+        return
+    for folder in _interpreter.SITE_PACKAGES:
+        if folder not in sys.path and _os.path.isdir(folder):
+            sys.path.append(folder)
+
+
+try:
+    import numpy as np
+except ModuleNotFoundError:
+    _borrow_build_site()
+    import numpy as np
 
 from . import _core
 from .errors import DesignError, FormpursuitError, NumericalError, ScenarioError, UsageError
