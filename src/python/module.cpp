@@ -217,6 +217,14 @@ class ArraySink final : public OutputSink {
   std::optional<CsvSink> csv_;
 };
 
+/// One field of every drone, in id order.
+template <class Field>
+auto per_drone(const ScenarioHandle& h, Field field) {
+  std::vector<decltype(field(h.scenario->drones.front()))> values;
+  for (const Drone& d : h.scenario->drones) values.push_back(field(d));
+  return values;
+}
+
 py::object optional_double(const std::optional<double>& v) { return v ? py::object(py::float_(*v)) : py::none(); }
 
 py::list vector3(const Eigen::Vector3d& v) { return py::cast(std::vector<double>{v(0), v(1), v(2)}); }
@@ -520,12 +528,7 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("text", [](const ScenarioHandle& h) { return h.text; })
       .def_property_readonly("source", [](const ScenarioHandle& h) { return h.source; })
       .def_property_readonly("name", [](const ScenarioHandle& h) { return h.scenario->name; })
-      .def_property_readonly("ids",
-                             [](const ScenarioHandle& h) {
-                               std::vector<int> ids;
-                               for (const Drone& d : h.scenario->drones) ids.push_back(d.id);
-                               return ids;
-                             })
+      .def_property_readonly("ids", [](const ScenarioHandle& h) { return per_drone(h, [](const Drone& d) { return d.id; }); })
       .def_property_readonly("seers",
                              [](const ScenarioHandle& h) {
                                std::vector<int> ids;
@@ -533,18 +536,9 @@ PYBIND11_MODULE(_core, m) {
                                  if (d.sees_target) ids.push_back(d.id);
                                return ids;
                              })
-      .def_property_readonly("w",
-                             [](const ScenarioHandle& h) {
-                               std::vector<double> w;
-                               for (const Drone& d : h.scenario->drones) w.push_back(d.w);
-                               return w;
-                             })
+      .def_property_readonly("w", [](const ScenarioHandle& h) { return per_drone(h, [](const Drone& d) { return d.w; }); })
       .def_property_readonly("k_nominal",
-                             [](const ScenarioHandle& h) {
-                               std::vector<double> k;
-                               for (const Drone& d : h.scenario->drones) k.push_back(d.k_nominal);
-                               return k;
-                             })
+                             [](const ScenarioHandle& h) { return per_drone(h, [](const Drone& d) { return d.k_nominal; }); })
       .def_property_readonly("mu_eta", [](const ScenarioHandle& h) { return h.scenario->gains.mu_eta; })
       .def_property_readonly("mu_theta", [](const ScenarioHandle& h) { return h.scenario->gains.mu_theta; })
       .def_property_readonly("edges",
