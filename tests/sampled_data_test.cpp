@@ -9,6 +9,9 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include <cmath>
+#include <filesystem>
+#include <sstream>
+#include <unistd.h>
 
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/loop/closed_loop_system.hpp"
@@ -196,7 +199,7 @@ TEST(SampledData, SimulateAndAnalyzeCommandsTakeTheSamplePeriod) {
   const auto r = test::run_cli("simulate --sample-period 0.01 --t-end 2");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("sample period: 0.01 s"), std::string::npos) << r.out;
-  EXPECT_EQ(test::run_cli("simulate --sample-period 0.03 --t-end 2").exit_code, 2);  // dt = 0.05 not a multiple
+  EXPECT_EQ(test::run_cli("simulate --sample-period 0.03 --t-end 2").exit_code, 0);  // dt = 0.05 between samples: allowed
   const auto a = test::run_cli("analyze --sample-period 0.01");
   EXPECT_EQ(a.exit_code, 0) << a.err;
   EXPECT_NE(a.out.find("largest stable sample period"), std::string::npos) << a.out;
@@ -288,12 +291,14 @@ TEST(SampledData, CvodeSampledRunMatchesTheExactDiscretePropagation) {
   RecordProperty("relative_error_adams_1e-10", ::testing::PrintToString(adams));
 }
 
-TEST(SampledData, CvodeSampledIntegratorRejectsOutputsBetweenSamples) {
+TEST(SampledData, CvodeSampledIntegratorChecksItsInputs) {
   const Paper p;
   auto integ = make_sampled_cvode_integrator(p.scenario, p.cert.design, p.system, 0.01);
   EXPECT_EQ(integ->name(), "sampled-cvode-bdf");
   auto none = [](std::size_t, double, const Eigen::Ref<const VectorXd>&) { return true; };
-  EXPECT_THROW(integ->integrate(p.system.initial_state(), {0.0, 0.015}, none), std::invalid_argument);
+  EXPECT_NO_THROW(integ->integrate(p.system.initial_state(), {0.0, 0.015}, none));  // between samples: allowed
+  // Two outputs within 1e-9 T of the same sample.
+  EXPECT_THROW(integ->integrate(p.system.initial_state(), {0.0, 0.02, 0.02 + 1e-13}, none), std::invalid_argument);
   SampledLinearSystem bad = sampled_system(p.scenario, p.cert.design, p.system, 0.01);
   bad.hold = p.system.A();  // the discrete rows would move between samples
   EXPECT_THROW(make_sampled_cvode_integrator(std::move(bad)), std::invalid_argument);
@@ -355,6 +360,166 @@ TEST(SampledData, SimulateVerifiesTheSampledRunAgainstTheExactPropagation) {
   ASSERT_EQ(e.exit_code, 0) << e.err;
   EXPECT_NE(e.out.find("integrator: sampled-exact"), std::string::npos) << e.out;
   EXPECT_NE(e.out.find("verify relative error vs expm: 0 "), std::string::npos) << e.out;
+}
+
+// ---------------------------------------------------------------------------------------
+// Outputs between samples (any --dt, --t-end): the plant runs on under the held input.
+
+/// Every row of a run, in output order.
+std::vector<VectorXd> rows_of(Integrator& integrator, const VectorXd& x0, const std::vector<double>& times) {
+  std::vector<VectorXd> rows;
+  const IntegrationResult r = integrator.integrate(x0, times, [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
+    EXPECT_EQ(k, rows.size());
+    rows.emplace_back(x);
+    return true;
+  });
+  EXPECT_EQ(r.outputs, times.size());
+  return rows;
+}
+
+std::unique_ptr<Integrator> exact_sampled(const Paper& p, double T) {
+  return make_sampled_integrator(p.Ad(T), sampled_hold_generator(p.system), T);
+}
+
+TEST(SampledData, HalfPeriodOutputsKeepTheSampleRowsBitForBit) {
+  const Paper p;
+  const double T = 0.01;
+  const std::vector<double> full = output_times(1.0, T);
+  for (const std::size_t m : {2u, 4u, 8u}) {  // dt = T / m; with m = 8 steps often pass outputs and the sample
+  const std::vector<double> half = output_times(1.0, T / static_cast<double>(m));
+  ASSERT_EQ(half.size(), m * (full.size() - 1) + 1);
+  for (std::size_t k = 0; k < full.size(); ++k) ASSERT_EQ(half[m * k], full[k]);  // mk (T/m) == k T exactly (m a power of 2)
+  const VectorXd x0 = p.system.initial_state();
+  // Exact: the sample rows are the same products Ad^k x0; CVODE: the same steps to every
+  // sample (one-step mode towards tb sizes and cuts its steps as the normal mode does, the
+  // midpoints read off the interpolant without touching CVODE's history).
+  auto cvode = [&] { return make_sampled_cvode_integrator(p.scenario, p.cert.design, p.system, T); };
+  for (int path = 0; path < 2; ++path) {
+    const auto a = path == 0 ? rows_of(*exact_sampled(p, T), x0, full) : rows_of(*cvode(), x0, full);
+    const auto b = path == 0 ? rows_of(*exact_sampled(p, T), x0, half) : rows_of(*cvode(), x0, half);
+    ASSERT_EQ(b.size(), half.size());
+    for (std::size_t k = 0; k < a.size(); ++k) ASSERT_TRUE(a[k] == b[m * k]) << "path " << path << " m " << m << " sample " << k;
+    // The old two-argument exact integrator (no hold generator) gives the same sample rows.
+    if (path == 0) {
+      EXPECT_TRUE(rows_of(*make_sampled_integrator(p.Ad(T), T), x0, full) == a);
+    }
+  }
+  EXPECT_THROW(rows_of(*make_sampled_integrator(p.Ad(T), T), x0, half), std::invalid_argument);
+  }
+}
+
+TEST(SampledData, RowsBetweenSamplesAreTheHeldFlowOfTheContinuousPart) {
+  const Paper p;
+  const double T = 0.01;
+  const StateLayout& L = p.system.layout();
+  // The discrete states (held between samples) and the continuous ones, from the layout.
+  std::vector<char> held(static_cast<std::size_t>(L.dim), 0);
+  for (const auto& o : L.drones) {
+    for (Index j = 0; j < 3; ++j) held[static_cast<std::size_t>(o.eta + j)] = 1;
+    if (o.theta >= 0)
+      for (Index j = 0; j < L.v0_dim; ++j) held[static_cast<std::size_t>(o.theta + j)] = 1;
+    for (Index j = 0; j < o.z_dim; ++j) held[static_cast<std::size_t>(o.z + j)] = 1;
+  }
+  std::vector<Index> c, d;
+  for (Index j = 0; j < L.dim; ++j) (held[static_cast<std::size_t>(j)] ? d : c).push_back(j);
+  const MatrixXd A = MatrixXd(p.system.A());
+  const Index nc = static_cast<Index>(c.size()), nd = static_cast<Index>(d.size());
+  // x_c(kT + tau) = expm(A_cc tau) x_c(kT) + int_0^tau expm(A_cc s) ds A_cd x_d(kT), x_d held:
+  // read off the augmented exponential expm([[A_cc, A_cd], [0, 0]] tau).
+  MatrixXd M = MatrixXd::Zero(nc + nd, nc + nd);
+  for (Index r = 0; r < nc; ++r) {
+    for (Index q = 0; q < nc; ++q) M(r, q) = A(c[r], c[q]);
+    for (Index q = 0; q < nd; ++q) M(r, nc + q) = A(c[r], d[q]);
+  }
+  // Outputs every 0.0037 s to 0.5 s (neither a multiple of T): tau takes many values.
+  const std::vector<double> times = output_times(0.5, 0.0037);
+  ASSERT_NE(times.back(), times[times.size() - 2] + 0.0037);  // t_end = 0.5 appended off the grid
+  const VectorXd x0 = p.system.initial_state();
+  const auto rows = rows_of(*exact_sampled(p, T), x0, times);
+  const auto samples = rows_of(*exact_sampled(p, T), x0, output_times(0.5, T));
+  double worst = 0.0, scale = 0.0;
+  int between = 0;
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    const long n = static_cast<long>(std::floor(times[k] / T + 1e-9));
+    const double tau = times[k] - static_cast<double>(n) * T;
+    const VectorXd& s = samples[static_cast<std::size_t>(n)];
+    VectorXd want = s;
+    if (tau > 1e-9 * T) {
+      ++between;
+      VectorXd xa(nc + nd);
+      for (Index r = 0; r < nc; ++r) xa(r) = s(c[r]);
+      for (Index r = 0; r < nd; ++r) xa(nc + r) = s(d[r]);
+      const VectorXd ya = (M * tau).exp() * xa;
+      for (Index r = 0; r < nc; ++r) want(c[r]) = ya(r);
+    }
+    worst = std::max(worst, (rows[k] - want).lpNorm<Eigen::Infinity>());
+    scale = std::max(scale, want.lpNorm<Eigen::Infinity>());
+    for (Index r = 0; r < nd; ++r) ASSERT_EQ(rows[k](d[r]), s(d[r])) << "held state moved at t = " << times[k];
+  }
+  EXPECT_GT(between, 100);
+  // Two Pade-13 exponentials of the same matrix (norm * tau < 1, no squaring) applied to a
+  // state of norm `scale`: they differ by rounding, a few hundred ulp of the state at most.
+  EXPECT_LT(worst, 1e-12 * scale) << worst << " of " << scale;
+  std::ostringstream m;
+  m << worst / scale;
+  RecordProperty("held_flow_error", m.str());
+}
+
+TEST(SampledData, CvodeAgreesWithTheExactPathBetweenSamples) {
+  const Paper p;
+  const double T = 0.01;
+  const std::vector<double> times = output_times(2.0, 0.0037);  // t_end = 2 off the grid too
+  const VectorXd x0 = p.system.initial_state();
+  const auto exact = rows_of(*exact_sampled(p, T), x0, times);
+  const auto cv = rows_of(*make_sampled_cvode_integrator(p.scenario, p.cert.design, p.system, T), x0, times);
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    worst = std::max(worst, (cv[k] - exact[k]).lpNorm<Eigen::Infinity>());
+    scale = std::max(scale, exact[k].lpNorm<Eigen::Infinity>());
+  }
+  // CVODE at rtol = atol = 1e-10 per period (200 periods), its interpolant between steps of
+  // the same order: the bound of the sampled --verify test below (5e-8 relative).
+  EXPECT_LT(worst, 5e-8 * scale) << worst << " of " << scale;
+  EXPECT_GT(worst, 0.0);
+  std::ostringstream m;
+  m << worst / scale;
+  RecordProperty("cvode_vs_exact", m.str());
+  // Stopping early inside a period.
+  std::size_t seen = 0;
+  make_sampled_cvode_integrator(p.scenario, p.cert.design, p.system, T)
+      ->integrate(x0, times, [&](std::size_t k, double, const Eigen::Ref<const VectorXd>&) { seen = k + 1; return k < 5; });
+  EXPECT_EQ(seen, 6u);
+}
+
+TEST(SampledData, SimulateAcceptsAnyOutputStepAndKeepsTheSampleRows) {
+  const auto dir = std::filesystem::temp_directory_path() / ("fp-sampled-dt-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string a = (dir / "T.csv").string(), b = (dir / "half.csv").string();
+  for (const char* method : {"expm", "bdf"}) {
+    const std::string common = std::string("simulate --sample-period 0.01 --t-end 1 --method ") + method;
+    const auto ra = test::run_cli(common + " --dt 0.01 --out " + a);
+    const auto rb = test::run_cli(common + " --dt 0.005 --out " + b);
+    ASSERT_EQ(ra.exit_code, 0) << ra.err;
+    ASSERT_EQ(rb.exit_code, 0) << rb.err;
+    std::istringstream sa(test::slurp(a)), sb(test::slurp(b));
+    std::vector<std::string> la, lb;
+    for (std::string l; std::getline(sa, l);) la.push_back(l);
+    for (std::string l; std::getline(sb, l);) lb.push_back(l);
+    ASSERT_EQ(la.size(), 102u);  // header + 101 rows
+    ASSERT_EQ(lb.size(), 202u);
+    EXPECT_EQ(la[0], lb[0]);
+    for (std::size_t k = 1; k < la.size(); ++k) ASSERT_EQ(la[k], lb[2 * k - 1]) << method << " row " << k;
+  }
+  // Neither dt nor t_end a multiple of T (both refused before).
+  const auto r = test::run_cli("simulate --sample-period 0.01 --dt 0.0137 --t-end 1.003 --verify");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("verify relative error vs expm: 0 "), std::string::npos) << r.out;  // sampled-exact both
+  const auto v = test::run_cli("simulate --sample-period 0.01 --dt 0.0137 --t-end 1.003 --method bdf --verify");
+  ASSERT_EQ(v.exit_code, 0) << v.err;
+  const auto at = v.out.find("verify relative error vs expm: ");
+  ASSERT_NE(at, std::string::npos) << v.out;
+  EXPECT_LT(std::stod(v.out.substr(at + 31)), 5e-8);  // as SimulateVerifiesTheSampledRun... below
+  std::filesystem::remove_all(dir);
 }
 
 // --method auto: the dense exact transition below SimulationOptions::auto_sampled_exact_states

@@ -232,7 +232,7 @@ TEST(SimulateCommand, RejectsInvalidOptionsWithExitTwoAndWritesNothing) {
   const std::string csv = temp_path("never.csv");
   for (const char* bad : {"--dt 0", "--dt -1", "--rtol 0", "--t-end -5", "--method rk4", "--coords polar",
                           "--drones-out 9", "--drones-out 1,,2", "--controller feedforward --coords error",
-                          "--sample-period 0", "--sample-period 0.03", "--sample-period 0.01 --coords error",
+                          "--sample-period 0", "--sample-period 0.01 --dt 2 --t-end 1", "--sample-period 0.01 --coords error",
                           "--sample-period 0.01 --controller feedforward", "--dt 1e-30",
                           "--method expm --t-end 1e9", "--sample-period 1e-7"}) {
     const test::CommandResult r = test::run_cli(std::string("simulate ") + bad + " --out " + csv);

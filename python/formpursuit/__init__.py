@@ -407,8 +407,9 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
             ``"expm"`` (dense exact propagator), ``"bdf"`` or ``"adams"`` (CVODE).
         controller: ``"robust"`` (the paper's IMC protocol) or ``"feedforward"`` (the
             non-robust baseline of model.md section 8; physical coordinates only).
-        sample_period: the sampled-data law with period T in s (model.md section 9); dt and
-            t_end must be multiples of T.
+        sample_period: the sampled-data law with period T in s (model.md section 9); any dt
+            and t_end: a row between samples is the state at t under the input held since
+            floor(t / T) T.
         coords: ``"physical"`` or ``"error"`` (integrate the error system of section 6; the
             outputs are physical quantities either way).
         linear_solver: CVODE's Newton solver, ``"klu"`` or ``"gmres"``.

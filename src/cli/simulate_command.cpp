@@ -183,9 +183,10 @@ Action register_simulate(CLI::App& app) {
                                   "sampled-data law with period T (model.md section 9: Euler estimators, ZOH IMC law,\n"
                                   "continuous drones under the held input); --method bdf/adams: CVODE re-initialised\n"
                                   "at every sample (sparse, any size), expm: the dense exact one-period transition\n"
-                                  "(up to 3000 states), auto: expm up to 1000 states, bdf above; --dt and --t-end must\n"
-                                  "be multiples of T; u at t = kT is the value held over [kT, (k+1)T); --verify compares\n"
-                                  "with the exact sampled propagation")
+                                  "(up to 3000 states), auto: expm up to 1000 states, bdf above; any --dt and --t-end:\n"
+                                  "a row at t between samples is the physical state at t, with u the value held since\n"
+                                  "the last sampling instant floor(t/T) T (u at t = kT is held over [kT, (k+1)T)); the\n"
+                                  "summary's metrics use all rows; --verify compares with the exact sampled propagation")
                       ->type_name("T")
                       ->check(real_in(ranges::sample_period));
   cmd->add_option("--coords", a->coords,

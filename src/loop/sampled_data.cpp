@@ -52,37 +52,72 @@ MatrixXd ehat_map(const Scenario& scenario, const StateLayout& s, std::size_t i)
   return E;
 }
 
-/// The sampled-loop integrator: x_{k+1} = Ad^{steps} x_k between output times.
+/// The sampled-loop integrator: s(k+1) = Ad s(k) at the samples; between them (when a hold
+/// generator is given) the row at t = t_k + tau is expm(Ac tau) s(k): the continuous part
+/// propagated exactly under the held input, the discrete states constant.
 class SampledIntegrator final : public Integrator {
  public:
-  SampledIntegrator(MatrixXd Ad, double T) : Ad_(std::move(Ad)), T_(T) {}
+  SampledIntegrator(MatrixXd Ad, MatrixXd hold, double T) : Ad_(std::move(Ad)), hold_(std::move(hold)), T_(T) {}
 
   IntegrationResult integrate(const Eigen::Ref<const VectorXd>& x0, const std::vector<double>& times,
                               const Observer& observer) override {
     if (x0.size() != Ad_.rows()) throw std::invalid_argument("sampled integrator: state size mismatch");
     IntegrationResult r;
-    VectorXd x = x0, next(x.size());
+    cache_.clear();
+    // Samples are counted from the last output time that was one (`anchor`), as when every
+    // output was a sample: those rows are the same products Ad^n s as before.
+    VectorXd x = x0, next(x.size()), between(x.size());
+    double anchor = times.empty() ? 0.0 : times.front();
+    long done = 0;  // samples applied since the anchor
     for (std::size_t k = 0; k < times.size(); ++k) {
+      const VectorXd* out = &x;
       if (k > 0) {
-        const double steps = (times[k] - times[k - 1]) / T_;
-        const long n = std::lround(steps);
-        if (n <= 0 || std::abs(steps - static_cast<double>(n)) > 1e-9 * std::max(1.0, steps))
-          throw std::invalid_argument("sampled integrator: output times must be increasing multiples of T");
-        for (long j = 0; j < n; ++j) { next.noalias() = Ad_ * x; x.swap(next); }
-        r.stats.steps += n;
+        if (!(times[k] > times[k - 1])) throw std::invalid_argument("sampled integrator: output times must be increasing");
+        const SamplePosition p = sample_position(times[k], anchor, T_);
+        if (p.tau > 0.0 && hold_.size() == 0)
+          throw std::invalid_argument("sampled integrator: output times must be increasing multiples of T "
+                                      "(no hold generator for the rows between samples)");
+        for (long j = done; j < p.samples; ++j) { next.noalias() = Ad_ * x; x.swap(next); }
+        r.stats.steps += std::max(0L, p.samples - done);
+        done = std::max(done, p.samples);
+        if (p.tau == 0.0) {
+          anchor = times[k];
+          done = 0;
+        } else {
+          between.noalias() = partial(p.tau, r.stats) * x;
+          out = &between;
+        }
       }
       r.outputs = k + 1;
-      if (!observer(k, times[k], x)) { r.stopped_early = true; break; }
+      if (!observer(k, times[k], *out)) { r.stopped_early = true; break; }
     }
-    r.stats.expm_evaluations = 1;
+    r.stats.expm_evaluations += 1;
     r.stats.last_step = T_;
     return r;
   }
   std::string name() const override { return "sampled-exact"; }
 
  private:
-  MatrixXd Ad_;
+  /// expm(Ac tau), cached per distinct tau (to 1e-12 T: the same fraction of a period up to
+  /// the rounding of t - t_k); at most ~256 MB of cached matrices, computed afresh beyond.
+  const MatrixXd& partial(double tau, IntegratorStatistics& stats) {
+    for (const auto& [tc, E] : cache_)
+      if (std::abs(tau - tc) <= 1e-12 * T_) return E;
+    ++stats.expm_evaluations;
+    MatrixXd E = (hold_ * tau).exp();
+    const double bytes = 8.0 * static_cast<double>(E.size()) * static_cast<double>(cache_.size() + 1);
+    if (bytes > 256e6 && !cache_.empty()) {
+      scratch_ = std::move(E);
+      return scratch_;
+    }
+    cache_.emplace_back(tau, std::move(E));
+    return cache_.back().second;
+  }
+
+  MatrixXd Ad_, hold_;
   double T_;
+  std::vector<std::pair<double, MatrixXd>> cache_;
+  MatrixXd scratch_;
 };
 
 }  // namespace
@@ -92,6 +127,21 @@ DiscreteController discretise_controller(const DroneDesign& design, double T) {
   return DiscreteController{std::move(Gc_d), std::move(Gin_d)};
 }
 
+MatrixXd sampled_hold_generator(const ClosedLoopSystem& system) {
+  if (system.coordinates() != Coordinates::physical || system.controller() != Controller::robust)
+    throw std::invalid_argument("sampled_hold_generator: the robust loop in physical coordinates is needed");
+  const StateLayout& s = system.layout();
+  // Discrete states (eta, theta, z) are held over the period: zero rows in the continuous
+  // generator make them augmented constants of the exact propagator of (x_i, v0, h_i).
+  MatrixXd Ac = MatrixXd(system.A());
+  for (const auto& o : s.drones) {
+    Ac.middleRows(o.eta, 3).setZero();
+    if (o.theta >= 0) Ac.middleRows(o.theta, s.v0_dim).setZero();
+    Ac.middleRows(o.z, o.z_dim).setZero();
+  }
+  return Ac;
+}
+
 MatrixXd sampled_transition(const Scenario& scenario, const GraphAnalysis&, const NetworkDesign& design,
                             const ClosedLoopSystem& system, double T) {
   if (!(T > 0.0) || !std::isfinite(T)) throw std::invalid_argument("sampled_transition: T must be positive");
@@ -99,17 +149,12 @@ MatrixXd sampled_transition(const Scenario& scenario, const GraphAnalysis&, cons
     throw std::invalid_argument("sampled_transition: the robust loop in physical coordinates is needed");
   const StateLayout& s = system.layout();
   const MatrixXd A = MatrixXd(system.A());
-  // Discrete states (eta, theta, z) are held over the period: zero rows in the continuous
-  // generator make them augmented constants of the exact propagator of (x_i, v0, h_i).
-  MatrixXd Ac = A;
   std::vector<std::pair<Index, Index>> euler;  // (offset, size) of eta / theta blocks
   for (const auto& o : s.drones) {
     euler.emplace_back(o.eta, 3);
     if (o.theta >= 0) euler.emplace_back(o.theta, s.v0_dim);
-    Ac.middleRows(o.z, o.z_dim).setZero();
   }
-  for (auto [off, n] : euler) Ac.middleRows(off, n).setZero();
-  MatrixXd Ad = (Ac * T).exp();
+  MatrixXd Ad = (sampled_hold_generator(system) * T).exp();
   for (auto [off, n] : euler) {  // forward Euler: s(k+1) = s(k) + T f(s(k))
     Ad.middleRows(off, n) = T * A.middleRows(off, n);
     Ad.block(off, off, n, n) += MatrixXd::Identity(n, n);
@@ -245,7 +290,13 @@ std::unique_ptr<Integrator> make_sampled_cvode_integrator(const Scenario& scenar
 }
 
 std::unique_ptr<Integrator> make_sampled_integrator(MatrixXd Ad, double T) {
-  return std::make_unique<SampledIntegrator>(std::move(Ad), T);
+  return std::make_unique<SampledIntegrator>(std::move(Ad), MatrixXd(), T);
+}
+
+std::unique_ptr<Integrator> make_sampled_integrator(MatrixXd Ad, MatrixXd hold, double T) {
+  if (hold.size() != 0 && (hold.rows() != Ad.rows() || hold.cols() != Ad.cols()))
+    throw std::invalid_argument("make_sampled_integrator: the hold generator must be the size of Ad");
+  return std::make_unique<SampledIntegrator>(std::move(Ad), std::move(hold), T);
 }
 
 }  // namespace formpursuit

@@ -375,13 +375,51 @@ class SampledCvodeIntegrator final : public Integrator {
 IntegrationResult SampledCvodeIntegrator::integrate(const Eigen::Ref<const VectorXd>& x0,
                                                     const std::vector<double>& times, const Observer& observer) {
   check_times(x0, ode_.dim(), times);
-  std::vector<long> periods(times.size(), 0);  // periods[k]: samples between times[k - 1] and times[k]
-  for (std::size_t k = 1; k < times.size(); ++k) {
-    const double steps = (times[k] - times[k - 1]) / T_;
-    const long n = std::lround(steps);
-    if (n <= 0 || std::abs(steps - static_cast<double>(n)) > 1e-9 * std::max(1.0, steps))
-      throw std::invalid_argument("sampled integrator: output times must be increasing multiples of T");
-    periods[k] = n;
+  // The periods [ta, tb] between consecutive samples, run-length coded: a run is the periods
+  // j .. j + count - 1 after `anchor`, ta = anchor + j T, the last one ending at tb and
+  // holding the run's outputs (inside it, and at its end). Samples are counted from the last
+  // output time that was one (the anchor) and an output at a sample is its period's tb, as
+  // when every output had to be a sample: those runs integrate exactly as before.
+  struct Run {
+    double anchor{0.0};
+    long j{0}, count{0};
+    double tb{0.0};
+    std::size_t first{0}, inside{0};  ///< outputs first .. first + inside - 1 lie inside the last period
+    std::size_t at_end{0};            ///< the output at tb, or 0 for none
+  };
+  std::vector<Run> plan;
+  {
+    double anchor = times.front();
+    long done = 0;      // samples passed since the anchor: the current period starts at sample(done)
+    bool open = false;  // plan.back() is that current period (opened by an output inside it)
+    auto sample = [&](long j) { return anchor + static_cast<double>(j) * T_; };
+    for (std::size_t k = 1; k < times.size(); ++k) {
+      const SamplePosition p = sample_position(times[k], anchor, T_);
+      if (p.tau == 0.0 && p.samples <= 0) throw std::invalid_argument("sampled integrator: output times must be increasing");
+      if (p.samples > done) {
+        const bool at_sample = p.tau == 0.0;
+        long start = done;
+        if (open) {  // the open period ends at sample(done + 1)
+          if (at_sample && p.samples == done + 1) {
+            plan.back().tb = times[k];
+            plan.back().at_end = k;
+          }
+          start = done + 1;
+          open = false;
+        }
+        if (start < p.samples)
+          plan.push_back(Run{anchor, start, p.samples - start, at_sample ? times[k] : sample(p.samples), 0, 0, at_sample ? k : 0});
+        done = p.samples;
+      }
+      if (p.tau == 0.0) {
+        anchor = times[k];
+        done = 0;
+      } else {
+        if (!open) plan.push_back(Run{anchor, done, 1, sample(done + 1), k, 0, 0});
+        open = true;
+        ++plan.back().inside;
+      }
+    }
   }
   ode_.linsys_calls = 0;
   ode_.last_error.clear();
@@ -393,10 +431,18 @@ IntegrationResult SampledCvodeIntegrator::integrate(const Eigen::Ref<const Vecto
   // states, next to the ~12 numeric refactorisations per period as the step grows again.
   CvodeSession session(ode_, options_, times.front(), x0);
   auto y = session.state();
-  VectorXd d(D_.rows());
+  VectorXd d(D_.rows()), at_tb(ode_.dim());
   auto finish = [&] {
     result.stats.linsys_evals = ode_.linsys_calls;
     return result;
+  };
+  auto fail = [&](int flag, double tb, double tret, const IntegratorStatistics& before) {
+    const std::string detail = failure_detail(tb, tret, ode_.last_error);
+    if (options_.throw_on_failure) sundials::check_cvode(flag, "CVode", detail);
+    result.failure = "CVode failed: " + sundials::cvode_flag_name(flag) + ": " + detail;
+    result.stopped_early = true;
+    accumulate(result.stats, before, session.counters());
+    return finish();
   };
 
   result.outputs = 1;
@@ -404,33 +450,65 @@ IntegrationResult SampledCvodeIntegrator::integrate(const Eigen::Ref<const Vecto
     result.stopped_early = true;
     return finish();
   }
-  for (std::size_t k = 1; k < times.size(); ++k) {
-    for (long j = 0; j < periods[k]; ++j) {
-      // Sample times t_a + j T from the previous output time (no drift), the last one exact.
-      const double ta = j == 0 ? times[k - 1] : times[k - 1] + static_cast<double>(j) * T_;
-      const double tb = j + 1 == periods[k] ? times[k] : times[k - 1] + static_cast<double>(j + 1) * T_;
+  for (std::size_t q = 0; q < plan.size(); ++q) {
+    const Run& R = plan[q];
+    for (long r = 0; r < R.count; ++r) {
+      const bool last = r + 1 == R.count;
+      const long j = R.j + r;
+      // Sample times anchor + j T (no drift), the run's last end exact.
+      const double ta = R.anchor + static_cast<double>(j) * T_;
+      const double tb = last ? R.tb : R.anchor + static_cast<double>(j + 1) * T_;
+      const std::size_t inside = last ? R.inside : 0, at_end = last ? R.at_end : 0;
+      const bool tail = last && q + 1 == plan.size() && at_end == 0;  // the run ends inside this period
       d.noalias() = D_ * y;  // the discrete update from the sampled state s(t_a)
       session.restart(ta);   // the held input jumped at t_a: no multistep history across it
       session.set_stop_time(tb);
       const IntegratorStatistics before = session.counters();
       sunrealtype tret = ta;
-      const int flag = CVode(session.cvode(), tb, session.y(), &tret, CV_NORMAL);
-      if (flag < 0) {
-        const std::string detail = failure_detail(tb, tret, ode_.last_error);
-        if (options_.throw_on_failure) sundials::check_cvode(flag, "CVode", detail);
-        result.failure = "CVode failed: " + sundials::cvode_flag_name(flag) + ": " + detail;
-        result.stopped_early = true;
-        accumulate(result.stats, before, session.counters());
-        return finish();
+      if (inside == 0) {
+        const int flag = CVode(session.cvode(), tb, session.y(), &tret, CV_NORMAL);
+        if (flag < 0) return fail(flag, tb, tret, before);
+      } else {
+        // One step at a time towards tb (the same steps as one CV_NORMAL call to tb: the
+        // first step is sized from tout = tb either way, the stop time cuts the last), the
+        // outputs inside read off CVODE's interpolant; the TSTOP return leaves y at tb.
+        std::size_t next = 0;
+        for (;;) {
+          const int flag = CVode(session.cvode(), tb, session.y(), &tret, CV_ONE_STEP);
+          if (flag < 0) return fail(flag, tb, tret, before);
+          const bool reached = flag == CV_TSTOP_RETURN || tret >= tb;
+          // The step that reaches tb may pass outputs too: keep the state at tb they overwrite.
+          const bool restore = reached && next < inside;
+          if (restore) at_tb = y;
+          for (; next < inside && (reached || tret >= times[R.first + next]); ++next) {
+            // y is only CVODE's output vector: the interpolant at t overwrites it, the
+            // stepping goes on from CVODE's own history.
+            const std::size_t k = R.first + next;
+            const int dky = CVodeGetDky(session.cvode(), std::min(times[k], static_cast<double>(tret)), 0, session.y());
+            if (dky < 0) sundials::check_cvode(dky, "CVodeGetDky", ode_.last_error);
+            ++result.outputs;
+            if (!observer(k, times[k], y)) {
+              result.stopped_early = true;
+              accumulate(result.stats, before, session.counters());
+              return finish();
+            }
+          }
+          if (restore) y = at_tb;
+          if (tail && next == inside) break;
+          if (reached) break;
+        }
       }
       accumulate(result.stats, before, session.counters());
       ++result.stats.restarts;
-      for (std::size_t r = 0; r < discrete_.size(); ++r) y(discrete_[r]) = d(static_cast<Index>(r));
-    }
-    ++result.outputs;
-    if (!observer(k, times[k], y)) {
-      result.stopped_early = true;
-      break;
+      if (tail) return finish();
+      for (std::size_t i = 0; i < discrete_.size(); ++i) y(discrete_[i]) = d(static_cast<Index>(i));
+      if (at_end != 0) {
+        ++result.outputs;
+        if (!observer(at_end, times[at_end], y)) {
+          result.stopped_early = true;
+          return finish();
+        }
+      }
     }
   }
   return finish();
@@ -499,6 +577,14 @@ std::unique_ptr<Integrator> make_sampled_cvode_integrator(SampledLinearSystem sy
 
 std::unique_ptr<Integrator> make_exact_integrator(const SparseMatrixCSR& A) {
   return std::make_unique<ExactIntegrator>(A);
+}
+
+SamplePosition sample_position(double t, double anchor, double T) {
+  const double ratio = (t - anchor) / T;
+  const long n = std::lround(ratio);
+  if (std::abs(ratio - static_cast<double>(n)) <= 1e-9 * std::max(1.0, ratio)) return {n, 0.0};
+  const long below = static_cast<long>(std::floor(ratio));
+  return {below, t - (anchor + static_cast<double>(below) * T)};
 }
 
 std::vector<double> output_times(double t_end, double dt) {

@@ -114,12 +114,6 @@ std::unique_ptr<Integrator> make_main_integrator(const ClosedLoopSystem& system,
   return make_integrator(system, graph, o, IntegrationMethod::bdf, !unstable);
 }
 
-/// true when v is a positive integer multiple of T (to 1e-9 in the ratio), or zero.
-bool multiple_of(double v, double T) {
-  const double r = v / T;
-  return std::abs(r - std::round(r)) <= 1e-9 * std::max(1.0, r);
-}
-
 /// --sample-period's preconditions (model.md section 9 is the robust law in physical coordinates).
 /// The dense limit applies to the exact propagator (--method expm) and to --verify's reference
 /// only; the CVODE sampled integrator is sparse.
@@ -132,9 +126,6 @@ void validate_sampled(const SimulationOptions& o, Index dim) {
   if (o.controller != Controller::robust)
     throw UsageError("--sample-period discretises the robust IMC law; it cannot be combined with --controller feedforward");
   if (o.coords != Coordinates::physical) throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
-  if (!multiple_of(o.dt, T) || !multiple_of(o.t_end, T))
-    throw UsageError("--sample-period " + format_significant(T) + ": --dt (" + format_significant(o.dt) + ") and --t-end (" + format_significant(o.t_end) +
-                     ") must be multiples of it, so that every output is a sampling instant");
   if (o.method == SimulationMethod::expm && dim > o.dense_limit)
     throw UsageError("--sample-period --method expm propagates the sampled loop densely; this system has " +
                      std::to_string(dim) + " states (limit " + std::to_string(o.dense_limit) + "): use --method bdf");
@@ -152,16 +143,19 @@ std::unique_ptr<Integrator> make_sampled_main_integrator(const Scenario& scenari
   const bool exact = o.method == SimulationMethod::expm ||
                      (o.method == SimulationMethod::automatic && system.dim() <= o.auto_sampled_exact_states &&
                       o.linear_solver == LinearSolverKind::klu);
-  if (exact) return make_sampled_integrator(sampled_transition(scenario, cert.graph, cert.design, system, T), T);
+  if (exact)
+    return make_sampled_integrator(sampled_transition(scenario, cert.graph, cert.design, system, T), sampled_hold_generator(system), T);
   const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
   return make_sampled_cvode_integrator(scenario, cert.design, system, T, cvode_options(system, cert.graph, o, m, !unstable));
 }
 
-/// The exact sampled propagation s(k+1) = Ad s(k) at every output time, dim x n_times.
+/// The exact sampled propagation s(k+1) = Ad s(k) at every output time (expm(Ac tau) s(k)
+/// between samples), dim x n_times.
 Eigen::MatrixXd sampled_reference(const Scenario& scenario, const NetworkCertificate& cert,
                                   const ClosedLoopSystem& system, const std::vector<double>& times, double T) {
   Eigen::MatrixXd ref(system.dim(), static_cast<Index>(times.size()));
-  auto exact = make_sampled_integrator(sampled_transition(scenario, cert.graph, cert.design, system, T), T);
+  auto exact =
+      make_sampled_integrator(sampled_transition(scenario, cert.graph, cert.design, system, T), sampled_hold_generator(system), T);
   exact->integrate(system.initial_state(), times, [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
     ref.col(static_cast<Index>(k)) = x;
     return true;
@@ -470,7 +464,9 @@ namespace {
 void print_statistics(std::ostream& out, const SimulationSummary& s) {
   const auto& st = s.stats;
   if (s.integrator == "sampled-exact") {
-    out << "integrator statistics: sample steps " << st.steps << " (exact one-period transition, one expm)\n";
+    out << "integrator statistics: sample steps " << st.steps << " (exact one-period transition, one expm";
+    if (st.expm_evaluations > 1) out << "; " << st.expm_evaluations - 1 << " more for the rows between samples";
+    out << ")\n";
   } else if (s.sample_period) {
     out << "integrator statistics: sample periods " << st.restarts << " (CVODE re-initialised at each), steps " << st.steps
         << ", rhs evals " << st.rhs_evals << linear_solver_counts(s)

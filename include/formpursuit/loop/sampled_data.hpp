@@ -66,9 +66,23 @@ SampledStability sampled_stability(const Scenario& scenario, const NetworkCertif
 /// @returns +inf if no instability is found up to 100 s.
 double largest_stable_period(const Scenario& scenario, const NetworkCertificate& certificate);
 
-/// The sampled loop as an Integrator of the contract: output times must be multiples of T
-/// (to 1e-9 T); each output interval applies Ad that many times. Name "sampled-exact".
+/// The continuous generator of the hold (dense, physical robust layout): A with the rows of
+/// every discrete state (eta_i, theta_b, z_i) zeroed, so that expm(Ac tau) s(k) is the state at
+/// kT + tau, 0 <= tau <= T: drones, target and formation generators on under the held input,
+/// the discrete states constant. sampled_transition's Ad is expm(Ac T) with its discrete rows
+/// replaced by the update.
+/// @throws std::invalid_argument unless the system is the robust loop in physical coordinates.
+Eigen::MatrixXd sampled_hold_generator(const ClosedLoopSystem& system);
+
+/// The sampled loop as an Integrator of the contract: the sample s(k) at t = t0 + kT (t0 =
+/// times[0]; an output within 1e-9 T of a sample is that sample, counted from the last output
+/// that was one) is Ad applied k times, period by period; an output at t0 + kT + tau between
+/// samples is expm(hold tau) s(k) (hold = sampled_hold_generator(), expm cached per distinct
+/// tau to 1e-12 T, up to ~256 MB of matrices). Without a hold generator (the two-argument
+/// form) output times must be multiples of T. Name "sampled-exact".
+/// @throws std::invalid_argument (from integrate()) for a time between samples without a hold generator.
 std::unique_ptr<Integrator> make_sampled_integrator(Eigen::MatrixXd Ad, double T);
+std::unique_ptr<Integrator> make_sampled_integrator(Eigen::MatrixXd Ad, Eigen::MatrixXd hold, double T);
 
 /// The sampled loop in sparse form (physical robust layout), O(nonzeros of A) to build, no
 /// dense n x n object:
@@ -84,7 +98,8 @@ SampledLinearSystem sampled_system(const Scenario& scenario, const NetworkDesign
 /// The sampled loop integrated by CVODE (make_sampled_cvode_integrator(sampled_system(...))):
 /// the drones, target and formation generators continuous under the held input, re-initialised
 /// at every sample, the estimators and the IMC law updated by the sparse discrete map.
-/// Name "sampled-cvode-bdf" / "sampled-cvode-adams"; output times multiples of T.
+/// Name "sampled-cvode-bdf" / "sampled-cvode-adams"; outputs at any increasing times (between
+/// samples: CVODE's interpolant inside the period, which is never stepped across).
 std::unique_ptr<Integrator> make_sampled_cvode_integrator(const Scenario& scenario, const NetworkDesign& design,
                                                           const ClosedLoopSystem& system, double T,
                                                           const CvodeOptions& options = {});

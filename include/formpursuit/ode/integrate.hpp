@@ -146,12 +146,24 @@ struct SampledLinearSystem {
 /// the SUNDIALS objects and the pattern are built once per integrate() call; each period
 /// re-initialises CVODE at the sample (CVodeReInit: the held input jumps there, so no
 /// multistep history may cross it) with the stop time at the next sample, so every sample is
-/// reached exactly. Output times must be increasing multiples of T from times[0] (to 1e-9
-/// of a period). Statistics are summed over the periods (last_order/last_step: the last
+/// reached exactly (CVODE never steps across one). Output times are any increasing times
+/// from times[0] (a sampling instant); one within 1e-9 of a period of a sample is that sample
+/// (the row is the state reached there, the discrete update applied), one between
+/// samples is CVODE's interpolant inside the period (the held flow, discrete states constant),
+/// the period then integrated on to its sample as if no output had been asked. Statistics are summed over the periods (last_order/last_step: the last
 /// period's); `restarts` counts the periods. Name "sampled-cvode-bdf" / "sampled-cvode-adams".
 /// @throws std::invalid_argument unless T > 0, H is square, D is r x n, the discrete indices
 ///         are distinct and in range and H's discrete rows are empty.
 std::unique_ptr<Integrator> make_sampled_cvode_integrator(SampledLinearSystem system, const CvodeOptions& options = {});
+
+/// Where t lies among the sampling instants anchor + j T: `samples` whole periods from anchor
+/// to the last sample at or before t, and tau = t - (anchor + samples T) in (0, T), or 0 when
+/// t is a sample (the ratio (t - anchor) / T within 1e-9 of an integer, relatively).
+struct SamplePosition {
+  long samples{0};
+  double tau{0.0};
+};
+SamplePosition sample_position(double t, double anchor, double T);
 
 /// The exact propagator: E = expm(A h) by scaling and squaring (Eigen's MatrixFunctions,
 /// Pade 13), computed once per distinct output step h and applied densely, x_{k+1} = E x_k.

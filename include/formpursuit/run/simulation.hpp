@@ -55,8 +55,9 @@ struct SimulationOptions {
   /// The law in the loop (`--controller`); feedforward = the baseline of model.md section 8.
   Controller controller{Controller::robust};
   /// `--sample-period T`: the sampled-data law of model.md section 9 (sampled_data.hpp); dt
-  /// and t_end must be multiples of T. method auto / bdf / adams: CVODE re-initialised at every
-  /// sample (sparse, any size); expm: the dense exact one-period transition Ad.
+  /// and t_end are free (a row between samples: the state under the held input). method auto /
+  /// bdf / adams: CVODE re-initialised at every sample (sparse, any size); expm: the dense
+  /// exact one-period transition Ad (and expm(Ac tau) between samples).
   std::optional<double> sample_period;
   /// Compare with the exact solution expm(A t) x0 (physical coordinates) at every output;
   /// with sample_period, with the exact sampled propagation Ad^k x0 instead.
