@@ -39,7 +39,8 @@ Parameters parameters_at(const SweepParameter& p, const Scenario& scenario, doub
 
 std::string short_number(double v) { return format_significant(v, 10); }
 
-/// true when v is zero or an integer multiple of T (to 1e-9 in the ratio), as simulate wants.
+/// true when v is zero or an integer multiple of T (to 1e-9 in the ratio): sweep --simulate
+/// still asks it of every T (simulate --sample-period itself takes any dt and t_end).
 bool multiple_of(double v, double T) {
   const double r = v / T;
   return std::abs(r - std::round(r)) <= 1e-9 * std::max(1.0, r);
