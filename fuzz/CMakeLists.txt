@@ -6,7 +6,8 @@ endif()
 set(FORMPURSUIT_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1)
 
 add_executable(scenario_fuzzer scenario_fuzzer.cpp
-  ${PROJECT_SOURCE_DIR}/src/model/scenario.cpp ${PROJECT_SOURCE_DIR}/src/core/format.cpp
+  ${PROJECT_SOURCE_DIR}/src/model/scenario.cpp ${PROJECT_SOURCE_DIR}/src/model/ranges.cpp
+  ${PROJECT_SOURCE_DIR}/src/core/format.cpp
   ${PROJECT_BINARY_DIR}/embedded_scenario.cpp)
 target_include_directories(scenario_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(scenario_fuzzer PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
