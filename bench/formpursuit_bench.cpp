@@ -18,7 +18,9 @@
 #include "formpursuit/design/design.hpp"
 #include "formpursuit/model/generate.hpp"
 #include "formpursuit/network/graph.hpp"
+#include "formpursuit/batch/montecarlo.hpp"
 #include "formpursuit/ode/integrate.hpp"
+#include "formpursuit/ode/structured_propagator.hpp"
 
 namespace formpursuit {
 namespace {
@@ -99,7 +101,9 @@ BENCHMARK(BM_Cvode)
 /// for N < 200; N = 1, 2, 3 locate the crossover). Args:
 ///   N (4 = the paper scenario);
 ///   method: 0 = expm (expm(A dt) once, then a dense mat-vec per output), 1 = CVODE BDF + KLU
-///           (the other CvodeOptions default), 2 = expm(A dt) alone (the setup part of 0);
+///           (the other CvodeOptions default), 2 = expm(A dt) alone (the setup part of 0),
+///           3 = the structured exact propagator (make_structured_exact_integrator, what
+///           --method expm runs), 4 = its blocks alone (structure and small exponentials);
 ///   -log10 of rtol = atol (CVODE only).
 /// The timed region is the integrator's construction plus integrate() (the exact integrator
 /// recomputes expm in every integrate() call); the assembly of A is not timed.
@@ -110,6 +114,18 @@ void BM_Crossover(benchmark::State& state) {
   const ClosedLoopSystem system = build(s);
   const Eigen::VectorXd x0 = system.initial_state();
   const bool exact = state.range(1) == 0;
+  const bool structured = state.range(1) == 3;
+  if (state.range(1) == 4) {  // the structured propagator's setup: structure and blocks of dt
+    for (auto _ : state) {
+      StructuredPropagator p(system.A());
+      p.select(0.05);
+      benchmark::DoNotOptimize(&p);
+    }
+    state.SetLabel("structured blocks only");
+    state.counters["states"] = static_cast<double>(system.dim());
+    state.counters["largest_block"] = static_cast<double>(PropagatorStructure::of(system.A()).largest_block());
+    return;
+  }
   if (state.range(1) == 2) {  // the expm alone (setup of method 0), no propagation
     const Eigen::MatrixXd Ah = Eigen::MatrixXd(system.A()) * 0.05;
     for (auto _ : state) benchmark::DoNotOptimize(Eigen::MatrixXd(Ah.exp()).data());
@@ -123,14 +139,16 @@ void BM_Crossover(benchmark::State& state) {
   IntegrationResult r;
   double checksum = 0.0;
   for (auto _ : state) {
-    auto integrator = exact ? make_exact_integrator(system.A()) : make_cvode_integrator(system.A(), o);
+    auto integrator = exact        ? make_exact_integrator(system.A())
+                      : structured ? make_structured_exact_integrator(system.A())
+                                   : make_cvode_integrator(system.A(), o);
     r = integrator->integrate(x0, times, [&](std::size_t k, double, const auto& x) {
       if (k + 1 == times.size()) checksum = x.norm();
       return true;
     });
     benchmark::DoNotOptimize(checksum);
   }
-  state.SetLabel(exact ? "expm" : "cvode-bdf-klu");
+  state.SetLabel(exact ? "expm" : structured ? "structured expm" : "cvode-bdf-klu");
   state.counters["states"] = static_cast<double>(system.dim());
   state.counters["nnz"] = static_cast<double>(system.A().nonZeros());
   state.counters["steps"] = static_cast<double>(r.stats.steps);
@@ -140,7 +158,29 @@ void BM_Crossover(benchmark::State& state) {
 BENCHMARK(BM_Crossover)
     ->ArgsProduct({{1, 2, 3, 4, 10, 20, 40, 80, 160}, {0, 1, 2}, {8}})
     ->ArgsProduct({{1, 2, 3, 4, 10}, {1}, {10}})  // CVODE at simulate's default rtol = atol = 1e-10
+    ->ArgsProduct({{4, 10, 20, 40, 80}, {3, 4}, {10}})  // the structured propagator
+    ->ArgsProduct({{20, 40, 80}, {1}, {10}})
     ->Unit(benchmark::kMillisecond);
+
+/// `montecarlo --simulate` on the paper scenario (w_i ~ uniform:0.3:0.7, the scenario's own
+/// simulation block: 60 s, dt 0.05, rtol 1e-10): one sample per iteration, serial, CPU time;
+/// items/s is samples per CPU-second. Arg: the sample index range start (fresh samples).
+void BM_MonteCarloSimulate(benchmark::State& state) {
+  MonteCarloSpec spec;
+  spec.seed = 7;
+  spec.w = Distribution::parse("uniform:0.3:0.7", "--w");
+  spec.simulate = true;
+  const MonteCarloEvaluator ev(paper_scenario(), spec);
+  std::uint64_t k = 0;
+  double checksum = 0.0;
+  for (auto _ : state) {
+    const SampleResult r = ev.evaluate(k++);
+    checksum += r.simulation->final_error;
+  }
+  benchmark::DoNotOptimize(checksum);
+  state.SetItemsProcessed(static_cast<std::int64_t>(k));
+}
+BENCHMARK(BM_MonteCarloSimulate)->Unit(benchmark::kMillisecond);
 
 /// The graph variants of BM_KluFill, all on a generated scenario with N drones, N / 100 seers:
 /// 0 the generator's local acyclic graph (window 5); 1 acyclic with in-neighbours drawn from

@@ -57,7 +57,7 @@ TEST(Simulation, PaperMatchesExpmWithin1e8ForBdfAndAdams) {
 // (measured 3.2e-7 m, the exact solution's own value); the issue asks for 1e-5 m.
 TEST(Simulation, PaperTrackingErrorBelow1e5AtSixtySeconds) {
   const SimulationSummary s = simulate(paper_scenario(), paper_options(SimulationMethod::automatic));
-  EXPECT_EQ(s.integrator, "cvode-bdf");  // auto: 144 states is above auto_expm_states
+  EXPECT_EQ(s.integrator, "expm");  // auto: 144 states is below auto_expm_states (300)
   EXPECT_DOUBLE_EQ(s.initial_error, 146.0);
   EXPECT_EQ(s.t_reached, 60.0);
   EXPECT_LT(s.final_error, 1e-5);

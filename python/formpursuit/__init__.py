@@ -403,8 +403,9 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
         t_end: final time in s.
         dt: output interval in s.
         rtol, atol: CVODE's relative and absolute tolerances.
-        method: ``"auto"`` (expm up to 100 states, bdf above; sampled: exact up to 1000),
-            ``"expm"`` (dense exact propagator), ``"bdf"`` or ``"adams"`` (CVODE).
+        method: ``"auto"`` (expm up to 300 states, bdf above; sampled: exact up to 1000),
+            ``"expm"`` (exact propagator on the loop's block structure), ``"bdf"`` or
+            ``"adams"`` (CVODE).
         controller: ``"robust"`` (the paper's IMC protocol) or ``"feedforward"`` (the
             non-robust baseline of model.md section 8; physical coordinates only).
         sample_period: the sampled-data law with period T in s (model.md section 9); any dt

@@ -32,7 +32,7 @@ def test_paper_bit_for_bit(cli, paper, tmp_path):
     # the summary lines are the CLI's but for the wall time and the CSV's name
     assert without_wall_time(run.summary_text).replace(str(out), str(csv)) == without_wall_time(stdout)
     s = run.summary
-    assert s["outputs"] == 1201 and s["t_end"] == 60.0 and s["integrator"] == "cvode-bdf"
+    assert s["outputs"] == 1201 and s["t_end"] == 60.0 and s["integrator"] == "expm"
     assert s["ids"] == [1, 2, 3, 4] and not s["diverged"] and not s["unstable"]
     assert s["csv_path"] == str(out) and s["csv_drones"] == 4
     assert s["final_error"] < 1e-5 and 0 < s["settling_time"] < 60

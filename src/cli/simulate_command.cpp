@@ -159,8 +159,9 @@ Action register_simulate(CLI::App& app) {
                     ->check(real_in(ranges::atol));
   cmd->add_option("--method", a->method,
                   "integrator: bdf (CVODE BDF + Newton + KLU), adams (CVODE Adams-Moulton + Newton + KLU),\n"
-                  "expm (exact dense propagator expm(A dt), up to 3000 states), auto (expm up to 100\n"
-                  "states, where it is also the faster one, bdf above; with --sample-period: the exact\n"
+                  "expm (exact propagator expm(A dt) on the loop's block structure, up to 3000 states),\n"
+                  "auto (expm up to 300 states, where it is also the faster one, bdf above; with\n"
+                  "--sample-period: the exact\n"
                   "transition up to 1000 states, CVODE above)")
       ->type_name("METHOD")
       ->check(CLI::IsMember(enum_names<SimulationMethod>()))

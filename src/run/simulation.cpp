@@ -16,6 +16,7 @@
 #include "formpursuit/loop/sampled_data.hpp"
 #include "formpursuit/model/ranges.hpp"
 #include "formpursuit/numerics/spectral.hpp"
+#include "formpursuit/ode/structured_propagator.hpp"
 
 namespace formpursuit {
 namespace {
@@ -101,12 +102,12 @@ std::unique_ptr<Integrator> make_main_integrator(const ClosedLoopSystem& system,
       if (system.dim() > o.dense_limit)
         throw UsageError("--method expm propagates densely; this system has " + std::to_string(system.dim()) +
                          " states (limit " + std::to_string(o.dense_limit) + "): use --method bdf");
-      return make_exact_integrator(system.A());
+      return make_structured_exact_integrator(system.A());
     case SimulationMethod::adams:
       return make_integrator(system, graph, o, IntegrationMethod::adams, !unstable);
     case SimulationMethod::automatic:  // exact and cheaper below the measured crossover (unless gmres was asked for)
       if (system.dim() <= o.auto_expm_states && o.linear_solver == LinearSolverKind::klu)
-        return make_exact_integrator(system.A());
+        return make_structured_exact_integrator(system.A());
       break;
     case SimulationMethod::bdf:
       break;
@@ -296,7 +297,7 @@ class Verifier {
     const ClosedLoopSystem physical(scenario, cert.graph, cert.design, Coordinates::physical);
     physical_run_.emplace(physical.dim(), static_cast<Index>(times.size()));
     const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
-    auto integ = o.method == SimulationMethod::expm ? make_exact_integrator(physical.A())
+    auto integ = o.method == SimulationMethod::expm ? make_structured_exact_integrator(physical.A())
                                                      : make_integrator(physical, cert.graph, o, m, !unstable);
     physical_outputs_ = integ->integrate(physical.initial_state(), times,
                                          [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
@@ -333,26 +334,53 @@ struct RunRecord {
   IntegrationResult result;
 };
 
+/// The outputs the metrics and the verifier read, e and u, into `out` (its other fields are
+/// left as they are): the same products as ClosedLoopSystem::outputs, so the same bits.
+void metric_outputs(const ClosedLoopSystem& system, const Eigen::Ref<const VectorXd>& state, double t, Outputs& out) {
+  const OutputMatrices& m = system.physical_outputs();
+  if (system.coordinates() == Coordinates::physical) {
+    out.u.noalias() = m.u * state;
+    out.e.noalias() = m.e * state;
+    return;
+  }
+  const VectorXd x = system.to_physical(state, t);
+  out.u.noalias() = m.u * x;
+  const auto& drones = system.layout().drones;
+  out.e.resize(static_cast<Index>(3 * drones.size()));
+  for (std::size_t i = 0; i < drones.size(); ++i) out.e.segment<3>(static_cast<Index>(3 * i)) = state.segment<3>(drones[i].x);
+}
+
 /// Integrates over `times`: every output goes to the tracker, the sink and the verifier; the
-/// run stops on cancellation or at the divergence limit (flags in s).
+/// run stops on cancellation or at the divergence limit (flags in s). A sink that reads no rows
+/// (metrics only) gets rows of e and u alone; the full outputs are then computed once, of
+/// the last state (the consensus bias of the summary).
 RunRecord integrate_run(const ClosedLoopSystem& system, Integrator& integrator, const std::vector<double>& times,
                         const SimulationOptions& o, OutputSink& sink, Verifier& verifier, SimulationSummary& s) {
   RunRecord rec;
   const VectorXd xi0 = system.initial_state();
   const double divergence_limit = o.divergence_growth * std::max(1.0, xi0.lpNorm<Eigen::Infinity>());
+  const bool rows = sink.wants_rows();
+  Outputs light;
+  VectorXd last_state;
   rec.result = integrator.integrate(xi0, times, [&](std::size_t k, double t, const Eigen::Ref<const VectorXd>& state) {
-    Outputs out = system.outputs(state, t);
-    rec.track.add(k, t, out);
+    if (!rows) {
+      metric_outputs(system, state, t, light);
+      last_state = state;
+    }
+    Outputs out = rows ? system.outputs(state, t) : Outputs{};
+    const Outputs& row = rows ? out : light;
+    rec.track.add(k, t, row);
     s.t_reached = t;
-    sink.row(t, out);
-    verifier.add(k, t, state, out);
-    rec.last = std::move(out);
+    sink.row(t, row);
+    verifier.add(k, t, state, row);
+    if (rows) rec.last = std::move(out);
     if (o.progress) o.progress(t, times.back());
     if (o.cancelled && o.cancelled()) { s.interrupted = true; return false; }
     const double norm = state.lpNorm<Eigen::Infinity>();
     if (!(norm <= divergence_limit)) { s.diverged = true; return false; }
     return true;
   });
+  if (!rows && rec.result.outputs > 0) rec.last = system.outputs(last_state, s.t_reached);
   return rec;
 }
 

@@ -52,6 +52,9 @@ class OutputSink {
   /// nothing behind.
   /// @throws std::runtime_error if the destination cannot be completed.
   virtual void end(bool complete) = 0;
+  /// false: the sink reads no row, so a run may hand it rows with only e and u filled (what
+  /// the metrics need) and skip computing the rest (MetricsOnlySink).
+  virtual bool wants_rows() const { return true; }
 };
 
 /// Stores nothing: the run's metrics alone.
@@ -60,6 +63,7 @@ class MetricsOnlySink final : public OutputSink {
   void begin(const Scenario&, const std::vector<std::size_t>&) override {}
   void row(double, const Outputs&) override {}
   void end(bool) override {}
+  bool wants_rows() const override { return false; }
 };
 
 /// The rows in memory, numerically identical to the CSV's %.17g values.

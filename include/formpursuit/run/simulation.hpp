@@ -27,7 +27,8 @@
 namespace formpursuit {
 
 /// `--method`: auto (expm for small systems, bdf above: SimulationOptions::auto_expm_states
-/// and auto_sampled_exact_states), expm (the dense exact propagator), bdf, adams (CVODE).
+/// and auto_sampled_exact_states), expm (the exact propagator: structured, ode/
+/// structured_propagator.hpp; sampled: dense), bdf, adams (CVODE).
 enum class SimulationMethod { automatic, expm, bdf, adams };
 
 /// "auto", "expm", "bdf", "adams".
@@ -62,10 +63,11 @@ struct SimulationOptions {
   /// Compare with the exact solution expm(A t) x0 (physical coordinates) at every output;
   /// with sample_period, with the exact sampled propagation Ad^k x0 instead.
   bool verify{false};
-  /// `--method auto` on the continuous loop: the exact propagator (expm) up to this many
-  /// states, CVODE BDF above. The measured crossover (docs/performance.md section 5) is ~70
-  /// states at rtol 1e-8 and ~100 at the default 1e-10, where CVODE needs twice the steps.
-  Eigen::Index auto_expm_states{100};
+  /// `--method auto` on the continuous loop: the exact propagator (expm, the structured one)
+  /// up to this many states, CVODE BDF above. The measured crossover (docs/performance.md
+  /// section 11) is ~360 states (10 generated drones) at the default rtol 1e-10, where CVODE
+  /// needs twice the steps of 1e-8; the paper's 144 states run 6x faster exactly than by CVODE.
+  Eigen::Index auto_expm_states{300};
   /// `--method auto` with sample_period: the dense exact sampled transition up to this many
   /// states, CVODE re-initialised at every sample above (docs/sampled-data.md, measured).
   Eigen::Index auto_sampled_exact_states{1000};
