@@ -16,8 +16,8 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 /// Rows per panel of a subsystem's row block. A panel's columns stop at the end of its last
-/// row's SCC; smaller panels skip more zeros, larger ones make longer mat-vecs. 8 rows measured
-/// best on the paper scenario (4, 8, 16 tried; docs/performance.md section 11).
+/// row's SCC; smaller panels skip more zeros, larger ones make longer mat-vecs (Eigen's kernel
+/// works on 4-8 rows at once). 8 is a choice, not yet tuned by measurement.
 constexpr Index kPanelRows = 8;
 
 /// Tarjan's SCC algorithm, iterative, on "i depends on j" (the nonzero columns of row i).
