@@ -17,8 +17,10 @@ using Eigen::VectorXd;
 
 /// Rows per panel of a subsystem's row block. A panel's columns stop at the end of its last
 /// row's SCC; smaller panels skip more zeros, larger ones make longer mat-vecs (Eigen's kernel
-/// works on 4-8 rows at once). 8 is a choice, not yet tuned by measurement.
-constexpr Index kPanelRows = 8;
+/// works on 4-8 rows at once). Instructions of apply() over the paper run's 1200 steps
+/// (callgrind, `simulate --method expm`): 28.5 M at 4 rows, 22.4 M at 8, 19.9 M at 16, 22.3 M
+/// at 64 (one panel per axis); docs/performance.md section 11.
+constexpr Index kPanelRows = 16;
 
 /// Tarjan's SCC algorithm, iterative, on "i depends on j" (the nonzero columns of row i).
 /// Emits each component after every component it depends on: a topological order with
