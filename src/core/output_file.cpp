@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
@@ -207,6 +208,56 @@ void AppendedFile::append(std::string_view text) {
 
 void AppendedFile::truncate(unsigned long long size) {
   if (regular_ && ::ftruncate(fd_, static_cast<off_t>(size)) != 0) fail_write(path_, errno);
+}
+
+
+// ---------------------------------------------------------------------------------------
+// Scratch files
+
+namespace {
+
+std::string scratch_directory() {
+  const char* dir = std::getenv("TMPDIR");
+  return dir && *dir ? std::string(dir) : std::string("/tmp");
+}
+
+}  // namespace
+
+ScratchFile::ScratchFile() : directory_(scratch_directory()) {
+#ifdef O_TMPFILE
+  fd_ = ::open(directory_.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
+#endif
+  if (fd_ < 0) {  // no O_TMPFILE here, or a file system without it: a named file, unlinked at once
+    std::string name = directory_ + "/formpursuit-scratch-XXXXXX";
+    fd_ = ::mkstemp(name.data());
+    if (fd_ >= 0) ::unlink(name.c_str());
+  }
+  if (fd_ < 0) throw std::runtime_error("cannot create a temporary file in " + directory_ + ": " + std::strerror(errno));
+  ::fcntl(fd_, F_SETFD, FD_CLOEXEC);
+}
+
+ScratchFile::~ScratchFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void ScratchFile::append(const void* data, std::size_t bytes) {
+  const std::string_view text(static_cast<const char*>(data), bytes);
+  if (const int err = write_all(fd_, text))
+    throw std::runtime_error("cannot write a temporary file in " + directory_ + ": " + std::strerror(err));
+  size_ += bytes;
+}
+
+std::size_t ScratchFile::read(std::uint64_t offset, void* data, std::size_t bytes) const {
+  auto* out = static_cast<char*>(data);
+  std::size_t done = 0;
+  while (done < bytes) {
+    const ssize_t n = ::pread(fd_, out + done, bytes - done, static_cast<off_t>(offset + done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw std::runtime_error("cannot read a temporary file in " + directory_ + ": " + std::strerror(errno));
+    if (n == 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  return done;
 }
 
 }  // namespace formpursuit

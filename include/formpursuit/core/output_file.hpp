@@ -4,6 +4,8 @@
 /// or row by row (appended and flushed, for runs that must survive an interruption), and of
 /// checked writes to standard output. The file rules are docs/interface.md "Output files".
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -99,6 +101,39 @@ class AppendedFile {
   std::string path_;
   int fd_{-1};
   bool regular_{false};
+};
+
+
+/// An anonymous scratch file for data too large to keep in memory (the Monte-Carlo margins
+/// behind exact quantiles): created in $TMPDIR (else /tmp) and unlinked at once (O_TMPFILE,
+/// or mkstemp then unlink where the file system lacks it), so that it has no name, nobody
+/// else can open it, and the system reclaims it when the descriptor closes, even after a
+/// crash or a kill. Bytes are appended and read back by offset. Not thread-safe.
+class ScratchFile {
+ public:
+  /// @throws std::runtime_error "cannot create a temporary file in DIR: reason".
+  ScratchFile();
+  ~ScratchFile();
+  ScratchFile(const ScratchFile&) = delete;
+  ScratchFile& operator=(const ScratchFile&) = delete;
+
+  /// Appends `bytes` bytes of `data`.
+  /// @throws std::runtime_error "cannot write a temporary file in DIR: reason" on a failed
+  ///         or short write (e.g. a full file system).
+  void append(const void* data, std::size_t bytes);
+  /// Reads up to `bytes` bytes at `offset` into `data`; returns the bytes read (fewer only at
+  /// the end of the file).
+  /// @throws std::runtime_error "cannot read a temporary file in DIR: reason".
+  std::size_t read(std::uint64_t offset, void* data, std::size_t bytes) const;
+  /// The bytes appended so far.
+  std::uint64_t size() const { return size_; }
+  /// The directory it lives in (for messages).
+  const std::string& directory() const { return directory_; }
+
+ private:
+  std::string directory_;
+  int fd_{-1};
+  std::uint64_t size_{0};
 };
 
 }  // namespace formpursuit
