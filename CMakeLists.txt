@@ -76,12 +76,24 @@ set_target_properties(formpursuit_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
 file(GLOB FORMPURSUIT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(formpursuit ${FORMPURSUIT_CLI_SOURCES})
 target_link_libraries(formpursuit PRIVATE formpursuit_lib CLI11::CLI11 formpursuit_options)
-# Optional MPI: `mpirun -n P formpursuit montecarlo ...` splits the samples across ranks
-# (src/cli/montecarlo_command.cpp); only the executable links it.
-find_package(MPI COMPONENTS CXX)
-if(MPI_CXX_FOUND)
-  target_link_libraries(formpursuit PRIVATE MPI::MPI_CXX)
-  target_compile_definitions(formpursuit PRIVATE FORMPURSUIT_WITH_MPI=1)
+# dlopen of the MPI module (batch/launcher.cpp); in libc itself since glibc 2.34.
+target_link_libraries(formpursuit_lib PRIVATE ${CMAKE_DL_LIBS})
+# Optional MPI: `mpirun -n P formpursuit montecarlo ...` splits the samples (points) across
+# ranks. Only the module libformpursuit_mpi.so (src/mpi/) links OpenMPI; the library loads it
+# with dlopen when a launcher started the process (formpursuit/batch/launcher.hpp), so a plain
+# run maps none of MPI's libraries. It is built next to the executable (and copied next to the
+# Python module, python/CMakeLists.txt), where the library looks for it.
+find_package(MPI COMPONENTS C)
+if(MPI_C_FOUND)
+  add_library(formpursuit_mpi MODULE src/mpi/mpi_transport.cpp)
+  set_target_properties(formpursuit_mpi PROPERTIES PREFIX "lib" OUTPUT_NAME formpursuit_mpi
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR} CXX_VISIBILITY_PRESET hidden)
+  target_include_directories(formpursuit_mpi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(formpursuit_mpi PRIVATE MPI::MPI_C formpursuit_options)
+  # The C API only: without these, <mpi.h> in C++ pulls in the deprecated C++ bindings
+  # (libmpi_cxx), which MPI::MPI_C does not link.
+  target_compile_definitions(formpursuit_mpi PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  add_dependencies(formpursuit formpursuit_mpi)  # `--target formpursuit` builds what mpirun needs
 endif()
 
 # ---- Build time: precompiled headers (scripts/test) ---------------------------------------

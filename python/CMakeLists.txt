@@ -43,6 +43,14 @@ foreach(file IN LISTS FORMPURSUIT_PYTHON_FILES)
     DEPENDS ${file} VERBATIM)
   list(APPEND copied ${FORMPURSUIT_PYTHON_DIR}/${name})
 endforeach()
+# The MPI module next to _core (formpursuit/batch/launcher.hpp looks beside the object that holds
+# the library): `mpirun -n P python3 script.py` splits montecarlo and sweep across the ranks.
+if(TARGET formpursuit_mpi)
+  add_custom_command(OUTPUT ${FORMPURSUIT_PYTHON_DIR}/libformpursuit_mpi.so
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different $<TARGET_FILE:formpursuit_mpi> ${FORMPURSUIT_PYTHON_DIR}/libformpursuit_mpi.so
+    DEPENDS formpursuit_mpi $<TARGET_FILE:formpursuit_mpi> VERBATIM)
+  list(APPEND copied ${FORMPURSUIT_PYTHON_DIR}/libformpursuit_mpi.so)
+endif()
 add_custom_target(formpursuit_python_files ALL DEPENDS ${copied})
 add_dependencies(formpursuit_python formpursuit_python_files)
 

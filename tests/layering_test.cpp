@@ -25,10 +25,11 @@ namespace fs = std::filesystem;
 /// path (relative to the source root, '/' separated) -> file text.
 using SourceTree = std::map<std::string, std::string>;
 
-/// The faces over the library (src only, no public headers): the CLI and the Python module
-/// (src/python, docs/python.md). A face may include every library layer but no other face.
+/// The faces over the library (src only, no public headers): the CLI, the Python module
+/// (src/python, docs/python.md) and the MPI module libformpursuit_mpi.so (src/mpi, loaded on
+/// demand by batch/launcher). A face may include every library layer but no other face.
 const std::vector<std::string>& faces() {
-  static const std::vector<std::string> names{"cli", "python"};
+  static const std::vector<std::string> names{"cli", "python", "mpi"};
   return names;
 }
 

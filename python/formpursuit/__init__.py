@@ -552,6 +552,8 @@ class Sweep(_Table):
         stable_points: how many values are stable.
         largest_stable_period: for ``param="T"``, the largest stable sample period (inf if
             none up to 100 s); else None.
+        rank, ranks: this process's rank and the number of ranks (0 and 1 unless an MPI
+            launcher started it: docs/python.md "MPI"); only rank 0 (``root``) holds the rows.
     """
 
     def __init__(self, raw: Dict[str, Any], param: str) -> None:
@@ -561,44 +563,38 @@ class Sweep(_Table):
         self.stable_points: int = raw["stable_points"]
         self.largest_stable_period: Optional[float] = raw["largest_stable_period"]
         self.resumed: int = raw["resumed"]
+        self.root: bool = raw["root"]
+        self.rank: int = raw["rank"]
+        self.ranks: int = raw["ranks"]
 
     def __repr__(self) -> str:
         return f"Sweep(param={self.param!r}, points={len(self.values)}, stable_points={self.stable_points})"
 
 
-def _sweep_range(values) -> Tuple[float, float, int]:
-    """(from, to, count) of values that are the sweep's own equally spaced ones."""
-    v = [float(x) for x in values]
-    if not v:
-        raise UsageError("sweep: values is empty")
-    n = len(v)
-    expected = [v[0] if n == 1 else v[-1] if k + 1 == n else v[0] + (v[-1] - v[0]) * k / (n - 1)
-                for k in range(n)]  # the library's formula, operation for operation
-    if any(a != b for a, b in zip(v, expected)):
-        raise UsageError("sweep: values must be the equally spaced values from the first to the last, "
-                         "as sweep(s, param, start, stop, count) makes them (the CLI's --from/--to/--count)")
-    return v[0], v[-1], n
-
-
 def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float] = None,
           count: Optional[int] = None, simulate: bool = False, out: Optional[PathLike] = None,
-          resume: bool = False) -> Sweep:
+          resume: bool = False, force: bool = False) -> Sweep:
     """Sweeps one parameter over ``count`` equally spaced values from ``start`` to ``stop``
     (both included; the CLI's --from, --to, --count) and evaluates at each every drone's
     abscissa of Abar_ci(w_i), the network abscissa and stable = (network abscissa < 0)
-    (``formpursuit sweep``). ``sweep(s, param, values)`` with a sequence of values takes the
-    range from them: they must be the equally spaced values (value k = first + (last - first)
-    k / (count - 1), exactly last for the last), e.g. ``np.arange(-3, 7)``.
+    (``formpursuit sweep``). ``sweep(s, param, values)`` with a sequence (a list, a NumPy
+    array) sweeps exactly those values, in their order: any finite numbers, not only a grid
+    (the CLI's --values). Value k of the grid is start + (stop - start) k / (count - 1),
+    exactly stop for the last.
 
     Args:
         scenario: the scenario (None: the paper scenario).
         param: ``"w_<id>"`` (one drone's w_i), ``"w"`` (every w_i), ``"mu_eta"``,
             ``"mu_theta"`` or ``"T"`` (the sample period: spectral radii of the sampled loop).
-        start, stop: the first and last value (or ``start`` = the sequence of values).
+        start, stop: the first and last value (or ``start`` = the sequence of values, 1 ..
+            1,000,000 of them).
         count: number of values, 1 .. 1,000,000.
         simulate: also simulate every point (final_error, settling_time, peak_u).
         out: also append the CSV here as points finish.
         resume: complete an interrupted ``out`` instead of starting over.
+        force: with simulate, run a base design that is not certified (otherwise refused with
+            DesignError, as by :func:`simulate`) and simulate points whose design is not
+            certified (the CLI's --force).
 
     Returns:
         :class:`Sweep`.
@@ -607,12 +603,16 @@ def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float]
         UsageError, ScenarioError, DesignError; KeyboardInterrupt on Ctrl-C (``out`` then
         holds every finished row: complete it with resume=True).
     """
+    values: List[float] = []
     if stop is None and count is None and np.ndim(start) == 1:
-        start, stop, count = _sweep_range(start)
+        values = [float(x) for x in np.asarray(start, dtype=float)]
+        if not values:
+            raise UsageError("sweep: values is empty")
+        start, stop, count = values[0], values[-1], len(values)
     elif stop is None or count is None:
         raise TypeError("sweep: give start, stop and count, or one sequence of values")
     raw = _core.sweep(_handle(scenario), str(param), float(start), float(stop), int(count), bool(simulate),
-                      _path(out), bool(resume))
+                      _path(out), bool(resume), bool(force), values)
     return Sweep(raw, str(param))
 
 
@@ -624,20 +624,28 @@ class MonteCarlo(_Table):
             stable`` (+ ``final_error, settling_time, peak_u`` with simulate).
         values: the rows (float array; ``sample`` holds the index, ``stable`` 1.0 or 0.0).
         summary: P(stable) with its 95 % Wilson interval, the 5/50/95 % quantiles of the
-            network margin, the worst sample and its parameters (dict).
+            network margin, the worst sample and its parameters (dict); None on the ranks
+            other than 0 of an MPI run.
+        rank, ranks: this process's rank and the number of ranks (0 and 1 unless an MPI
+            launcher started it: docs/python.md "MPI"); only rank 0 (``root``) holds the rows.
     """
 
     def __init__(self, raw: Dict[str, Any]) -> None:
         self.columns = list(raw["columns"])
         self.values = raw["values"]
-        self.summary: Dict[str, Any] = raw["summary"]
+        self.summary: Optional[Dict[str, Any]] = raw["summary"]
+        self.root: bool = raw["root"]
+        self.rank: int = raw["rank"]
+        self.ranks: int = raw["ranks"]
 
     @property
-    def p_stable(self) -> float:
-        """The share of stable samples."""
-        return self.summary["p_stable"]
+    def p_stable(self) -> Optional[float]:
+        """The share of stable samples (None on the ranks other than 0 of an MPI run)."""
+        return self.summary["p_stable"] if self.summary is not None else None
 
     def __repr__(self) -> str:
+        if self.summary is None:
+            return f"MonteCarlo(rank={self.rank} of {self.ranks}: the rows are rank 0's)"
         s = self.summary
         return (f"MonteCarlo(samples={s['samples']}, p_stable={s['p_stable']:.6g}, "
                 f"wilson_interval=({s['wilson_interval'][0]:.6g}, {s['wilson_interval'][1]:.6g}))")
@@ -645,7 +653,8 @@ class MonteCarlo(_Table):
 
 def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist: Optional[str] = None,
                mu_eta_dist: Optional[str] = None, mu_theta_dist: Optional[str] = None, threads: int = 0,
-               simulate: bool = False, out: Optional[PathLike] = None, resume: bool = False) -> MonteCarlo:
+               simulate: bool = False, out: Optional[PathLike] = None, resume: bool = False,
+               force: bool = False) -> MonteCarlo:
     """Monte Carlo over the uncertain parameters (``formpursuit montecarlo``): per sample k
     draw each drone's w_i, mu_eta and mu_theta, evaluate every drone's abscissa, the network
     abscissa and stable. Row k depends only on (seed, k): the same rows for any thread count.
@@ -660,6 +669,9 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
         simulate: also simulate every sample (slow): final_error, settling_time, peak_u.
         out: also append the CSV here as rows finish (with its digest file FILE.digest).
         resume: complete an interrupted ``out`` instead of starting over.
+        force: with simulate, run a base design that is not certified (otherwise refused with
+            DesignError, as by :func:`simulate`) and simulate samples whose design is not
+            certified (the CLI's --force).
 
     Returns:
         :class:`MonteCarlo`.
@@ -669,5 +681,6 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
         (``out`` then holds every finished row: complete it with resume=True).
     """
     raw = _core.montecarlo(_handle(scenario), int(samples), int(seed), w_dist or "", mu_eta_dist or "",
-                           mu_theta_dist or "", int(threads), bool(simulate), _path(out), bool(resume))
+                           mu_theta_dist or "", int(threads), bool(simulate), _path(out), bool(resume),
+                           bool(force))
     return MonteCarlo(raw)

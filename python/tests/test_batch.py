@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import formpursuit as fp
-from conftest import read_csv, same
+from conftest import ROOT, read_csv, same
 
 
 def test_robust_paper(cli, paper, tmp_path):
@@ -41,14 +41,39 @@ def test_sweep(cli, paper, tmp_path):
     assert r.values.shape == (10, len(columns)) and r.values.dtype == np.float64
 
 
-def test_sweep_of_values(paper):
+def test_sweep_of_values(cli, paper, tmp_path):
     a = fp.sweep(paper, "w_3", np.arange(-3.0, 7.0))
     assert same(a.values, fp.sweep(paper, "w_3", -3, 6, 10).values)
     assert same(fp.sweep(paper, "mu_eta", [2.5]).values, fp.sweep(paper, "mu_eta", 2.5, 2.5, 1).values)
-    with pytest.raises(fp.UsageError, match="equally spaced"):
-        fp.sweep(paper, "w_3", [0.0, 1.0, 5.0])
     with pytest.raises(TypeError):
         fp.sweep(paper, "w_3", 0.0, 1.0)
+    with pytest.raises(fp.UsageError, match="values is empty"):
+        fp.sweep(paper, "w_3", [])
+    with pytest.raises(fp.UsageError, match="value 2: expected a finite number"):
+        fp.sweep(paper, "w_3", [0.0, float("inf")])
+
+
+def test_sweep_of_arbitrary_values_equals_the_cli(cli, paper, tmp_path):
+    # Any values, in their order, repeats allowed: the rows of the CLI's --values, bit for bit.
+    values = np.array([5.0, -2.5, 0.1, 0.1, 1e-3, 3.0])
+    out = tmp_path / "cli.csv"
+    cli("sweep", "--param", "w_3", "--values=" + ",".join(repr(float(v)) for v in values), "--out", out)
+    r = fp.sweep(paper, "w_3", values, out=tmp_path / "py.csv")
+    columns, rows = read_csv(out)
+    assert r.columns == columns and same(r.values, rows)
+    assert same(r.values[:, 0], values)
+    assert (tmp_path / "py.csv").read_bytes() == out.read_bytes()
+
+
+def test_sweep_values_of_the_grid_equal_the_cli_grid(cli, paper, tmp_path):
+    # The grid's own values (the library's formula, operation for operation) given as values:
+    # the same file as the CLI's --from/--to/--count, byte for byte.
+    lo, hi, n = -3.0, 6.0, 7
+    grid = [lo + (hi - lo) * k / (n - 1) if k + 1 < n else hi for k in range(n)]
+    out = tmp_path / "cli.csv"
+    cli("sweep", "--param", "w_3", "--from", lo, "--to", hi, "--count", n, "--out", out)
+    fp.sweep(paper, "w_3", np.array(grid), out=tmp_path / "py.csv")
+    assert (tmp_path / "py.csv").read_bytes() == out.read_bytes()
 
 
 def test_sweep_period(cli, paper, tmp_path):
@@ -69,6 +94,24 @@ def test_sweep_swarm_simulated(cli, swarm, tmp_path):
     r = fp.sweep(s2, "mu_eta", 1, 4, 2, simulate=True)
     assert r.columns[-3:] == ["final_error", "settling_time", "peak_u"]
     assert same(r.values, read_csv(out)[1])
+
+
+def test_batch_simulate_refuses_an_uncertified_design_unless_forced(cli, tmp_path):
+    path = ROOT / "tests" / "data" / "uncertified" / "order-12-target.json"
+    s = fp.Scenario.load(str(path))
+    with pytest.raises(fp.DesignError, match="montecarlo --simulate refuses to simulate it"):
+        fp.montecarlo(s, 2, simulate=True, threads=1)
+    with pytest.raises(fp.DesignError, match="sweep --simulate refuses to simulate it"):
+        fp.sweep(s, "w", 0, 1, 2, simulate=True)
+    out = tmp_path / "cli.csv"
+    cli("montecarlo", path, "--samples", 2, "--simulate", "--force", "--threads", 1, "--out", out)
+    r = fp.montecarlo(s, 2, simulate=True, force=True, threads=1)
+    assert same(r.values, read_csv(out)[1]) and not np.isnan(r.values).any()  # settling_time may be inf
+    out = tmp_path / "sweep.csv"
+    cli("sweep", path, "--param", "w", "--from", 0, "--to", 1, "--count", 2, "--simulate", "--force", "--out", out)
+    assert same(fp.sweep(s, "w", 0, 1, 2, simulate=True, force=True).values, read_csv(out)[1])
+    with pytest.raises(fp.UsageError, match="--force applies only with --simulate"):
+        fp.sweep(s, "w", 0, 1, 2, force=True)
 
 
 def test_montecarlo_any_thread_count(cli, paper, tmp_path):

@@ -104,6 +104,7 @@ std::string Distribution::describe() const {
 
 MonteCarloEvaluator::MonteCarloEvaluator(const Scenario& scenario, MonteCarloSpec spec)
     : model_(prepare_network_model(scenario)), spec_(std::move(spec)) {
+  require_certified_base(model_, spec_.simulate, spec_.force, "montecarlo");
   if (!needs_draw(spec_.w))
     for (std::size_t i = 0; i < model_.size(); ++i)
       fixed_drone_abscissa_.push_back(model_.drones[i].abscissa(spec_.w.draw(0.5, 0.5, scenario.drones[i].w)));
@@ -133,7 +134,8 @@ SampleResult MonteCarloEvaluator::evaluate(std::uint64_t k, const std::function<
   r.abscissa = combine_network_abscissa(std::move(drones), theta, model_consensus_abscissa(model_, r.parameters.mu_eta));
   if (spec_.simulate)
     r.simulation = simulation_metrics(
-        with_parameters(model_.scenario, r.parameters.w, r.parameters.mu_eta, r.parameters.mu_theta), model_, cancelled);
+        with_parameters(model_.scenario, r.parameters.w, r.parameters.mu_eta, r.parameters.mu_theta), model_, cancelled,
+        std::nullopt, spec_.force);
   return r;
 }
 
@@ -183,13 +185,7 @@ WilsonInterval wilson_interval(std::uint64_t successes, std::uint64_t n, double 
   return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
 }
 
-double quantile(std::span<const double> sorted, double p) {
-  if (sorted.empty()) return kNaN;
-  const double h = p * static_cast<double>(sorted.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(h));
-  if (lo + 1 >= sorted.size()) return sorted.back();
-  return sorted[lo] + (h - static_cast<double>(lo)) * (sorted[lo + 1] - sorted[lo]);
-}
+double quantile(std::span<const double> sorted, double p) { return quantile_from_sorted(sorted, p); }
 
 void SummaryAccumulator::add(const SampleOutcome& o) {
   ++s_.samples;
@@ -198,7 +194,7 @@ void SummaryAccumulator::add(const SampleOutcome& o) {
     ++s_.nan_samples;
     return;
   }
-  margins_.push_back(-o.network_abscissa);
+  margins_.add(-o.network_abscissa);
   if (!s_.worst || o.network_abscissa > s_.worst_abscissa) s_.worst = o.index, s_.worst_abscissa = o.network_abscissa;
 }
 
@@ -206,10 +202,11 @@ MonteCarloSummary SummaryAccumulator::finish() {
   MonteCarloSummary s = s_;
   s.p_stable = s.samples ? static_cast<double>(s.stable) / static_cast<double>(s.samples) : kNaN;
   s.interval = wilson_interval(s.stable, s.samples);
-  std::sort(margins_.begin(), margins_.end());
-  s.margin_q05 = quantile(margins_, 0.05);
-  s.margin_q50 = quantile(margins_, 0.50);
-  s.margin_q95 = quantile(margins_, 0.95);
+  const double ps[3] = {0.05, 0.50, 0.95};
+  const std::vector<double> q = margins_.quantiles(ps);
+  s.margin_q05 = q[0];
+  s.margin_q50 = q[1];
+  s.margin_q95 = q[2];
   return s;
 }
 

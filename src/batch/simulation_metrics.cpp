@@ -9,10 +9,11 @@ namespace formpursuit {
 namespace {
 
 SimulationOptions metrics_options(const Scenario& scenario, const std::function<bool()>& cancelled,
-                                  std::optional<double> sample_period) {
+                                  std::optional<double> sample_period, bool force) {
   SimulationOptions options = SimulationOptions::from_settings(scenario.simulation);
   options.cancelled = cancelled;
   options.sample_period = sample_period;
+  options.force = force;
   options.threads = 1;  // Monte Carlo and sweeps parallelise over samples, not inside one
   return options;
 }
@@ -38,17 +39,25 @@ SimulationMetrics metrics_of(Run run) {
 }  // namespace
 
 SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled,
-                                     std::optional<double> sample_period) {
-  const SimulationOptions options = metrics_options(scenario, cancelled, sample_period);
+                                     std::optional<double> sample_period, bool force) {
+  const SimulationOptions options = metrics_options(scenario, cancelled, sample_period, force);
   return metrics_of([&] { return simulate(scenario, options); });
 }
 
 SimulationMetrics simulation_metrics(const Scenario& scenario, const NetworkModel& model,
-                                     const std::function<bool()>& cancelled, std::optional<double> sample_period) {
-  const SimulationOptions options = metrics_options(scenario, cancelled, sample_period);
+                                     const std::function<bool()>& cancelled, std::optional<double> sample_period,
+                                     bool force) {
+  const SimulationOptions options = metrics_options(scenario, cancelled, sample_period, force);
   return metrics_of([&] {
     return simulate(scenario, certify_network(scenario, model.graph, model.design, options.threads), options);
   });
+}
+
+void require_certified_base(const NetworkModel& model, bool simulate, bool force, const std::string& command) {
+  if (!simulate && force) throw UsageError("--force applies only with --simulate");
+  if (!simulate || force) return;
+  require_certified(certify_network(model.scenario, model.graph, model.design, 1),
+                    command + " --simulate refuses to simulate it; --force simulates it anyway");
 }
 
 }  // namespace formpursuit

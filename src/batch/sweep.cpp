@@ -60,8 +60,21 @@ void validate_periods(const Scenario& scenario, const std::vector<double>& value
                        " s); every output must be a sampling instant: choose --from/--to/--count so that it does");
 }
 
+/// Given values, checked: 1 .. kMaxSweepPoints of them, each finite (--values).
+std::vector<double> given_values(const SweepSpec& s, const SweepParameter& p, const Scenario& scenario) {
+  if (s.values.size() > static_cast<std::size_t>(kMaxSweepPoints))
+    throw UsageError("--values: expected 1 .. " + std::to_string(kMaxSweepPoints) + " values, got " +
+                     std::to_string(s.values.size()));
+  for (std::size_t k = 0; k < s.values.size(); ++k)
+    if (const auto why = range_violation(ranges::sweep_from, s.values[k]))
+      throw UsageError("--values: value " + std::to_string(k + 1) + ": " + *why);
+  if (p.kind == SweepParameter::Kind::sample_period) validate_periods(scenario, s.values, s.simulate);
+  return s.values;
+}
+
 /// The swept values, checked: --count equally spaced from --from to --to, both included.
 std::vector<double> sweep_values(const SweepSpec& s, const SweepParameter& p, const Scenario& scenario) {
+  if (!s.values.empty()) return given_values(s, p, scenario);
   // The command line's words (model/ranges.hpp), for library callers too.
   if (const auto why = count_text_violation(ranges::sweep_count, std::to_string(s.count))) throw UsageError("--count: " + *why);
   if (const auto why = range_violation(ranges::sweep_from, s.from)) throw UsageError("--from: " + *why);
@@ -148,6 +161,7 @@ SweepEvaluator::SweepEvaluator(const Scenario& scenario, SweepSpec spec)
       values_(sweep_values(spec_, parameter_, scenario)),
       model_(prepare_network_model(scenario)) {
   if (sampled()) certificate_ = certify_network(scenario);
+  require_certified_base(model_, spec_.simulate, spec_.force, "sweep");
 }
 
 SweepPoint SweepEvaluator::evaluate(std::uint64_t k, const std::function<bool()>& cancelled) const {
@@ -164,8 +178,9 @@ SweepPoint SweepEvaluator::evaluate(std::uint64_t k, const std::function<bool()>
     p.stable = a.stable();
   }
   if (spec_.simulate)
-    p.simulation = sampled() ? simulation_metrics(scenario, model_, cancelled, p.value)
-                             : simulation_metrics(with_parameters(scenario, pt.w, pt.mu_eta, pt.mu_theta), model_, cancelled);
+    p.simulation = sampled() ? simulation_metrics(scenario, model_, cancelled, p.value, spec_.force)
+                             : simulation_metrics(with_parameters(scenario, pt.w, pt.mu_eta, pt.mu_theta), model_, cancelled,
+                                                  std::nullopt, spec_.force);
   return p;
 }
 

@@ -7,6 +7,7 @@
 #include <functional>
 #include <string>
 
+#include "formpursuit/batch/launcher.hpp"
 #include "formpursuit/batch/transport.hpp"
 #include "formpursuit/core/progress.hpp"
 #include "formpursuit/model/ranges.hpp"
@@ -26,11 +27,9 @@ Scenario load_scenario_or_default(const std::string& path);
 /// "-1" into a huge unsigned, and thousands of threads fail to start.
 CLI::Validator thread_count();
 
-/// Runs `body` with the ranks of MPI_COMM_WORLD when an MPI launcher started more than one
-/// (src/cli/mpi_transport.cpp; any exception on a rank then aborts the job after one `error:`
-/// line, exit 2 for usage errors), else with nullptr: one process. Without MPI in the build,
-/// always one process.
-int run_with_ranks(const std::function<int(ChunkTransport*)>& body);
+/// The library's run_with_ranks (formpursuit/batch/launcher.hpp): the ranks of an MPI launcher,
+/// with the MPI module loaded only then.
+using formpursuit::run_with_ranks;
 
 /// A count of the range table: digits only, range.lo .. range.hi, count_text_violation's words
 /// ("--samples: expected a whole number 1 .. 100000000, got '1e9'").

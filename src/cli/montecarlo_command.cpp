@@ -31,6 +31,7 @@ struct MonteCarloArguments {
   std::string w_dist, mu_eta_dist, mu_theta_dist;
   unsigned threads{0};
   bool simulate{false};
+  bool force{false};
   std::string out;
   bool resume{false};
   ProgressFlags progress;
@@ -43,6 +44,7 @@ MonteCarloSpec make_spec(const MonteCarloArguments& a) {
   spec.mu_eta = Distribution::parse(a.mu_eta_dist, "--mu-eta-dist");
   spec.mu_theta = Distribution::parse(a.mu_theta_dist, "--mu-theta-dist");
   spec.simulate = a.simulate;
+  spec.force = a.force;
   return spec;
 }
 
@@ -150,7 +152,9 @@ constexpr const char* kDescription =
     "or losing a row (the header and the first and last row are checked against these options, every\n"
     "row against the digest file FILE.digest written beside it).\n"
     "The summary gives P(stable) with a 95 % Wilson interval, the 5/50/95 % quantiles of the network\n"
-    "margin -network_abscissa, the worst sample and the rate in samples/s.\n\n"
+    "margin -network_abscissa, the worst sample and the rate in samples/s.\n"
+    "--simulate refuses a base design that is not certified (analyze exit 4) with exit 4, as simulate\n"
+    "does, unless --force.\n\n"
     "Examples:\n"
     "  formpursuit montecarlo --samples 100000 --w-dist uniform:-2:5 --out mc.csv\n"
     "  formpursuit montecarlo --samples 100000 --w-dist uniform:-2:5 --out mc.csv --resume\n"
@@ -172,6 +176,9 @@ Action register_montecarlo(CLI::App& app) {
   cmd->add_option("--mu-theta-dist", a->mu_theta_dist, "distribution of mu_theta (default: the scenario's)")->type_name("DIST");
   cmd->add_option("--threads", a->threads, "worker threads (default or 0: the number of cores; 1 per rank under MPI)")->type_name("K")->check(thread_count());
   cmd->add_flag("--simulate", a->simulate, "also simulate every sample: final_error, settling_time, peak_u (slow)");
+  cmd->add_flag("--force", a->force,
+                "with --simulate: run a design that is not certified (refused otherwise, exit 4), and simulate "
+                "samples whose design is not certified");
   cmd->add_option("--out", a->out, "append the rows to this CSV as they finish")->type_name("FILE.csv");
   cmd->add_flag("--resume", a->resume, "complete an interrupted --out file instead of starting over");
   add_progress_flags(*cmd, a->progress);

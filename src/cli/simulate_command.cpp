@@ -19,6 +19,7 @@
 #include "formpursuit/ode/integrate.hpp"
 #include "formpursuit/core/output_file.hpp"
 #include "formpursuit/io/system_export.hpp"
+#include "formpursuit/run/simulate_request.hpp"
 #include "formpursuit/run/simulation.hpp"
 
 namespace formpursuit::cli {
@@ -68,36 +69,32 @@ std::vector<int> parse_drone_ids(const std::string& text) {
   return ids;
 }
 
+/// The command line as the library's SimulateRequest (run/simulate_request.hpp: the one
+/// builder of SimulationOptions, shared with the Python module).
 SimulationOptions make_options(const SimulateArguments& a, const Scenario& scenario) {
-  // Command-line values override the scenario's `simulation` block.
-  SimulationOptions o = SimulationOptions::from_settings(scenario.simulation);
-  if (a.t_end_opt->count()) o.t_end = a.t_end;
-  if (a.dt_opt->count()) o.dt = a.dt;
-  if (a.rtol_opt->count()) o.rtol = a.rtol;
-  if (a.atol_opt->count()) o.atol = a.atol;
-  o.method = parse_simulation_method(a.method).value_or(SimulationMethod::automatic);
-  o.linear_solver = *parse_enum<LinearSolverKind>(a.linear_solver);  // checked against the same table
-  if (o.linear_solver == LinearSolverKind::gmres && o.method == SimulationMethod::expm)
-    throw UsageError("--linear-solver gmres is CVODE's; --method expm has no linear solver (use bdf, adams or auto)");
-  o.coords = *parse_enum<Coordinates>(a.coords);
-  o.controller = *parse_enum<Controller>(a.controller);
-  o.verify = a.verify;
-  o.force = a.force;
-  if (a.drones_opt->count()) o.drones_out = parse_drone_ids(a.drones_out);
-  o.csv_path = a.out;
-  if (a.sample_opt->count() > 0) o.sample_period = a.sample_period;
-  return o;
+  SimulateRequest r;
+  if (a.t_end_opt->count()) r.t_end = a.t_end;
+  if (a.dt_opt->count()) r.dt = a.dt;
+  if (a.rtol_opt->count()) r.rtol = a.rtol;
+  if (a.atol_opt->count()) r.atol = a.atol;
+  r.method = a.method;
+  r.linear_solver = a.linear_solver;
+  r.coords = a.coords;
+  r.controller = a.controller;
+  r.verify = a.verify;
+  r.force = a.force;
+  if (a.drones_opt->count()) r.drones_out = parse_drone_ids(a.drones_out);
+  r.out = a.out;
+  if (a.sample_opt->count() > 0) r.sample_period = a.sample_period;
+  r.export_system = a.export_opt->count() > 0;
+  return simulation_options(scenario, r, OptionSpelling::command_line);
 }
 
 int run_simulate(const SimulateArguments& args) {
   const Scenario scenario = load_scenario_or_default(args.scenario);
   SimulationOptions options = make_options(args, scenario);
   std::optional<std::filesystem::path> export_dir;
-  if (args.export_opt->count() > 0) {
-    if (options.sample_period)
-      throw UsageError("--export-system exports the continuous loop x' = A x; it does not combine with --sample-period");
-    export_dir = prepare_export_dir(args.export_dir);
-  }
+  if (args.export_opt->count() > 0) export_dir = prepare_export_dir(args.export_dir);
   ProgressReporter progress(args.progress.mode(), "simulate", "s");
   options.progress = progress.callback();
   // SIGINT is polled at every output time, so an interrupted run removes its temporary CSV

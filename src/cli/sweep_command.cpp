@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "formpursuit/batch/sweep.hpp"
+#include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/core/interrupt.hpp"
 
@@ -23,7 +24,9 @@ struct SweepArguments {
   double from{0.0};
   double to{0.0};
   int count{0};
+  std::string values;  ///< --values V1,V2,...: the values themselves instead of --from/--to/--count
   bool simulate{false};
+  bool force{false};
   std::string out;
   bool resume{false};
   ProgressFlags progress;
@@ -47,8 +50,10 @@ void print_table_header(const Scenario& scenario, bool simulate, bool sampled) {
 
 void print_preamble(const SweepEvaluator& ev, const SweepArguments& args) {
   const NetworkModel& model = ev.model();
-  std::cout << "formpursuit sweep: scenario \"" << escape_control(model.scenario.name) << "\", " << args.param << " from " << args.from
-            << " to " << args.to << " (" << args.count << (args.count == 1 ? " point" : " points")
+  std::cout << "formpursuit sweep: scenario \"" << escape_control(model.scenario.name) << "\", " << args.param;
+  if (args.values.empty()) std::cout << " from " << args.from << " to " << args.to;
+  else std::cout << " at the given values";
+  std::cout << " (" << ev.points() << (ev.points() == 1 ? " point" : " points")
             << (args.simulate ? ", with a simulation per point" : "") << ")\n";
   std::cout << "mu_theta: exact threshold mu_theta > " << model.mu_theta_threshold
             << " (sufficient bound 1/delta(L1) = " << model.mu_theta_bound << "); scenario mu_theta = "
@@ -75,7 +80,7 @@ void print_point(const SweepPoint& p) {
 }
 
 void print_summary(const SweepRun& run, const SweepArguments& args, const ChunkTransport* ranks) {
-  std::cout << "\nstable at " << run.stable_points << " of " << args.count << " points\n";
+  std::cout << "\nstable at " << run.stable_points << " of " << run.batch.rows() << " points\n";
   if (const auto T_max = run.largest_stable_period)
     std::cout << "largest stable sample period: "
               << (std::isfinite(*T_max) ? format_exact(*T_max) + " s" : std::string("none found up to 100 s"))
@@ -100,14 +105,14 @@ int run_points(const SweepEvaluator& ev, const SweepArguments& args, ChunkTransp
   o.on_point = [&](const SweepPoint& p) {
     progress.clear_line();  // the table row, not the progress line, goes on
     print_point(p);
-    progress.update(static_cast<double>(++shown), static_cast<double>(args.count));
+    progress.update(static_cast<double>(++shown), static_cast<double>(ev.points()));
   };
   const SweepRun run = run_sweep(ev, o);
   progress.finish();
   if (!run.batch.root) return 0;
   if ((guard && guard->cancelled()) || !run.complete) {
     std::cout.flush();
-    std::cerr << "\nerror: interrupted after " << run.batch.rows() << " of " << args.count << " points"
+    std::cerr << "\nerror: interrupted after " << run.batch.rows() << " of " << ev.points() << " points"
               << (args.out.empty() ? "" : "; " + args.out + " holds every finished row: complete it with --resume") << '\n';
     return 130;
   }
@@ -115,10 +120,33 @@ int run_points(const SweepEvaluator& ev, const SweepArguments& args, ChunkTransp
   return 0;
 }
 
+/// --values "V1,V2,...": each a finite decimal number (the --from range's strict reading).
+std::vector<double> parse_values(const std::string& text) {
+  std::vector<double> values;
+  if (text.empty()) return values;
+  std::size_t k = 0;
+  for (const std::string_view field : split_text(text, ',')) {
+    double v = 0.0;
+    if (const auto why = option_text_violation(ranges::sweep_from, field, &v))
+      throw UsageError("--values: value " + std::to_string(++k) + ": " + *why);
+    ++k;
+    values.push_back(v);
+  }
+  return values;
+}
+
 int run_command(const SweepArguments& args) {
   require_resume_target(args.resume, args.out);
   const Scenario scenario = load_scenario_or_default(args.scenario);
-  const SweepEvaluator ev(scenario, {args.param, args.from, args.to, args.count, args.simulate});
+  SweepSpec spec;
+  spec.param = args.param;
+  spec.from = args.from;
+  spec.to = args.to;
+  spec.count = args.count;
+  spec.simulate = args.simulate;
+  spec.force = args.force;
+  spec.values = parse_values(args.values);
+  const SweepEvaluator ev(scenario, spec);
   return run_with_ranks([&](ChunkTransport* ranks) { return run_points(ev, args, ranks); });
 }
 
@@ -138,7 +166,8 @@ constexpr const char* kDescription =
     "See docs/sampled-data.md.\n"
     "--simulate: also simulate each point (the scenario's `simulation` block) and add final_error (max|e|\n"
     "at t_end), settling_time (inf if never within 1 %) and peak_u; nan where the simulator rejects the\n"
-    "parameter value (e.g. an unstable theta-error matrix).\n"
+    "parameter value (e.g. an unstable theta-error matrix). A base design that is not certified (analyze\n"
+    "exit 4) is refused with exit 4, as by simulate, unless --force.\n"
     "--out is appended and flushed point by point: after Ctrl-C (exit 130) the file holds every finished\n"
     "point and --resume completes it without repeating or losing a row (the header and the first and\n"
     "last row are checked against these options). Under mpirun -n P the points are split across the\n"
@@ -147,6 +176,7 @@ constexpr const char* kDescription =
     "  formpursuit sweep --param mu_theta --from 0 --to 2 --count 41 --out mu.csv\n"
     "  formpursuit sweep --param w_3 --from -3 --to 6 --count 10 --simulate\n"
     "  formpursuit sweep --param T --from 0.005 --to 0.035 --count 7\n"
+    "  formpursuit sweep --param mu_theta --values 0.4,0.5,1,20\n"
     "  formpursuit sweep --param w_3 --from -3 --to 6 --count 10 --simulate --out w3.csv --resume\n\n"
     "CSV: value,abscissa_<id>...,network_abscissa,stable[,final_error,settling_time,peak_u]\n"
     "[,spectral_radius,consensus_radius,theta_radius,radius_<id>... (--param T only)]\n"
@@ -159,10 +189,22 @@ Action register_sweep(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("sweep", kDescription);
   add_scenario_option(*cmd, a->scenario);
   cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta or T")->type_name("NAME")->required();
-  cmd->add_option("--from", a->from, "first value")->type_name("A")->required()->check(real_in(ranges::sweep_from));
-  cmd->add_option("--to", a->to, "last value")->type_name("B")->required()->check(real_in(ranges::sweep_to));
-  cmd->add_option("--count,--points", a->count, "number of values, 1 .. 1000000 (kMaxSweepPoints)")->type_name("K")->required()->check(count_in(ranges::sweep_count));
+  CLI::Option* from = cmd->add_option("--from", a->from, "first value")->type_name("A")->check(real_in(ranges::sweep_from));
+  CLI::Option* to = cmd->add_option("--to", a->to, "last value")->type_name("B")->check(real_in(ranges::sweep_to));
+  CLI::Option* count = cmd->add_option("--count,--points", a->count, "number of values, 1 .. 1000000 (kMaxSweepPoints)")->type_name("K")->check(count_in(ranges::sweep_count));
+  CLI::Option* values = cmd->add_option("--values", a->values,
+                                        "the values themselves, comma separated (any finite numbers, in this order), "
+                                        "instead of --from/--to/--count")->type_name("V1,V2,...");
+  // Either the grid (all three of --from, --to, --count) or --values.
+  values->excludes(from)->excludes(to)->excludes(count);
+  cmd->callback([from, to, count, values] {
+    if (values->count() == 0 && (from->count() == 0 || to->count() == 0 || count->count() == 0))
+      throw CLI::RequiredError("--from, --to and --count (or --values)");
+  });
   cmd->add_flag("--simulate", a->simulate, "also simulate every point: final_error, settling_time, peak_u");
+  cmd->add_flag("--force", a->force,
+                "with --simulate: run a design that is not certified (refused otherwise, exit 4), and simulate "
+                "points whose design is not certified");
   cmd->add_option("--out", a->out, "write the sweep as CSV")->type_name("FILE.csv");
   cmd->add_flag("--resume", a->resume, "complete an interrupted --out file instead of starting over");
   add_progress_flags(*cmd, a->progress);

@@ -19,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "formpursuit/batch/launcher.hpp"
 #include "formpursuit/batch/montecarlo.hpp"
 #include "formpursuit/batch/sweep.hpp"
 #include "formpursuit/core/enum_names.hpp"
@@ -34,6 +35,7 @@
 #include "formpursuit/run/analysis.hpp"
 #include "formpursuit/run/output_sink.hpp"
 #include "formpursuit/run/robust.hpp"
+#include "formpursuit/run/simulate_request.hpp"
 #include "formpursuit/run/simulation.hpp"
 
 namespace py = pybind11;
@@ -304,27 +306,24 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
                       std::optional<std::vector<int>> drones_out, const std::string& out,
                       std::optional<std::string> export_dir, unsigned threads, bool force) {
   const Scenario& scenario = *h.scenario;
-  // The CLI's make_options (src/cli/simulate_command.cpp): the scenario's `simulation` block,
-  // overridden by what the caller gives.
-  SimulationOptions o = SimulationOptions::from_settings(scenario.simulation);
-  if (t_end) o.t_end = *t_end;
-  if (dt) o.dt = *dt;
-  if (rtol) o.rtol = *rtol;
-  if (atol) o.atol = *atol;
-  o.method = enum_option<SimulationMethod>(method, "method");
-  o.linear_solver = enum_option<LinearSolverKind>(linear_solver, "linear_solver");
-  if (o.linear_solver == LinearSolverKind::gmres && o.method == SimulationMethod::expm)
-    throw UsageError("linear_solver='gmres' is CVODE's; method='expm' has no linear solver (use bdf, adams or auto)");
-  o.coords = enum_option<Coordinates>(coords, "coords");
-  o.controller = enum_option<Controller>(controller, "controller");
-  o.verify = verify;
-  o.drones_out = std::move(drones_out);
-  o.csv_path = out;
-  o.sample_period = sample_period;
-  o.threads = threads;
-  o.force = force;
-  if (export_dir && o.sample_period)
-    throw UsageError("export_system exports the continuous loop x' = A x; it does not combine with sample_period");
+  // The library's one options builder (run/simulate_request.hpp), as the CLI's make_options.
+  SimulateRequest request;
+  request.t_end = t_end;
+  request.dt = dt;
+  request.rtol = rtol;
+  request.atol = atol;
+  request.method = method;
+  request.linear_solver = linear_solver;
+  request.coords = coords;
+  request.controller = controller;
+  request.verify = verify;
+  request.drones_out = std::move(drones_out);
+  request.out = out;
+  request.sample_period = sample_period;
+  request.export_system = export_dir.has_value();
+  request.threads = threads;
+  request.force = force;
+  SimulationOptions o = simulation_options(scenario, request, OptionSpelling::python);
 
   const Cancellation cancel;
   o.cancelled = cancel.predicate();
@@ -406,25 +405,43 @@ RobustHandle run_robust(const ScenarioHandle& h, double w_min, double w_max) {
 // sweep, montecarlo
 
 py::dict run_sweep_points(const ScenarioHandle& h, const std::string& param, double from, double to, int count,
-                          bool simulate_points, const std::string& out, bool resume) {
+                          bool simulate_points, const std::string& out, bool resume, bool force,
+                          std::vector<double> given_values) {
   require_resume_target(resume, out);
   const Cancellation cancel;
   std::vector<double> values;
   std::string header;
   SweepRun run;
+  int rank = 0, size = 1;
   {
     const py::gil_scoped_release release;
-    const SweepEvaluator ev(*h.scenario, {param, from, to, count, simulate_points});
+    SweepSpec spec;
+    spec.param = param;
+    spec.from = from;
+    spec.to = to;
+    spec.count = count;
+    spec.simulate = simulate_points;
+    spec.force = force;
+    spec.values = std::move(given_values);
+    const SweepEvaluator ev(*h.scenario, spec);
     header = ev.header();
-    SweepRunOptions o;
-    o.out = out;
-    o.resume = resume;
-    o.cancelled = cancel.predicate();
-    o.on_point = [&](const SweepPoint& p) {
-      const std::vector<double> row = ev.numbers(p);
-      values.insert(values.end(), row.begin(), row.end());
-    };
-    run = run_sweep(ev, o);
+    // Under an MPI launcher (mpirun -n P python3 script.py) the points are split across the
+    // ranks as by the CLI; rank 0 gets every row, the other ranks none (root false).
+    run_with_ranks([&](ChunkTransport* ranks) {
+      SweepRunOptions o;
+      o.out = out;
+      o.resume = resume;
+      if (!ranks) o.cancelled = cancel.predicate();  // under a launcher, Ctrl-C is the launcher's
+      o.transport = ranks;
+      o.on_point = [&](const SweepPoint& p) {
+        const std::vector<double> row = ev.numbers(p);
+        values.insert(values.end(), row.begin(), row.end());
+      };
+      run = run_sweep(ev, o);
+      rank = ranks ? ranks->rank() : 0;
+      size = ranks ? ranks->size() : 1;
+      return 0;
+    });
   }
   cancel.raise_if_cancelled();
   header.pop_back();  // the newline
@@ -438,13 +455,16 @@ py::dict run_sweep_points(const ScenarioHandle& h, const std::string& param, dou
   r["largest_stable_period"] = optional_double(run.largest_stable_period);
   r["resumed"] = run.batch.resumed;
   r["computed"] = run.batch.computed;
+  r["root"] = run.batch.root;
+  r["rank"] = rank;
+  r["ranks"] = size;
   return r;
 }
 
 py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, std::uint64_t seed,
                                 const std::string& w_dist, const std::string& mu_eta_dist,
                                 const std::string& mu_theta_dist, unsigned threads, bool simulate_samples,
-                                const std::string& out, bool resume) {
+                                const std::string& out, bool resume, bool force) {
   // The CLI's order of checks (src/cli/montecarlo_command.cpp): counts and distributions
   // before the scenario's design.
   check_sample_count(samples);
@@ -455,29 +475,39 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
   spec.mu_eta = Distribution::parse(mu_eta_dist, "mu_eta_dist");
   spec.mu_theta = Distribution::parse(mu_theta_dist, "mu_theta_dist");
   spec.simulate = simulate_samples;
+  spec.force = force;
   const Cancellation cancel;
   std::string header, rows_text;
   std::vector<double> values;
   MonteCarloRun run;
   std::optional<SampleParameters> worst;
   unsigned used_threads = 0;
+  int rank = 0, size = 1;
   {
     const py::gil_scoped_release release;
     const MonteCarloEvaluator ev(*h.scenario, spec);
     header = ev.header();
-    MonteCarloRunOptions o;
-    o.samples = samples;
-    o.threads = used_threads = threads ? threads : worker_count(0);
-    o.out = out;
-    o.resume = resume;
-    o.cancelled = cancel.predicate();
-    o.on_chunk = [&](const Chunk& c) { parse_rows(c.text, ev.columns(), values); };
-    run = run_montecarlo(ev, o);
-    if (run.complete && run.batch.resumed > 0) {  // the resumed rows are the file's
-      values.clear();
-      parse_rows(read_text_file(out), ev.columns(), values, 1);
-    }
-    if (run.complete && run.summary.worst) worst = ev.parameters(*run.summary.worst);
+    // Under an MPI launcher (mpirun -n P python3 script.py) the samples are split across the
+    // ranks as by the CLI (1 thread per rank unless threads); rank 0 gets every row.
+    run_with_ranks([&](ChunkTransport* ranks) {
+      MonteCarloRunOptions o;
+      o.samples = samples;
+      o.threads = used_threads = threads ? threads : ranks ? 1 : worker_count(0);
+      o.out = out;
+      o.resume = resume;
+      if (!ranks) o.cancelled = cancel.predicate();  // under a launcher, Ctrl-C is the launcher's
+      o.transport = ranks;
+      o.on_chunk = [&](const Chunk& c) { parse_rows(c.text, ev.columns(), values); };
+      run = run_montecarlo(ev, o);
+      rank = ranks ? ranks->rank() : 0;
+      size = ranks ? ranks->size() : 1;
+      if (run.complete && run.batch.resumed > 0) {  // the resumed rows are the file's
+        values.clear();
+        parse_rows(read_text_file(out), ev.columns(), values, 1);
+      }
+      if (run.complete && run.summary.worst) worst = ev.parameters(*run.summary.worst);
+      return 0;
+    });
   }
   cancel.raise_if_cancelled();
   header.pop_back();
@@ -507,11 +537,15 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
   summary["threads"] = used_threads;
   summary["resumed"] = run.batch.resumed;
   summary["computed"] = run.batch.computed;
+  summary["ranks"] = size;
   py::dict r;
   r["columns"] = columns;
   r["values"] = to_array(std::move(values), {rows, static_cast<py::ssize_t>(columns.size())});
-  r["summary"] = summary;
+  r["summary"] = run.batch.root ? py::object(summary) : py::object(py::none());  // other ranks hold no rows
   r["complete"] = run.complete;
+  r["root"] = run.batch.root;
+  r["rank"] = rank;
+  r["ranks"] = size;
   return r;
 }
 
@@ -613,8 +647,9 @@ PYBIND11_MODULE(_core, m) {
   m.def("robust", &run_robust, py::arg("scenario"), py::arg("w_min"), py::arg("w_max"));
   m.def("check_curve_points", &check_curve_points, py::arg("points"));
   m.def("sweep", &run_sweep_points, py::arg("scenario"), py::arg("param"), py::arg("start"), py::arg("stop"),
-        py::arg("count"), py::arg("simulate"), py::arg("out"), py::arg("resume"));
+        py::arg("count"), py::arg("simulate"), py::arg("out"), py::arg("resume"), py::arg("force"),
+        py::arg("values"));
   m.def("montecarlo", &run_montecarlo_samples, py::arg("scenario"), py::arg("samples"), py::arg("seed"),
         py::arg("w_dist"), py::arg("mu_eta_dist"), py::arg("mu_theta_dist"), py::arg("threads"), py::arg("simulate"),
-        py::arg("out"), py::arg("resume"));
+        py::arg("out"), py::arg("resume"), py::arg("force"));
 }

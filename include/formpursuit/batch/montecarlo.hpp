@@ -17,6 +17,7 @@
 #include "formpursuit/batch/simulation_metrics.hpp"
 #include "formpursuit/core/rng.hpp"
 #include "formpursuit/certify/robustness.hpp"
+#include "formpursuit/numerics/order_statistics.hpp"
 
 namespace formpursuit {
 
@@ -51,6 +52,9 @@ struct MonteCarloSpec {
   Distribution mu_eta;
   Distribution mu_theta;
   bool simulate{false};   ///< also simulate each sample (final_error, settling_time, peak_u)
+  /// With simulate: run a base design that is not certified, and simulate samples whose
+  /// design is not certified (require_certified_base, simulation_metrics).
+  bool force{false};
 };
 
 struct SampleParameters {
@@ -71,7 +75,9 @@ struct SampleResult {
 /// construction: one instance serves every thread.
 class MonteCarloEvaluator {
  public:
-  /// @throws ScenarioError / DesignError from prepare_network_model.
+  /// @throws ScenarioError / DesignError from prepare_network_model; UsageError for force
+  ///         without simulate; with simulate and without force, DesignError if the base design
+  ///         is not certified (require_certified_base).
   MonteCarloEvaluator(const Scenario& scenario, MonteCarloSpec spec);
 
   SampleParameters parameters(std::uint64_t k) const;
@@ -106,7 +112,7 @@ struct WilsonInterval {
 WilsonInterval wilson_interval(std::uint64_t successes, std::uint64_t n, double z = 1.959963984540054);
 
 /// Quantile of sorted values by linear interpolation between order statistics (position
-/// p (n - 1), "type 7"); nan for no values.
+/// p (n - 1), "type 7"); nan for no values (quantile_from_sorted, numerics/order_statistics.hpp).
 double quantile(std::span<const double> sorted, double p);
 
 /// What one finished sample contributes to the summary.
@@ -129,17 +135,21 @@ struct MonteCarloSummary {
 };
 
 /// The summary built sample by sample, in index order: counts and the worst sample as they
-/// come, and only the margins kept (8 bytes a sample, for exact quantiles; --samples is
-/// bounded by kMaxSamples, so this is at most 800 MB).
+/// come, and the margins for exact quantiles in an OrderStatistics (numerics/
+/// order_statistics.hpp): in memory up to 65536 samples, beyond that in an unlinked scratch
+/// file (8 bytes a sample on disk, at most 800 MB at kMaxSamples) with a few MiB of memory
+/// whatever --samples is. The quantiles are the same bits as sorting every margin in memory.
 class SummaryAccumulator {
  public:
+  /// @throws std::runtime_error if the scratch file cannot be created or written.
   void add(const SampleOutcome& o);
-  /// The summary of the samples added so far (sorts the kept margins).
+  /// The summary of the samples added so far (selects the margins' order statistics).
+  /// @throws std::runtime_error if the scratch file cannot be read.
   MonteCarloSummary finish();
 
  private:
   MonteCarloSummary s_;
-  std::vector<double> margins_;
+  OrderStatistics margins_;
 };
 
 MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes);

@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <optional>
+#include <string>
 
 #include "formpursuit/certify/robustness.hpp"
 #include "formpursuit/model/scenario.hpp"
@@ -22,16 +23,29 @@ struct SimulationMetrics {
 /// Simulates `scenario` with its own `simulation` block (no CSV), under the sampled-data law
 /// when `sample_period` is given. A parameter value the simulator's design check rejects
 /// (e.g. mu_theta with an unstable theta-error matrix, a DesignError) gives nan metrics: it is
-/// a finding of the sweep, like `stable` = 0.
+/// a finding of the sweep, like `stable` = 0. `force` (the batch's `--force`) simulates a point
+/// whose design is not certified instead (SimulationOptions::force); other DesignErrors still
+/// give nan metrics.
 /// @throws NumericalError if the integrator fails.
 SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled = {},
-                                     std::optional<double> sample_period = {});
+                                     std::optional<double> sample_period = {}, bool force = false);
 
 /// The same metrics for a variant of `model`'s scenario (other w_i, mu_eta, mu_theta: a
 /// Monte-Carlo sample or a sweep point), reusing the model's graph facts and design instead of
 /// computing them again (certify_network's overload); bit-identical to the call above.
 SimulationMetrics simulation_metrics(const Scenario& scenario, const NetworkModel& model,
                                      const std::function<bool()>& cancelled = {},
-                                     std::optional<double> sample_period = {});
+                                     std::optional<double> sample_period = {}, bool force = false);
+
+/// `sweep --simulate` and `montecarlo --simulate` of a base design (`model`'s scenario as
+/// given) that is not certified would give every point nan metrics (or the metrics of a design
+/// nothing vouches for): like `simulate`, they refuse it unless `force`. Certifies the base
+/// scenario once (certify_network on the model's graph and design).
+/// Without `simulate` nothing is checked.
+/// @throws UsageError "--force applies only with --simulate" for force without simulate;
+///         DesignError "the nominal design is not certified: N checks fail: ... (`command`
+///         --simulate refuses to simulate it; --force simulates it anyway)" unless force or
+///         the base design is certified.
+void require_certified_base(const NetworkModel& model, bool simulate, bool force, const std::string& command);
 
 }  // namespace formpursuit

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Sweep: one parameter (w_<id>, w, mu_eta, mu_theta, or the sample period T) over equally
-/// spaced values, with at each point every drone's abscissa, the network abscissa and
+/// spaced values (or the values a caller gives), with at each point every drone's abscissa, the network abscissa and
 /// stable = (network abscissa < 0), optionally a simulation; run as a batch (batch_run.hpp:
 /// the CSV appended as points finish, --resume, ranks), one point per chunk.
 
@@ -35,6 +35,12 @@ struct SweepSpec {
   double to{0.0};
   int count{0};       ///< values from `from` to `to`, both included (1: `from` alone)
   bool simulate{false};
+  /// With simulate: run a base design that is not certified, and simulate points whose design
+  /// is not certified (require_certified_base, simulation_metrics).
+  bool force{false};
+  /// When not empty: the swept values themselves, in this order (any finite numbers, repeats
+  /// allowed, 1 .. kMaxSweepPoints of them), instead of from, to and count (then unused).
+  std::vector<double> values{};
 };
 
 /// --param T: the spectral radii of the sampled loop's blocks at one period.
@@ -61,13 +67,17 @@ struct SweepPoint {
 /// Immutable after construction: one instance serves every thread.
 class SweepEvaluator {
  public:
-  /// Checks, in this order: the parameter, count >= 1, finite from and to, and for T every
-  /// period >= kMinSamplePeriod and, with simulate, a divisor of the scenario's dt and t_end.
-  /// @throws UsageError for those; ScenarioError / DesignError from the nominal design.
+  /// Checks, in this order: the parameter, count >= 1, finite from and to (given values: 1 ..
+  /// kMaxSweepPoints of them, each finite), and for T every period >= kMinSamplePeriod and,
+  /// with simulate, a divisor of the scenario's dt and t_end.
+  /// @throws UsageError for those; ScenarioError / DesignError from the nominal design;
+  ///         UsageError for force without simulate; with simulate and without force,
+  ///         DesignError if the base design is not certified (require_certified_base).
   SweepEvaluator(const Scenario& scenario, SweepSpec spec);
 
   std::uint64_t points() const { return values_.size(); }
-  /// Value k: `from` + (to - from) k / (count - 1), exactly `to` for the last.
+  /// Value k: `from` + (to - from) k / (count - 1), exactly `to` for the last; or the given
+  /// values[k].
   double value(std::uint64_t k) const { return values_.at(k); }
   /// Point k. `cancelled` is handed to the simulation (an interrupted one marks its metrics).
   SweepPoint evaluate(std::uint64_t k, const std::function<bool()>& cancelled = {}) const;

@@ -1,35 +1,24 @@
-// The MPI face of the batch engine: under an MPI launcher, the ranks of MPI_COMM_WORLD as a
-// ChunkTransport (formpursuit/batch/transport.hpp). The library never links MPI; only the
-// executable does, when CMake found it (FORMPURSUIT_WITH_MPI).
+// libformpursuit_mpi.so: the MPI face of the batch engine, a module of its own that the library
+// loads on demand (formpursuit/batch/launcher.hpp) when a launcher started the process. It is
+// the only file that includes <mpi.h> and the only binary that links OpenMPI; it uses nothing of
+// the library but the transport interface (headers only).
 
-#include <cstdlib>
-#include <iostream>
-
-#include "commands.hpp"
-#include "formpursuit/core/errors.hpp"
-
-#ifdef FORMPURSUIT_WITH_MPI
 #include <mpi.h>
-#endif
 
-namespace formpursuit::cli {
+#include <cstdint>
+#include <cstdlib>
+#include <new>
 
-#ifdef FORMPURSUIT_WITH_MPI
+#include "formpursuit/batch/launcher.hpp"
+
+namespace formpursuit::mpi {
 namespace {
-
-/// True when an MPI launcher started us (mpirun and srun set one of these): only then is MPI
-/// initialised, so a plain run neither pays for it nor needs a launcher.
-bool launched_by_mpi() {
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
-    if (std::getenv(name)) return true;
-  return false;
-}
 
 constexpr int kTextTag = 1, kHeadTag = 2, kValuesTag = 3;
 
 /// MPI_COMM_WORLD for the lifetime of the object (MPI_Init_thread .. MPI_Finalize). Only the
 /// main thread of each rank calls MPI (the engine's workers just compute): MPI_THREAD_FUNNELED.
-class MpiTransport final : public ChunkTransport {
+class MpiTransport final : public LauncherTransport {
  public:
   MpiTransport() {
     int provided = 0;
@@ -37,7 +26,11 @@ class MpiTransport final : public ChunkTransport {
     MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
     MPI_Comm_size(MPI_COMM_WORLD, &size_);
   }
-  ~MpiTransport() override { MPI_Finalize(); }
+  ~MpiTransport() override {
+    int finalized = 0;
+    MPI_Finalized(&finalized);
+    if (!finalized) MPI_Finalize();
+  }
   MpiTransport(const MpiTransport&) = delete;
   MpiTransport& operator=(const MpiTransport&) = delete;
 
@@ -71,6 +64,11 @@ class MpiTransport final : public ChunkTransport {
     return v;
   }
 
+  [[noreturn]] void abort(int code) override {
+    MPI_Abort(MPI_COMM_WORLD, code);
+    std::_Exit(code);  // MPI_Abort does not return; if it did, still end this rank
+  }
+
  private:
   /// The element count of the next message with `tag` from `from`.
   static std::size_t incoming(int from, int tag, MPI_Datatype type) {
@@ -85,32 +83,15 @@ class MpiTransport final : public ChunkTransport {
   int size_{1};
 };
 
-/// Runs `body`; any exception on any rank aborts the whole job after the usual error line
-/// (a blocked peer would otherwise wait forever): exit 2 for usage errors, else 1.
-int aborting_on_error(MpiTransport& mpi, const std::function<int(ChunkTransport*)>& body) {
-  try {
-    return body(&mpi);
-  } catch (const UsageError& e) {
-    if (mpi.rank() == 0) std::cerr << "error: " << e.what() << std::endl;
-    MPI_Abort(MPI_COMM_WORLD, 2);
-  } catch (const std::exception& e) {
-    std::cerr << "error: rank " << mpi.rank() << ": " << e.what() << std::endl;
-    MPI_Abort(MPI_COMM_WORLD, 1);
-  }
-  return 1;
-}
-
 }  // namespace
-#endif
+}  // namespace formpursuit::mpi
 
-int run_with_ranks(const std::function<int(ChunkTransport*)>& body) {
-#ifdef FORMPURSUIT_WITH_MPI
-  if (launched_by_mpi()) {
-    MpiTransport mpi;
-    if (mpi.size() > 1) return aborting_on_error(mpi, body);
-  }
-#endif
-  return body(nullptr);
+extern "C" {
+
+__attribute__((visibility("default"))) int formpursuit_mpi_abi() { return formpursuit::kLauncherAbi; }
+
+__attribute__((visibility("default"))) formpursuit::LauncherTransport* formpursuit_mpi_open() {
+  return new (std::nothrow) formpursuit::mpi::MpiTransport();
 }
 
-}  // namespace formpursuit::cli
+}

@@ -1,0 +1,47 @@
+#pragma once
+/// @file
+/// Simulate request: what a face asks of `simulate`, in the one shape both faces fill (the
+/// command line, src/cli/simulate_command.cpp, and the Python keywords, src/python/module.cpp),
+/// and the one builder that turns it into SimulationOptions. Both faces then give the same
+/// options, the same defaults and the same refusals, in their own spelling of the names.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "formpursuit/model/scenario.hpp"
+#include "formpursuit/run/simulation.hpp"
+
+namespace formpursuit {
+
+/// The options of `simulate` as a face receives them: an override left empty keeps the
+/// scenario's `simulation` block; names are the spellings of core/enum_names.
+struct SimulateRequest {
+  std::optional<double> t_end, dt, rtol, atol;  ///< overrides of the scenario's block
+  std::string method{"auto"};
+  std::string linear_solver{"klu"};
+  std::string controller{"robust"};
+  std::optional<double> sample_period;  ///< s; the sampled-data law
+  std::string coords{"physical"};
+  bool verify{false};
+  std::optional<std::vector<int>> drones_out;  ///< drone ids of the CSV (empty: none)
+  std::string out;                             ///< the CSV path ("" none, "-" standard output)
+  bool export_system{false};                   ///< the caller will export the continuous loop
+  unsigned threads{0};
+  bool force{false};
+};
+
+/// How a refusal names the options: the command line's `--linear-solver gmres`, or the Python
+/// keywords' `linear_solver='gmres'`.
+enum class OptionSpelling { command_line, python };
+
+/// SimulationOptions::from_settings(scenario.simulation) with the request's overrides and
+/// choices. The values' ranges are checked later, by prepare_simulation (the range table).
+/// @throws UsageError, in this order, for: a name that is not one of the choices (method,
+///         linear_solver, then coords and controller: "method: expected one of ..., got 'x'");
+///         linear_solver gmres with method expm (CVODE's linear solver, and expm has none);
+///         export_system with a sample_period (the export is the continuous loop).
+SimulationOptions simulation_options(const Scenario& scenario, const SimulateRequest& request,
+                                     OptionSpelling spelling = OptionSpelling::command_line);
+
+}  // namespace formpursuit

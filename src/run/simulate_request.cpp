@@ -1,0 +1,58 @@
+#include "formpursuit/run/simulate_request.hpp"
+
+#include "formpursuit/core/enum_names.hpp"
+#include "formpursuit/core/errors.hpp"
+
+namespace formpursuit {
+namespace {
+
+/// "--linear-solver" or "linear_solver" for the option whose Python name is `python_name`.
+std::string option_name(const std::string& python_name, OptionSpelling spelling) {
+  if (spelling == OptionSpelling::python) return python_name;
+  std::string flag = "--" + python_name;
+  for (char& c : flag)
+    if (c == '_') c = '-';
+  return flag;
+}
+
+/// "--method expm" or "method='expm'".
+std::string option_value(const std::string& python_name, const std::string& value, OptionSpelling spelling) {
+  return spelling == OptionSpelling::python ? python_name + "='" + value + "'" : option_name(python_name, spelling) + " " + value;
+}
+
+template <class E>
+E choice(const std::string& value, const std::string& python_name, OptionSpelling spelling) {
+  const auto parsed = parse_enum<E>(value);
+  if (!parsed)
+    throw UsageError(option_name(python_name, spelling) + ": expected one of " + enum_choices<E>(", ") + ", got '" + value + "'");
+  return *parsed;
+}
+
+}  // namespace
+
+SimulationOptions simulation_options(const Scenario& scenario, const SimulateRequest& r, OptionSpelling spelling) {
+  SimulationOptions o = SimulationOptions::from_settings(scenario.simulation);
+  if (r.t_end) o.t_end = *r.t_end;
+  if (r.dt) o.dt = *r.dt;
+  if (r.rtol) o.rtol = *r.rtol;
+  if (r.atol) o.atol = *r.atol;
+  o.method = choice<SimulationMethod>(r.method, "method", spelling);
+  o.linear_solver = choice<LinearSolverKind>(r.linear_solver, "linear_solver", spelling);
+  if (o.linear_solver == LinearSolverKind::gmres && o.method == SimulationMethod::expm)
+    throw UsageError(option_value("linear_solver", "gmres", spelling) + " is CVODE's; " +
+                     option_value("method", "expm", spelling) + " has no linear solver (use bdf, adams or auto)");
+  o.coords = choice<Coordinates>(r.coords, "coords", spelling);
+  o.controller = choice<Controller>(r.controller, "controller", spelling);
+  o.verify = r.verify;
+  o.drones_out = r.drones_out;
+  o.csv_path = r.out;
+  o.sample_period = r.sample_period;
+  o.threads = r.threads;
+  o.force = r.force;
+  if (r.export_system && o.sample_period)
+    throw UsageError(option_name("export_system", spelling) + " exports the continuous loop x' = A x; it does not combine with " +
+                     option_name("sample_period", spelling));
+  return o;
+}
+
+}  // namespace formpursuit
