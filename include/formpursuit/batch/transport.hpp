@@ -1,8 +1,9 @@
 #pragma once
 /// @file
 /// Transport: what the batch engine needs from a message layer to split a batch across ranks
-/// (processes). The library does not link MPI: the executable implements this interface with
-/// MPI (src/cli/mpi_transport.cpp), the tests with in-process queues. The partition, ordering
+/// (processes). The library does not link MPI: the module libformpursuit_mpi.so implements this
+/// interface with MPI (src/mpi/mpi_transport.cpp, loaded on demand: launcher.hpp), the tests
+/// with in-process queues. The partition, ordering
 /// and merging logic is the engine's (engine.hpp), the same for every transport.
 
 #include <cstdint>
