@@ -66,6 +66,9 @@ TEST(SweepValuesCli, ValuesOrTheGridButNotBoth) {
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("--values: value 2: expected a finite number"), std::string::npos) << bad.err;
   EXPECT_EQ(run_cli("sweep --param w --values 1 --from 0").exit_code, 2);
+  const auto empty = run_cli("sweep --param w --values ''");
+  EXPECT_EQ(empty.exit_code, 2);
+  EXPECT_NE(empty.err.find("expected at least one value"), std::string::npos) << empty.err;
   const auto missing = run_cli("sweep --param w --from 0 --to 1");
   EXPECT_EQ(missing.exit_code, 2);
   EXPECT_NE(missing.err.find("--from, --to and --count (or --values) is required"), std::string::npos) << missing.err;

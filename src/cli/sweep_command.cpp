@@ -197,9 +197,10 @@ Action register_sweep(CLI::App& app) {
                                         "instead of --from/--to/--count")->type_name("V1,V2,...");
   // Either the grid (all three of --from, --to, --count) or --values.
   values->excludes(from)->excludes(to)->excludes(count);
-  cmd->callback([from, to, count, values] {
+  cmd->callback([a, from, to, count, values] {
     if (values->count() == 0 && (from->count() == 0 || to->count() == 0 || count->count() == 0))
       throw CLI::RequiredError("--from, --to and --count (or --values)");
+    if (values->count() > 0 && a->values.empty()) throw CLI::ValidationError("--values", "expected at least one value");
   });
   cmd->add_flag("--simulate", a->simulate, "also simulate every point: final_error, settling_time, peak_u");
   cmd->add_flag("--force", a->force,
