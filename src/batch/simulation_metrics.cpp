@@ -12,7 +12,7 @@ SimulationOptions metrics_options(const Scenario& scenario, const std::function<
                                   std::optional<double> sample_period) {
   SimulationOptions options = SimulationOptions::from_settings(scenario.simulation);
   options.cancelled = cancelled;
-  options.sample_period = sample_period;
+  if (sample_period) options.sample_period = sample_period;  // else the file's simulation.sample_period
   options.threads = 1;  // Monte Carlo and sweeps parallelise over samples, not inside one
   return options;
 }
@@ -27,15 +27,31 @@ SimulationMetrics metrics_of(Run run) {
     m.final_error = s.final_error;
     m.settling_time = s.settling_time;
     m.peak_u = s.peak_u;
+    m.run = s.metrics;
     m.interrupted = s.interrupted;
   } catch (const DesignError&) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     m.final_error = m.settling_time = m.peak_u = nan;
+    m.rejected = true;
   }
   return m;
 }
 
 }  // namespace
+
+std::vector<double> SimulationMetrics::values() const {
+  std::vector<double> v{final_error, settling_time, peak_u};
+  for (double x : run.values()) v.push_back(rejected ? std::numeric_limits<double>::quiet_NaN() : x);
+  return v;
+}
+
+std::string SimulationMetrics::header() {
+  std::string h = ",final_error,settling_time,peak_u";
+  for (std::string_view name : kRunMetricNames) (h += ',') += name;
+  return h;
+}
+
+std::size_t SimulationMetrics::columns() { return 3 + kRunMetricNames.size(); }
 
 SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled,
                                      std::optional<double> sample_period) {

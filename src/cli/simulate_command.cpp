@@ -37,10 +37,17 @@ struct SimulateArguments {
   std::string out;
   std::string export_dir;
   bool force{false};
+  // Unreliable links and sensor noise of the sampled law (override the file's blocks).
+  double loss{0.0}, noise_p{0.0}, noise_v{0.0};
+  std::string loss_policy{"omit"};
+  long delay_samples{0};
+  std::uint64_t link_seed{1}, noise_seed{1};
   ProgressFlags progress;
   // Which of the scenario's `simulation` settings the command line overrides.
   CLI::Option *t_end_opt{nullptr}, *dt_opt{nullptr}, *rtol_opt{nullptr}, *atol_opt{nullptr},
       *sample_opt{nullptr}, *drones_opt{nullptr}, *export_opt{nullptr};
+  CLI::Option *loss_opt{nullptr}, *policy_opt{nullptr}, *delay_opt{nullptr}, *link_seed_opt{nullptr}, *noise_p_opt{nullptr},
+      *noise_v_opt{nullptr}, *noise_seed_opt{nullptr};
 };
 
 /// Drone ids are ints (the scenario file's limit, scenario-format.md).
@@ -86,6 +93,17 @@ SimulationOptions make_options(const SimulateArguments& a, const Scenario& scena
   if (a.drones_opt->count()) o.drones_out = parse_drone_ids(a.drones_out);
   o.csv_path = a.out;
   if (a.sample_opt->count() > 0) o.sample_period = a.sample_period;
+  LinkOverrides links;
+  if (a.loss_opt->count()) links.loss = a.loss;
+  if (a.policy_opt->count()) links.policy = *parse_enum<LossPolicy>(a.loss_policy);  // checked against the same table
+  if (a.delay_opt->count()) links.delay_samples = a.delay_samples;
+  if (a.link_seed_opt->count()) links.seed = a.link_seed;
+  if (links.any()) o.links = merge_links(scenario.links, links);
+  NoiseOverrides noise;
+  if (a.noise_p_opt->count()) noise.sigma_p = a.noise_p;
+  if (a.noise_v_opt->count()) noise.sigma_v = a.noise_v;
+  if (a.noise_seed_opt->count()) noise.seed = a.noise_seed;
+  if (noise.any()) o.noise = merge_noise(scenario.noise, noise);
   return o;
 }
 
@@ -211,6 +229,34 @@ Action register_simulate(CLI::App& app) {
                                   "up to 3000 states, reference.txt (expm(A t_k) x0, one row per time); not with\n"
                                   "--sample-period")
                       ->type_name("DIR");
+  a->loss_opt = cmd->add_option("--loss", a->loss,
+                                "sampled law: probability in [0, 1] that a link's message is lost at a sample (Bernoulli,\n"
+                                "U(seed, k, 1 + e, 0) < P for link e; model.md section 11); overrides links.loss")
+                    ->type_name("P")
+                    ->check(real_in(ranges::loss));
+  a->policy_opt = cmd->add_option("--loss-policy", a->loss_policy,
+                                  "on loss: omit (leave the neighbour's term out) or hold (use its last delivered message)")
+                      ->type_name("omit|hold")
+                      ->check(CLI::IsMember(enum_names<LossPolicy>()));
+  a->delay_opt = cmd->add_option("--delay-samples", a->delay_samples,
+                                 "every message arrives D samples late (0 .. 10000); overrides links.delay_samples")
+                     ->type_name("D")
+                     ->check(count_in(ranges::delay_samples));
+  a->link_seed_opt = cmd->add_option("--link-seed", a->link_seed, "seed of the link losses, 0 .. 2^64 - 1 (links.seed, default 1)")
+                         ->type_name("S")
+                         ->check(count_in(ranges::link_seed));
+  a->noise_p_opt = cmd->add_option("--noise-p", a->noise_p,
+                                   "sampled law: N(0, SIGMA^2) noise per axis and sample on every relative-position\n"
+                                   "measurement (p_j - p_i of each link, p_i - r0 of each seer), m; overrides noise.sigma_p")
+                       ->type_name("SIGMA")
+                       ->check(real_in(ranges::sigma_p));
+  a->noise_v_opt = cmd->add_option("--noise-v", a->noise_v,
+                                   "sampled law: N(0, SIGMA^2) noise per axis and sample on each drone's own velocity, m/s")
+                       ->type_name("SIGMA")
+                       ->check(real_in(ranges::sigma_v));
+  a->noise_seed_opt = cmd->add_option("--noise-seed", a->noise_seed, "seed of the sensor noise, 0 .. 2^64 - 1 (noise.seed, default 1)")
+                          ->type_name("S")
+                          ->check(count_in(ranges::noise_seed));
   add_progress_flags(*cmd, a->progress);
   cmd->add_flag("--force", a->force,
                 "run a design that is not certified (a failing nominal check of analyze: ARE residual,\n"

@@ -538,7 +538,7 @@ void read_initial(const Field& f, Scenario& s) {
 }
 
 SimulationSettings read_simulation(const Field& f) {
-  const Object o = read_object(f, {"t_end", "dt", "rtol", "atol"});
+  const Object o = read_object(f, {"t_end", "dt", "rtol", "atol", "sample_period"});
   SimulationSettings s;
   const auto set = [&](std::string_view key, double& out, const RealRange& range) {
     if (const auto v = o.get(key)) out = read_in_range(*v, range);
@@ -547,6 +547,7 @@ SimulationSettings read_simulation(const Field& f) {
   set("dt", s.dt, ranges::dt);
   set("rtol", s.rtol, ranges::rtol);
   set("atol", s.atol, ranges::atol);
+  if (const auto v = o.get("sample_period")) s.sample_period = read_in_range(*v, ranges::sample_period);
   if (const auto why = output_grid_violation(s.t_end, s.dt)) {
     if (const auto dt = o.get("dt")) dt->fail(*why);
     // Only an explicit t_end can undercut the default dt.
@@ -555,6 +556,48 @@ SimulationSettings read_simulation(const Field& f) {
     throw ScenarioError(join(f.path, "t_end"), *why);
   }
   return s;
+}
+
+/// A seed: a whole number 0 .. 2^64 - 1 (as the command line's seeds; 3.0 counts as 3 up to 2^53).
+std::uint64_t read_seed(const Field& f) {
+  const json& j = f.value;
+  if (j.is_number_unsigned()) return j.get<std::uint64_t>();
+  const std::string message = "expected a whole number 0 .. 18446744073709551615, got " + describe(j);
+  if (j.is_number_integer()) f.fail(message);  // negative
+  if (!j.is_number()) f.fail(message);
+  const double x = j.get<double>();
+  if (!(x >= 0.0 && x <= 0x1.0p53 && x == std::floor(x))) f.fail(message);
+  return static_cast<std::uint64_t>(x);
+}
+
+/// `links`: {loss, policy, delay_samples, seed} (model.md section 11).
+LinkSettings read_links(const Field& f) {
+  const Object o = read_object(f, {"loss", "policy", "delay_samples", "seed"});
+  LinkSettings l;
+  if (const auto v = o.get("loss")) l.loss = read_in_range(*v, ranges::loss);
+  if (const auto v = o.get("policy")) {
+    const auto p = v->value.is_string() ? parse_enum<LossPolicy>(v->value.get<std::string>()) : std::nullopt;
+    if (!p) v->fail("expected \"omit\" or \"hold\", got " + describe(v->value));
+    l.policy = *p;
+  }
+  if (const auto v = o.get("delay_samples")) {
+    const std::string expected = "a whole number of samples 0 .. " + std::to_string(ranges::delay_samples.hi);
+    const int d = read_int(*v, 0, expected);
+    if (static_cast<std::uint64_t>(d) > ranges::delay_samples.hi) v->fail("expected " + expected + ", got " + describe(v->value));
+    l.delay_samples = d;
+  }
+  if (const auto v = o.get("seed")) l.seed = read_seed(*v);
+  return l;
+}
+
+/// `noise`: {sigma_p, sigma_v, seed} (model.md section 12).
+NoiseSettings read_noise(const Field& f) {
+  const Object o = read_object(f, {"sigma_p", "sigma_v", "seed"});
+  NoiseSettings n;
+  if (const auto v = o.get("sigma_p")) n.sigma_p = read_in_range(*v, ranges::sigma_p);
+  if (const auto v = o.get("sigma_v")) n.sigma_v = read_in_range(*v, ranges::sigma_v);
+  if (const auto v = o.get("seed")) n.seed = read_seed(*v);
+  return n;
 }
 
 bool is_control(char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; }
@@ -616,7 +659,7 @@ Scenario parse_scenario(std::string_view text, const std::string& source) {
   if (!root.is_object())
     throw ScenarioError("", source + ": expected a JSON object at the top level, got " + describe(root));
   const Object o = read_object(
-      Field{root, ""}, {"name", "target", "drones", "edges", "gains", "design", "initial", "simulation"});
+      Field{root, ""}, {"name", "target", "drones", "edges", "gains", "design", "initial", "simulation", "links", "noise"});
   Scenario s;
   const auto name = o.get("name");
   s.name = name ? read_name(*name) : default_name(source);
@@ -630,6 +673,8 @@ Scenario parse_scenario(std::string_view text, const std::string& source) {
     s.drones[static_cast<std::size_t>(s.index_of(block.id))].design = complete_design(block, s.design);
   if (const auto initial = o.get("initial")) read_initial(*initial, s);
   if (const auto simulation = o.get("simulation")) s.simulation = read_simulation(*simulation);
+  if (const auto links = o.get("links")) s.links = read_links(*links);
+  if (const auto noise = o.get("noise")) s.noise = read_noise(*noise);
   return s;
 }
 

@@ -252,6 +252,8 @@ py::dict summary_dict(const SimulationSummary& s) {
   d["final_error"] = s.final_error;
   d["settling_time"] = s.settling_time;
   d["peak_u"] = s.peak_u;
+  d["converged"] = s.metrics.converged;
+  d["rms_error"] = s.metrics.rms_error;
   d["ids"] = s.ids;
   py::list bias;
   for (const Eigen::Vector3d& b : s.bias_found) bias.append(vector3(b));
@@ -320,7 +322,7 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
   o.verify = verify;
   o.drones_out = std::move(drones_out);
   o.csv_path = out;
-  o.sample_period = sample_period;
+  if (sample_period) o.sample_period = sample_period;  // else the file's simulation.sample_period
   o.threads = threads;
   o.force = force;
   if (export_dir && o.sample_period)

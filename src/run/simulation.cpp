@@ -14,6 +14,7 @@
 #include "formpursuit/loop/feedforward.hpp"
 #include "formpursuit/loop/loop_factory.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/loop/unreliable_links.hpp"
 #include "formpursuit/model/ranges.hpp"
 #include "formpursuit/numerics/spectral.hpp"
 
@@ -45,6 +46,40 @@ std::string vec3(const Eigen::Vector3d& v, int precision = 6) {
   return "(" + format_significant(v.x(), precision) + ", " + format_significant(v.y(), precision) + ", " + format_significant(v.z(), precision) + ")";
 }
 
+/// The run's links and noise: the options' (merged over the file's by the command line) or
+/// the scenario's blocks.
+const std::optional<LinkSettings>& run_links(const Scenario& scenario, const SimulationOptions& o) {
+  return o.links ? o.links : scenario.links;
+}
+const std::optional<NoiseSettings>& run_noise(const Scenario& scenario, const SimulationOptions& o) {
+  return o.noise ? o.noise : scenario.noise;
+}
+
+/// `links` / `noise` need the sampled law (extensions.md section 3): exit 3 naming the file's
+/// block, exit 2 naming the options when they came from the command line; and the exact
+/// sampled propagator, the one path that steps the per-sample realisation.
+void validate_unreliable(const Scenario& scenario, const SimulationOptions& o) {
+  const bool links = run_links(scenario, o).has_value(), noise = run_noise(scenario, o).has_value();
+  if (!links && !noise) return;
+  if (!o.sample_period) {
+    if (links && scenario.links && !o.links)
+      throw ScenarioError("links", "unreliable links act on the sampled-data law only: give simulation.sample_period "
+                                   "or --sample-period");
+    if (noise && scenario.noise && !o.noise)
+      throw ScenarioError("noise", "sensor noise acts on the sampled-data law only: give simulation.sample_period "
+                                   "or --sample-period");
+    throw UsageError(std::string(links ? "--loss / --loss-policy / --delay-samples / --link-seed" : "--noise-p / --noise-v / --noise-seed") +
+                     ": unreliable links and sensor noise act on the sampled-data law only; give --sample-period");
+  }
+  const char* what = links ? "unreliable links" : "sensor noise";
+  if (o.method == SimulationMethod::bdf || o.method == SimulationMethod::adams || o.linear_solver == LinearSolverKind::gmres)
+    throw UsageError(std::string("--method ") + std::string(enum_name(o.method)) + (o.linear_solver == LinearSolverKind::gmres ? " --linear-solver gmres" : "") +
+                     ": " + what + " are propagated sample by sample by the exact sampled transition only "
+                     "(--method expm or auto); the CVODE sampled integrator does not support them");
+  if (o.verify)
+    throw UsageError(std::string("--verify compares with the lossless exact propagation Ad^k x0; it does not combine with ") + what);
+}
+
 void validate(const Scenario& scenario, const SimulationOptions& o) {
   // The ranges of the one table the scenario file is read by (model/ranges.hpp): the same
   // value gets the same words here (exit 2, the option) as in the file (exit 3, the JSON path).
@@ -56,6 +91,7 @@ void validate(const Scenario& scenario, const SimulationOptions& o) {
   check(ranges::rtol, o.rtol);
   check(ranges::atol, o.atol);
   if (const auto why = output_grid_violation(o.t_end, o.dt)) throw UsageError("--t-end / --dt: " + *why);
+  validate_unreliable(scenario, o);
   if (o.drones_out)
     for (int id : *o.drones_out)
       if (scenario.index_of(id) < 0) throw UsageError("--drones-out: no drone with id " + std::to_string(id) + " in the scenario");
@@ -211,6 +247,7 @@ SimulationOptions SimulationOptions::from_settings(const SimulationSettings& s) 
   o.dt = s.dt;
   o.rtol = s.rtol;
   o.atol = s.atol;
+  o.sample_period = s.sample_period;
   return o;
 }
 
@@ -235,6 +272,10 @@ SimulationSummary summary_header(const Scenario& scenario, const NetworkCertific
   s.unstable = !is_hurwitz(s.network_abscissa);
   s.bias_predicted = cert.consensus_bias;
   for (const Drone& d : scenario.drones) s.ids.push_back(d.id);
+  if (o.sample_period) {
+    s.links = run_links(scenario, o);
+    s.noise = run_noise(scenario, o);
+  }
   s.nominal_failures = cert.nominal_failures();
   s.certified = s.nominal_failures.empty();
   return s;
@@ -323,12 +364,22 @@ std::unique_ptr<Integrator> run_integrator(const Scenario& scenario, const Netwo
   s.sample_period = o.sample_period;
   s.sampled_spectral_radius = st.spectral_radius;
   s.unstable = !st.stable();
+  if (s.links || s.noise) {
+    if (system.dim() > (o.method == SimulationMethod::expm ? o.dense_limit : o.auto_sampled_exact_states))
+      throw UsageError(std::string(s.links ? "unreliable links" : "sensor noise") + " are propagated by the dense exact sampled transition; this system has " +
+                       std::to_string(system.dim()) + " states (limit " +
+                       std::to_string(o.method == SimulationMethod::expm ? o.dense_limit : o.auto_sampled_exact_states) +
+                       (o.method == SimulationMethod::expm ? ")" : " for auto; --method expm up to " + std::to_string(o.dense_limit) + ")"));
+    return make_unreliable_sampled_integrator(scenario, cert.design, system, *o.sample_period, s.links.value_or(LinkSettings{}),
+                                              s.noise.value_or(NoiseSettings{}));
+  }
   return make_sampled_main_integrator(scenario, cert, system, o, s.unstable);
 }
 
 /// What the integration loop leaves behind besides the summary flags.
 struct RunRecord {
   ErrorTracker track;
+  RunMetricsAccumulator metrics{0};
   Outputs last;
   IntegrationResult result;
 };
@@ -338,11 +389,13 @@ struct RunRecord {
 RunRecord integrate_run(const ClosedLoopSystem& system, Integrator& integrator, const std::vector<double>& times,
                         const SimulationOptions& o, OutputSink& sink, Verifier& verifier, SimulationSummary& s) {
   RunRecord rec;
+  rec.metrics = RunMetricsAccumulator(times.size());
   const VectorXd xi0 = system.initial_state();
   const double divergence_limit = o.divergence_growth * std::max(1.0, xi0.lpNorm<Eigen::Infinity>());
   rec.result = integrator.integrate(xi0, times, [&](std::size_t k, double t, const Eigen::Ref<const VectorXd>& state) {
     Outputs out = system.outputs(state, t);
     rec.track.add(k, t, out);
+    rec.metrics.add(k, out);
     s.t_reached = t;
     sink.row(t, out);
     verifier.add(k, t, state, out);
@@ -372,6 +425,7 @@ void record_metrics(const Scenario& scenario, const RunRecord& rec, const std::v
   s.peak_u = rec.track.peak_u;
   s.settling_time = rec.track.settling(times).value_or(std::numeric_limits<double>::infinity());
   if (s.diverged || s.interrupted) s.settling_time = std::numeric_limits<double>::infinity();
+  s.metrics = rec.metrics.finish(!s.diverged && !s.interrupted);
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
     const Index r = static_cast<Index>(3 * i);
     s.bias_found.push_back(rec.last.eta.segment<3>(r) - rec.last.p.segment<3>(r));
@@ -463,7 +517,7 @@ namespace {
 /// The integrator statistics line, in the integrator's own terms.
 void print_statistics(std::ostream& out, const SimulationSummary& s) {
   const auto& st = s.stats;
-  if (s.integrator == "sampled-exact") {
+  if (s.integrator.starts_with("sampled-exact")) {
     out << "integrator statistics: sample steps " << st.steps << " (exact one-period transition, one expm";
     if (st.expm_evaluations > 1) out << "; " << st.expm_evaluations - 1 << " more for the rows between samples";
     out << ")\n";
@@ -511,6 +565,9 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
   out << "settling time (1 % of initial max|e|): "
       << (std::isfinite(s.settling_time) ? format_significant(s.settling_time) + " s" : std::string("not settled")) << "\n";
   out << "peak |u|: " << format_significant(s.peak_u) << " m/s^2\n";
+  out << "converged (max|e| final <= 1 % of initial): " << (s.metrics.converged ? "yes" : "no") << "\n";
+  out << "rms error (max|e| over the last half of the output times): "
+      << (std::isfinite(s.metrics.rms_error) ? format_significant(s.metrics.rms_error) + " m" : std::string("inf (the run stopped early)")) << "\n";
   out << "consensus bias predicted eta_c*: " << vec3(s.bias_predicted, 10) << " m\n";
   if (s.bias_found.size() <= 10)
     for (std::size_t i = 0; i < s.bias_found.size(); ++i)
@@ -522,6 +579,12 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
   if (s.sample_period)
     out << "sample period: " << format_significant(*s.sample_period) << " s (sampled-data law, model.md section 9), spectral radius "
         << format_significant(*s.sampled_spectral_radius, 10) << (*s.sampled_spectral_radius < 1.0 ? " stable" : " unstable") << "\n";
+  if (s.links)
+    out << "links: loss " << format_significant(s.links->loss) << " per link and sample (policy " << enum_name(s.links->policy)
+        << "), delay " << s.links->delay_samples << " samples, seed " << s.links->seed << " (model.md section 11)\n";
+  if (s.noise)
+    out << "noise: sigma_p " << format_significant(s.noise->sigma_p) << " m, sigma_v " << format_significant(s.noise->sigma_v)
+        << " m/s, seed " << s.noise->seed << " (model.md section 12)\n";
   if (s.diverged && s.integrator_failure.empty())
     out << "diverged: ||x||_inf grew a million-fold by t = " << format_significant(s.t_reached) << " s; integration stopped there\n";
   if (s.diverged && !s.integrator_failure.empty())

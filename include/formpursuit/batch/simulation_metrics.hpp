@@ -5,9 +5,12 @@
 
 #include <functional>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "formpursuit/certify/robustness.hpp"
 #include "formpursuit/model/scenario.hpp"
+#include "formpursuit/run/run_metrics.hpp"
 
 namespace formpursuit {
 
@@ -16,7 +19,17 @@ struct SimulationMetrics {
   double final_error{0.0};    ///< max|e| at t_end (m)
   double settling_time{0.0};  ///< s; +inf if max|e| never stays below 1 % of its t = 0 value
   double peak_u{0.0};         ///< max over time and drones of ||u_i||_inf
+  RunMetrics run;             ///< converged, rms_error (run/run_metrics.hpp)
+  bool rejected{false};       ///< the design check refused the point: every column nan
   bool interrupted{false};    ///< `cancelled` stopped the run: the metrics are meaningless
+
+  /// The CSV columns of `--simulate`, in order: final_error, settling_time, peak_u, then
+  /// RunMetrics's (kRunMetricNames); all nan when rejected.
+  std::vector<double> values() const;
+  /// ",final_error,settling_time,peak_u,converged,rms_error": the header's part.
+  static std::string header();
+  /// The number of values().
+  static std::size_t columns();
 };
 
 /// Simulates `scenario` with its own `simulation` block (no CSV), under the sampled-data law

@@ -55,8 +55,16 @@ inline constexpr RealRange rtol{"simulation.rtol", "--rtol", 1e-15, false, kInfi
 inline constexpr RealRange atol{"simulation.atol", "--atol", 0.0, true, kInfinity, true, false,
                                 "the integrator's absolute tolerance must be > 0"};
 /// `--sample-period` (analyze, simulate): kMinSamplePeriod of loop/sampled_data.hpp.
-inline constexpr RealRange sample_period{"", "--sample-period", 1e-9, false, kInfinity, true, false,
+inline constexpr RealRange sample_period{"simulation.sample_period", "--sample-period", 1e-9, false, kInfinity, true, false,
                                          "the sample period is in s, at least 1e-9 s"};
+
+// The `links` and `noise` blocks of the sampled law (model/unreliable.hpp) and their options.
+inline constexpr RealRange loss{"links.loss", "--loss", 0.0, false, 1.0, false, false,
+                                "the loss probability per link and sample is in [0, 1]"};
+inline constexpr RealRange sigma_p{"noise.sigma_p", "--noise-p", 0.0, false, kInfinity, true, false,
+                                   "the relative-position noise's standard deviation is in m, >= 0 (0: none)"};
+inline constexpr RealRange sigma_v{"noise.sigma_v", "--noise-v", 0.0, false, kInfinity, true, false,
+                                   "the velocity noise's standard deviation is in m/s, >= 0 (0: none)"};
 
 // Scenario values (per drone and per edge: the path names the drone or the edge).
 inline constexpr RealRange k_nominal{"drones[k].k_nominal", "", 0.0, true, kInfinity, true, false,
@@ -77,7 +85,8 @@ inline constexpr RealRange sweep_from{"", "--from", -kInfinity, true, kInfinity,
 inline constexpr RealRange sweep_to{"", "--to", -kInfinity, true, kInfinity, true, false, ""};
 
 /// Every real-valued setting, for the docs and the tests.
-inline constexpr std::array<const RealRange*, 14> kAll{&t_end,     &dt,     &rtol,       &atol,    &sample_period,
+inline constexpr std::array<const RealRange*, 17> kAll{&t_end,     &dt,     &rtol,       &atol,    &sample_period,
+                                                      &loss,      &sigma_p, &sigma_v,
                                                       &k_nominal, &w,      &weight,     &mu_eta,  &mu_theta,
                                                       &w_min,     &w_max,  &sweep_from, &sweep_to};
 
@@ -89,6 +98,12 @@ inline constexpr CountRange curve_points{"--curve-points", 2, static_cast<std::u
                                          "grid points of robust --curve (kMaxCurvePoints)"};
 inline constexpr CountRange threads{"--threads", 0, kMaxThreads, "worker threads, 0: every core (kMaxThreads)"};
 inline constexpr CountRange seed{"--seed", 0, UINT64_MAX, "seeds of montecarlo and generate"};
+/// links.delay_samples / --delay-samples: a constant delay of d samples. The bound keeps the
+/// lifted loop of the delay margin (d past messages of every drone as states) and the message
+/// history of a run finite; 10000 samples are 100 s at the paper's T = 0.01 s.
+inline constexpr CountRange delay_samples{"--delay-samples", 0, 10000, "samples of link delay (links.delay_samples)"};
+inline constexpr CountRange link_seed{"--link-seed", 0, UINT64_MAX, "seed of the link losses (links.seed)"};
+inline constexpr CountRange noise_seed{"--noise-seed", 0, UINT64_MAX, "seed of the sensor noise (noise.seed)"};
 /// generate --drones (kMaxGeneratedDrones of model/generate.hpp) and --seers (at most N).
 inline constexpr CountRange generate_drones{"--drones", 1, 1000000, "drones of generate (kMaxGeneratedDrones)"};
 inline constexpr CountRange generate_seers{"--seers", 1, 1000000, "seers of generate (at most --drones)"};

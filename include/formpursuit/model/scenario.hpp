@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "formpursuit/core/limits.hpp"
+#include "formpursuit/model/unreliable.hpp"
 
 namespace formpursuit {
 
@@ -91,6 +92,8 @@ struct SimulationSettings {
   double dt{0.05};
   double rtol{1e-10};
   double atol{1e-10};
+  /// `simulation.sample_period`: the sampled-data law's T (s); `--sample-period` overrides it.
+  std::optional<double> sample_period;
 };
 
 struct Scenario {
@@ -104,6 +107,8 @@ struct Scenario {
   InitialValues theta;  ///< theta_i(0), 3(n+1) entries per drone
   InitialValues z;      ///< z_i(0), 6 + 3 m_i entries per drone
   SimulationSettings simulation;
+  std::optional<LinkSettings> links;   ///< `links` (sampled law only; model/unreliable.hpp)
+  std::optional<NoiseSettings> noise;  ///< `noise` (sampled law only)
 
   /// Index into `drones` of the drone with this id, or -1.
   int index_of(int id) const;

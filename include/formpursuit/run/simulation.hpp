@@ -23,6 +23,7 @@
 #include "formpursuit/ode/integrate.hpp"
 #include "formpursuit/model/scenario.hpp"
 #include "formpursuit/run/output_sink.hpp"
+#include "formpursuit/run/run_metrics.hpp"
 
 namespace formpursuit {
 
@@ -59,6 +60,13 @@ struct SimulationOptions {
   /// bdf / adams: CVODE re-initialised at every sample (sparse, any size); expm: the dense
   /// exact one-period transition Ad (and expm(Ac tau) between samples).
   std::optional<double> sample_period;
+  /// Unreliable links and sensor noise of the sampled law (model.md sections 11-12;
+  /// loop/unreliable_links.hpp). nullopt = the scenario's `links` / `noise` block (if any);
+  /// the command line merges its --loss ... --noise-seed over the block into these. Either
+  /// needs sample_period (ScenarioError naming the file's block, UsageError for options) and
+  /// the exact sampled propagator (--method expm, or auto up to auto_sampled_exact_states).
+  std::optional<LinkSettings> links;
+  std::optional<NoiseSettings> noise;
   /// Compare with the exact solution expm(A t) x0 (physical coordinates) at every output;
   /// with sample_period, with the exact sampled propagation Ad^k x0 instead.
   bool verify{false};
@@ -94,7 +102,8 @@ struct SimulationOptions {
   /// prepare_simulation refuses such a design (DesignError, exit 4).
   bool force{false};
 
-  /// The scenario's `simulation` block as options (everything else at its default).
+  /// The scenario's `simulation` block as options (everything else at its default;
+  /// sample_period from `simulation.sample_period`).
   static SimulationOptions from_settings(const SimulationSettings& settings);
 };
 
@@ -130,6 +139,9 @@ struct SimulationSummary {
   /// diverged or was interrupted): the same convention as the sweep and Monte-Carlo columns.
   double settling_time{std::numeric_limits<double>::infinity()};
   double peak_u{0.0};               ///< max over time and drones of ||u_i||_inf
+  RunMetrics metrics;               ///< converged, rms_error (run/run_metrics.hpp)
+  std::optional<LinkSettings> links;   ///< the run's unreliable links (sampled law), if any
+  std::optional<NoiseSettings> noise;  ///< the run's sensor noise (sampled law), if any
   std::vector<int> ids;                 ///< drone ids (ascending), for bias_found
   std::vector<Eigen::Vector3d> bias_found;  ///< eta_i - p_i at the last output
   Eigen::Vector3d bias_predicted{Eigen::Vector3d::Zero()};  ///< eta_c*
