@@ -25,6 +25,7 @@ int run_analyze(const AnalyzeOptions& options) {
   const Scenario scenario = load_scenario_or_default(options.scenario);
   AnalysisOptions request;
   request.threads = options.threads;
+  request.sample_period = scenario.simulation.sample_period;  // the file's, which the option overrides
   if (options.sample_opt->count() > 0) request.sample_period = options.sample_period;
   const Analysis analysis = analyze(scenario, request);
   // The report is written in full first; a failing nominal check is then exit 4

@@ -172,6 +172,39 @@ json sampled_json(const SampledAnalysis& a) {
           {"largest_stable_period", a.largest_stable_period}};
 }
 
+/// links.delay_samples: rho(T, d) and the delay margin d_max(T) (loop/unreliable_links.hpp).
+json delay_json(const SampledAnalysis& a) {
+  const DelayMargin& m = *a.delay;
+  json d_max = m.unbounded() ? json("unbounded") : m.d_max ? json(*m.d_max) : json(nullptr);
+  return {{"delay_samples", m.delay_samples},
+          {"radius", m.radius},
+          {"radius_undelayed", m.radius_undelayed},
+          {"stable", m.radius < 1.0},
+          {"acyclic", m.acyclic},
+          {"d_max", d_max},
+          {"search_limit", m.search_limit},
+          {"search_exhausted", m.search_exhausted},
+          {"loss_ignored", a.delay_loss_ignored}};
+}
+
+void write_delay_text(std::ostream& out, const SampledAnalysis& a) {
+  const DelayMargin& m = *a.delay;
+  out << "  delayed loop (links.delay_samples d = " << m.delay_samples << "): rho(T, d) " << format_significant(m.radius, 10)
+      << (m.radius < 1.0 ? " stable" : " unstable")
+      << (a.delay_loss_ignored ? " (lossless; with links.loss > 0 the loop is time-varying: no exact radius)" : "") << "
+";
+  out << "  delay margin d_max(T): ";
+  if (m.unbounded())
+    out << "unbounded (the graph is acyclic: delayed messages only feed downstream, rho(T, d) = rho(T, 0) for every d)";
+  else if (m.d_max && *m.d_max < 0)
+    out << "none (rho(T, 0) >= 1)";
+  else if (m.d_max)
+    out << *m.d_max << " samples (" << format_significant(static_cast<double>(*m.d_max) * m.T) << " s; rho(T, d_max + 1) >= 1)";
+  else
+    out << "at least " << m.search_limit << " samples (search limit: the lifted loop's dense size)";
+  out << "\n";
+}
+
 void write_sampled_text(std::ostream& out, const SampledAnalysis& a) {
   const SampledStability& st = a.stability;
   out << "\nSampled-data law (model.md section 9), T = " << format_significant(st.T) << " s\n";
@@ -283,6 +316,7 @@ json report_json(const Scenario& s, const Analysis& a) {
   json j = report_json(s, a.certificate);
   j["feedforward_baseline"] = baseline_json(a.baseline);
   if (a.sampled) j["sampled"] = sampled_json(*a.sampled);
+  if (a.sampled && a.sampled->delay) j["delay_margin"] = delay_json(*a.sampled);
   return j;
 }
 
@@ -290,6 +324,7 @@ void write_report_text(std::ostream& out, const Scenario& s, const Analysis& a) 
   write_report_text(out, s, a.certificate);
   write_baseline_text(out, a.baseline, s.simulation.t_end);
   if (a.sampled) write_sampled_text(out, *a.sampled);
+  if (a.sampled && a.sampled->delay) write_delay_text(out, *a.sampled);
 }
 
 }  // namespace formpursuit

@@ -376,7 +376,8 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
 
 py::tuple run_analyze(const ScenarioHandle& h, std::optional<double> sample_period, unsigned threads) {
   AnalysisOptions request;
-  request.sample_period = sample_period;
+  // The CLI's: the file's simulation.sample_period unless the caller gives one.
+  request.sample_period = sample_period ? sample_period : h.scenario->simulation.sample_period;
   request.threads = threads;
   std::string json, text;
   {

@@ -15,8 +15,14 @@ Analysis analyze(const Scenario& scenario, const AnalysisOptions& options) {
   a.baseline.drones = feedforward_steady_errors(scenario, a.certificate.design);
   a.baseline.abscissa = feedforward_abscissa(scenario, a.certificate);
   if (options.sample_period)
+  {
     a.sampled = SampledAnalysis{sampled_stability(scenario, a.certificate, *options.sample_period),
-                                largest_stable_period(scenario, a.certificate)};
+                                largest_stable_period(scenario, a.certificate), std::nullopt, false};
+    if (scenario.links) {
+      a.sampled->delay = delay_margin(scenario, a.certificate, *options.sample_period, scenario.links->delay_samples);
+      a.sampled->delay_loss_ignored = scenario.links->loss > 0.0;
+    }
+  }
   return a;
 }
 

@@ -11,6 +11,7 @@
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/loop/feedforward.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/loop/unreliable_links.hpp"
 #include "formpursuit/model/scenario.hpp"
 
 namespace formpursuit {
@@ -25,6 +26,10 @@ struct FeedforwardBaseline {
 struct SampledAnalysis {
   SampledStability stability;         ///< radii at T
   double largest_stable_period{0.0};  ///< s; +inf if none is found up to 100 s
+  /// With the scenario's `links` block: rho(T, d) of the delayed loop (d = links.delay_samples,
+  /// loss ignored: the radius is the lossless loop's) and the delay margin d_max(T).
+  std::optional<DelayMargin> delay;
+  bool delay_loss_ignored{false};  ///< links.loss > 0: the lossy loop is time-varying, no exact radius
 };
 
 struct AnalysisOptions {
