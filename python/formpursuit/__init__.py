@@ -393,7 +393,11 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
              controller: str = "robust", sample_period: Optional[float] = None, coords: str = "physical",
              *, linear_solver: str = "klu", verify: bool = False,
              drones_out: Optional[Union[str, Iterable[int]]] = None, out: Optional[PathLike] = None,
-             export_system: Optional[PathLike] = None, threads: int = 0, force: bool = False) -> Run:
+             export_system: Optional[PathLike] = None, threads: int = 0, force: bool = False,
+             loss: Optional[float] = None, loss_policy: Optional[str] = None,
+             delay_samples: Optional[int] = None, link_seed: Optional[int] = None,
+             noise_p: Optional[float] = None, noise_v: Optional[float] = None,
+             noise_seed: Optional[int] = None) -> Run:
     """Simulates the networked closed loop x' = A x (``formpursuit simulate``, model.md
     section 5) from t = 0 to t_end with outputs at 0, dt, 2 dt, ..., t_end. Options left at
     None take the scenario's ``simulation`` block (60 s, 0.05 s, 1e-10, 1e-10 for the paper).
@@ -424,6 +428,11 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
         force: run a design that is not certified (a failing nominal check of analyze);
             the run is then labelled UNCERTIFIED: ``summary["certified"]`` is False and
             ``summary["nominal_failures"]`` names the failing checks (the CLI's ``--force``).
+        loss, loss_policy, delay_samples, link_seed: unreliable links of the sampled law
+            (model.md section 11; the CLI's ``--loss``, ``--loss-policy`` ``"omit"|"hold"``,
+            ``--delay-samples``, ``--link-seed``), overriding the scenario's ``links`` block.
+        noise_p, noise_v, noise_seed: sensor noise of the sampled law in m and m/s (model.md
+            section 12; ``--noise-p``, ``--noise-v``, ``--noise-seed``), overriding ``noise``.
 
     Returns:
         :class:`Run`. A diverging run (some w_i outside its robustness set) is a result
@@ -444,7 +453,8 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
     raw = _core.simulate(_handle(scenario), t_end, dt, rtol, atol, method, linear_solver, controller,
                          sample_period, coords, bool(verify), ids, _path(out),
                          None if export_system is None else _os.fspath(export_system), int(threads),
-                         bool(force))
+                         bool(force), loss, loss_policy, delay_samples, link_seed, noise_p, noise_v,
+                         noise_seed)
     return Run(raw)
 
 

@@ -62,6 +62,10 @@ def test_shapes_dtypes_views_and_pandas(paper):
     (dict(controller="feedforward", t_end=10, method="adams"), ["--controller", "feedforward", "--t-end", 10, "--method", "adams"]),
     (dict(sample_period=0.01, t_end=5), ["--sample-period", 0.01, "--t-end", 5]),
     (dict(drones_out=[3, 1], t_end=5, dt=0.25), ["--drones-out", "3,1", "--t-end", 5, "--dt", 0.25]),
+    (dict(sample_period=0.01, t_end=2, loss=0.3, loss_policy="hold", delay_samples=2, link_seed=4,
+          noise_p=0.1, noise_v=0.05, noise_seed=3),
+     ["--sample-period", 0.01, "--t-end", 2, "--loss", 0.3, "--loss-policy", "hold", "--delay-samples", 2,
+      "--link-seed", 4, "--noise-p", 0.1, "--noise-v", 0.05, "--noise-seed", 3]),
 ])
 def test_options_like_the_cli(cli, paper, tmp_path, options, args):
     csv = tmp_path / "cli.csv"
@@ -91,3 +95,18 @@ def test_export_system(cli, paper, tmp_path):
     assert run.export["dim"] == 144 and run.export["reference"]
     for name in ("A.mtx", "x0.txt", "times.txt", "reference.txt"):
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
+
+
+def test_run_metrics_in_the_summary(paper):
+    run = fp.simulate(paper, t_end=30, dt=0.5)
+    assert run.summary["converged"] is True
+    e = np.abs(run.e).max(axis=(1, 2))
+    half = e[len(e) // 2:]
+    assert abs(run.summary["rms_error"] - np.sqrt(np.mean(half ** 2))) <= 1e-12 * run.summary["rms_error"]
+
+
+def test_links_need_the_sampled_law(paper):
+    with pytest.raises(fp.UsageError):
+        fp.simulate(paper, t_end=1, loss=0.1)
+    with pytest.raises(fp.UsageError):
+        fp.simulate(paper, t_end=1, sample_period=0.01, loss=1.5)

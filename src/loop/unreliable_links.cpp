@@ -143,7 +143,8 @@ class UnreliableSampledIntegrator final : public Integrator {
     for (std::size_t e = 0; e < edges_.size(); ++e) {
       const Link& l = edges_[e];
       const bool lost = links_.loss > 0.0 && link_lost(links_, k, e);
-      const Vector3d n_e = noisy_p ? Vector3d(noise_.sigma_p * noise_normal3(noise_.seed, k, link_noise_stream(e))) : Vector3d::Zero();
+      Vector3d n_e = Vector3d::Zero();
+      if (noisy_p) n_e = noise_.sigma_p * noise_normal3(noise_.seed, k, link_noise_stream(e));
       const auto& oi = layout_.drones[l.to];
       const Message* used = nullptr;
       if (!lost) {

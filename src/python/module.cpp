@@ -30,6 +30,7 @@
 #include "formpursuit/io/robust_report.hpp"
 #include "formpursuit/io/system_export.hpp"
 #include "formpursuit/model/generate.hpp"
+#include "formpursuit/model/ranges.hpp"
 #include "formpursuit/model/scenario.hpp"
 #include "formpursuit/run/analysis.hpp"
 #include "formpursuit/run/output_sink.hpp"
@@ -304,7 +305,11 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
                       const std::string& linear_solver, const std::string& controller,
                       std::optional<double> sample_period, const std::string& coords, bool verify,
                       std::optional<std::vector<int>> drones_out, const std::string& out,
-                      std::optional<std::string> export_dir, unsigned threads, bool force) {
+                      std::optional<std::string> export_dir, unsigned threads, bool force,
+                      std::optional<double> loss, std::optional<std::string> loss_policy,
+                      std::optional<long> delay_samples, std::optional<std::uint64_t> link_seed,
+                      std::optional<double> noise_p, std::optional<double> noise_v,
+                      std::optional<std::uint64_t> noise_seed) {
   const Scenario& scenario = *h.scenario;
   // The CLI's make_options (src/cli/simulate_command.cpp): the scenario's `simulation` block,
   // overridden by what the caller gives.
@@ -327,6 +332,28 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
   o.force = force;
   if (export_dir && o.sample_period)
     throw UsageError("export_system exports the continuous loop x' = A x; it does not combine with sample_period");
+  // The CLI's --loss ... --noise-seed (the same ranges), merged over the file's blocks.
+  const auto in_range = [](const char* name, const RealRange& range, const std::optional<double>& v) {
+    if (v)
+      if (const auto why = range_violation(range, *v)) throw UsageError(std::string(name) + ": " + *why);
+  };
+  in_range("loss", ranges::loss, loss);
+  in_range("noise_p", ranges::sigma_p, noise_p);
+  in_range("noise_v", ranges::sigma_v, noise_v);
+  LinkOverrides lo;
+  lo.loss = loss;
+  if (loss_policy) lo.policy = enum_option<LossPolicy>(*loss_policy, "loss_policy");
+  if (delay_samples && (*delay_samples < 0 || static_cast<std::uint64_t>(*delay_samples) > ranges::delay_samples.hi))
+    throw UsageError("delay_samples: expected a whole number 0 .. " + std::to_string(ranges::delay_samples.hi) + ", got " +
+                     std::to_string(*delay_samples));
+  lo.delay_samples = delay_samples;
+  lo.seed = link_seed;
+  if (lo.any()) o.links = merge_links(scenario.links, lo);
+  NoiseOverrides no;
+  no.sigma_p = noise_p;
+  no.sigma_v = noise_v;
+  no.seed = noise_seed;
+  if (no.any()) o.noise = merge_noise(scenario.noise, no);
 
   const Cancellation cancel;
   o.cancelled = cancel.predicate();
@@ -597,7 +624,8 @@ PYBIND11_MODULE(_core, m) {
   m.def("simulate", &run_simulate, py::arg("scenario"), py::arg("t_end"), py::arg("dt"), py::arg("rtol"),
         py::arg("atol"), py::arg("method"), py::arg("linear_solver"), py::arg("controller"), py::arg("sample_period"),
         py::arg("coords"), py::arg("verify"), py::arg("drones_out"), py::arg("out"), py::arg("export_dir"),
-        py::arg("threads"), py::arg("force"));
+        py::arg("threads"), py::arg("force"), py::arg("loss"), py::arg("loss_policy"), py::arg("delay_samples"),
+        py::arg("link_seed"), py::arg("noise_p"), py::arg("noise_v"), py::arg("noise_seed"));
 
   py::class_<RobustHandle>(m, "RobustHandle", "robust's analysis (wrapped by formpursuit.Robust).")
       .def("text",
