@@ -191,8 +191,7 @@ void write_delay_text(std::ostream& out, const SampledAnalysis& a) {
   const DelayMargin& m = *a.delay;
   out << "  delayed loop (links.delay_samples d = " << m.delay_samples << "): rho(T, d) " << format_significant(m.radius, 10)
       << (m.radius < 1.0 ? " stable" : " unstable")
-      << (a.delay_loss_ignored ? " (lossless; with links.loss > 0 the loop is time-varying: no exact radius)" : "") << "
-";
+      << (a.delay_loss_ignored ? " (lossless; with links.loss > 0 the loop is time-varying: no exact radius)" : "") << "\n";
   out << "  delay margin d_max(T): ";
   if (m.unbounded())
     out << "unbounded (the graph is acyclic: delayed messages only feed downstream, rho(T, d) = rho(T, 0) for every d)";
