@@ -1,5 +1,6 @@
 #include "formpursuit/batch/simulation_metrics.hpp"
 
+#include <cmath>
 #include <limits>
 
 #include "formpursuit/core/errors.hpp"
@@ -52,6 +53,17 @@ std::string SimulationMetrics::header() {
 }
 
 std::size_t SimulationMetrics::columns() { return 3 + kRunMetricNames.size(); }
+
+SimulationMetrics SimulationMetrics::from_values(const double* v) {
+  SimulationMetrics m;
+  m.final_error = v[0];
+  m.settling_time = v[1];
+  m.peak_u = v[2];
+  m.rejected = std::isnan(v[3]);
+  m.run.converged = v[3] == 1.0;
+  m.run.rms_error = m.rejected ? 0.0 : v[4];
+  return m;
+}
 
 SimulationMetrics simulation_metrics(const Scenario& scenario, const std::function<bool()>& cancelled,
                                      std::optional<double> sample_period) {

@@ -214,8 +214,8 @@ SweepPoint SweepEvaluator::point(std::span<const double> v) const {
   p.stable = v[n + 2] != 0.0;
   std::size_t at = n + 3;
   if (spec_.simulate) {
-    p.simulation = SimulationMetrics{v[at], v[at + 1], v[at + 2], false};
-    at += 3;
+    p.simulation = SimulationMetrics::from_values(v.data() + at);
+    at += SimulationMetrics::columns();
   }
   if (sampled())
     p.radii = SweepRadii{v[at], v[at + 1], v[at + 2],

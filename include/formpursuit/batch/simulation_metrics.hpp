@@ -30,6 +30,8 @@ struct SimulationMetrics {
   static std::string header();
   /// The number of values().
   static std::size_t columns();
+  /// The inverse of values() (a resumed row): columns() numbers; converged nan = rejected.
+  static SimulationMetrics from_values(const double* values);
 };
 
 /// Simulates `scenario` with its own `simulation` block (no CSV), under the sampled-data law
