@@ -12,6 +12,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "formpursuit/batch/sweep.hpp"
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
@@ -448,6 +449,46 @@ TEST(UnreliableLinks, CommandLineOptionsOverrideTheFile) {
       << ok.out;
   EXPECT_NE(ok.out.find("noise: sigma_p 0.1 m, sigma_v 0.05 m/s, seed 3"), std::string::npos) << ok.out;
   EXPECT_NE(ok.out.find("integrator: sampled-exact-links"), std::string::npos) << ok.out;
+}
+
+TEST(UnreliableLinks, SweepOverDelayLossAndSigma) {
+  Scenario s = load_data_scenario("swarm-6.json");
+  SweepSpec spec{"delay", 0.0, 2.0, 3, false};
+  EXPECT_THROW(SweepEvaluator(s, spec), UsageError);  // no simulation.sample_period
+  s.simulation.sample_period = 0.01;
+  const SweepEvaluator delay(s, spec);
+  ASSERT_TRUE(delay.has_radii());
+  const Loop L(s);
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    const SweepPoint p = delay.evaluate(k);
+    const double rho = delayed_sampled_radius(s, L.cert.design, L.system, 0.01, static_cast<long>(k));
+    ASSERT_TRUE(p.radii);
+    EXPECT_EQ(p.radii->spectral, rho);
+    EXPECT_EQ(p.network_abscissa, std::log(rho) / 0.01);
+    EXPECT_EQ(p.stable, rho < 1.0);
+  }
+  EXPECT_THROW(SweepEvaluator(s, SweepSpec{"delay", 0.0, 1.0, 3, false}), UsageError);  // 0.5 samples
+  EXPECT_THROW(SweepEvaluator(s, SweepSpec{"loss", 0.0, 1.5, 2, false}), UsageError);
+  // --simulate: the point's metrics are the run's with that loss (loss 0: the lossless run's).
+  Scenario paper = paper_scenario();
+  paper.simulation.sample_period = 0.01;
+  paper.simulation.t_end = 2.0;
+  const SweepEvaluator loss(paper, SweepSpec{"loss", 0.0, 0.5, 2, true});
+  const std::string header = loss.header();
+  EXPECT_NE(header.find(",final_error,settling_time,peak_u,converged,rms_error,spectral_radius"), std::string::npos) << header;
+  const SweepPoint p0 = loss.evaluate(0), p1 = loss.evaluate(1);
+  SimulationOptions o = SimulationOptions::from_settings(paper.simulation);
+  const SimulationSummary lossless = simulate(paper, o);
+  EXPECT_EQ(p0.simulation->final_error, lossless.final_error);
+  EXPECT_EQ(p0.simulation->run.rms_error, lossless.metrics.rms_error);
+  Scenario lossy = paper;
+  lossy.links = LinkSettings{};
+  lossy.links->loss = 0.5;
+  EXPECT_EQ(p1.simulation->final_error, simulate(lossy, o).final_error);
+  EXPECT_NE(p1.simulation->final_error, p0.simulation->final_error);
+  // A row decodes to the same numbers (resume).
+  const std::vector<double> v = loss.numbers(p1);
+  EXPECT_EQ(loss.numbers(loss.point(v)), v);
 }
 
 TEST(RunMetrics, ConvergedAndRmsErrorFromTheRows) {

@@ -10,6 +10,7 @@
 #include "formpursuit/core/limits.hpp"
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/loop/unreliable_links.hpp"
 #include "formpursuit/model/ranges.hpp"
 
 namespace formpursuit {
@@ -32,7 +33,10 @@ Parameters parameters_at(const SweepParameter& p, const Scenario& scenario, doub
     case SweepParameter::Kind::one_w: pt.w[p.drone] = value; break;
     case SweepParameter::Kind::mu_eta: pt.mu_eta = value; break;
     case SweepParameter::Kind::mu_theta: pt.mu_theta = value; break;
-    case SweepParameter::Kind::sample_period: break;  // the sampled loop: see sampled_point()
+    case SweepParameter::Kind::sample_period:  // the sampled loop: see sampled_point()
+    case SweepParameter::Kind::loss:
+    case SweepParameter::Kind::delay:
+    case SweepParameter::Kind::sigma_p: break;  // the sampled law's settings: see unreliable_point()
   }
   return pt;
 }
@@ -72,6 +76,20 @@ std::vector<double> sweep_values(const SweepSpec& s, const SweepParameter& p, co
                 : k + 1 == s.count ? s.to
                                    : s.from + (s.to - s.from) * k / (s.count - 1));
   if (p.kind == SweepParameter::Kind::sample_period) validate_periods(scenario, v, s.simulate);
+  if (p.unreliable()) {
+    if (!scenario.simulation.sample_period)
+      throw UsageError("--param " + s.param + ": a setting of the sampled-data law; the scenario needs simulation.sample_period");
+    for (double x : v) {
+      if (p.kind == SweepParameter::Kind::delay) {
+        if (!(x >= 0.0 && x <= static_cast<double>(ranges::delay_samples.hi) && x == std::floor(x)))
+          throw UsageError("--param delay: expected whole numbers of samples 0 .. " + std::to_string(ranges::delay_samples.hi) +
+                           " at every point, got " + short_number(x) + " (choose --from/--to/--count so)");
+        continue;
+      }
+      const RealRange& range = p.kind == SweepParameter::Kind::loss ? ranges::loss : ranges::sigma_p;
+      if (const auto why = range_violation(range, x)) throw UsageError("--param " + s.param + ": " + *why);
+    }
+  }
   return v;
 }
 
@@ -124,6 +142,9 @@ SweepParameter SweepParameter::parse(const std::string& name, const Scenario& sc
   if (name == "mu_eta") return {Kind::mu_eta};
   if (name == "mu_theta") return {Kind::mu_theta};
   if (name == "T") return {Kind::sample_period};
+  if (name == "loss") return {Kind::loss};
+  if (name == "delay") return {Kind::delay};
+  if (name == "sigma_p") return {Kind::sigma_p};
   if (name.rfind("w_", 0) == 0) {
     std::size_t used = 0;
     int id = 0;
@@ -139,7 +160,7 @@ SweepParameter SweepParameter::parse(const std::string& name, const Scenario& sc
     return {Kind::one_w, static_cast<std::size_t>(index)};
   }
   throw UsageError("--param " + name +
-                   ": unknown parameter; expected w_<id> (one drone), w (every drone), mu_eta, mu_theta, T");
+                   ": unknown parameter; expected w_<id> (one drone), w (every drone), mu_eta, mu_theta, T, loss, delay, sigma_p");
 }
 
 SweepEvaluator::SweepEvaluator(const Scenario& scenario, SweepSpec spec)
@@ -147,7 +168,7 @@ SweepEvaluator::SweepEvaluator(const Scenario& scenario, SweepSpec spec)
       parameter_(SweepParameter::parse(spec_.param, scenario)),
       values_(sweep_values(spec_, parameter_, scenario)),
       model_(prepare_network_model(scenario)) {
-  if (sampled()) certificate_ = certify_network(scenario);
+  if (has_radii()) certificate_ = certify_network(scenario);
 }
 
 SweepPoint SweepEvaluator::evaluate(std::uint64_t k, const std::function<bool()>& cancelled) const {
@@ -155,6 +176,27 @@ SweepPoint SweepEvaluator::evaluate(std::uint64_t k, const std::function<bool()>
   SweepPoint p;
   p.value = value(k);
   const Parameters pt = parameters_at(parameter_, scenario, p.value);
+  if (parameter_.unreliable()) {
+    // The sampled law at the file's T with this point's link loss, delay or noise.
+    const double T = *scenario.simulation.sample_period;
+    SampledStability st = sampled_stability(scenario, *certificate_, T);
+    Scenario variant = scenario;
+    LinkSettings links = scenario.links.value_or(LinkSettings{});
+    NoiseSettings noise = scenario.noise.value_or(NoiseSettings{});
+    switch (parameter_.kind) {
+      case SweepParameter::Kind::loss: links.loss = p.value; variant.links = links; break;
+      case SweepParameter::Kind::sigma_p: noise.sigma_p = p.value; variant.noise = noise; break;
+      default: {  // delay: the exact radius of the lifted delayed loop
+        links.delay_samples = static_cast<long>(p.value);
+        variant.links = links;
+        const ClosedLoopSystem system(scenario, certificate_->graph, certificate_->design, Coordinates::physical);
+        st.spectral_radius = delayed_sampled_radius(scenario, certificate_->design, system, T, links.delay_samples);
+      }
+    }
+    sampled_point(st, p);
+    if (spec_.simulate) p.simulation = simulation_metrics(variant, model_, cancelled);
+    return p;
+  }
   if (sampled()) {
     sampled_point(sampled_stability(scenario, *certificate_, p.value), p);
   } else {
@@ -176,7 +218,7 @@ std::string SweepEvaluator::header() const {
   h += ",network_abscissa,stable";
   if (spec_.simulate) h += SimulationMetrics::header();
   // The sampled loop's radii come after the contract's columns so that their positions do not move.
-  if (sampled()) {
+  if (has_radii()) {
     h += ",spectral_radius,consensus_radius,theta_radius";
     for (const auto& d : scenario.drones) h += ",radius_" + std::to_string(d.id);
   }
@@ -185,7 +227,7 @@ std::string SweepEvaluator::header() const {
 
 std::size_t SweepEvaluator::columns() const {
   const std::size_t n = model_.size();
-  return 3 + n + (spec_.simulate ? SimulationMetrics::columns() : 0) + (sampled() ? 3 + n : 0);
+  return 3 + n + (spec_.simulate ? SimulationMetrics::columns() : 0) + (has_radii() ? 3 + n : 0);
 }
 
 std::vector<double> SweepEvaluator::numbers(const SweepPoint& p) const {
@@ -217,7 +259,7 @@ SweepPoint SweepEvaluator::point(std::span<const double> v) const {
     p.simulation = SimulationMetrics::from_values(v.data() + at);
     at += SimulationMetrics::columns();
   }
-  if (sampled())
+  if (has_radii())
     p.radii = SweepRadii{v[at], v[at + 1], v[at + 2],
                          std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(at + 3), v.end())};
   return p;

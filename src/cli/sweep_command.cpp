@@ -57,7 +57,10 @@ void print_preamble(const SweepEvaluator& ev, const SweepArguments& args) {
     std::cout << "T: sample period (model.md section 9); spectral radii of the sampled loop's blocks: radius_<id>\n"
                  "of drone <id>'s sampled Abar_ci(w_i), theta of the Euler theta error, consensus of I - T mu_eta L;\n"
                  "rho = the largest (neutral modes excluded), stable = rho < 1\n\n";
-  print_table_header(model.scenario, args.simulate, ev.sampled());
+  if (ev.has_radii() && !ev.sampled())
+    std::cout << args.param << ": the sampled law at the scenario's simulation.sample_period (docs/sampled-data.md\n"
+                 "sections 5-7); rho = rho(T, d) of the delayed loop for delay, the lossless sampled loop's otherwise\n\n";
+  print_table_header(model.scenario, args.simulate, ev.has_radii());
 }
 
 /// One line of the table: the abscissae (for T the radii), the network's and the metrics.
@@ -138,7 +141,10 @@ constexpr const char* kDescription =
     "See docs/sampled-data.md.\n"
     "--simulate: also simulate each point (the scenario's `simulation` block) and add final_error (max|e|\n"
     "at t_end), settling_time (inf if never within 1 %) and peak_u; nan where the simulator rejects the\n"
-    "parameter value (e.g. an unstable theta-error matrix).\n"
+    "parameter value (e.g. an unstable theta-error matrix); then also converged (1/0) and rms_error.\n"
+    "--param loss, delay (whole numbers of samples), sigma_p: the sampled law's links.loss,\n"
+    "links.delay_samples, noise.sigma_p at the scenario's simulation.sample_period (required); the radii\n"
+    "columns are appended as for T (rho(T, d) for delay).\n"
     "--out is appended and flushed point by point: after Ctrl-C (exit 130) the file holds every finished\n"
     "point and --resume completes it without repeating or losing a row (the header and the first and\n"
     "last row are checked against these options). Under mpirun -n P the points are split across the\n"
@@ -147,9 +153,10 @@ constexpr const char* kDescription =
     "  formpursuit sweep --param mu_theta --from 0 --to 2 --count 41 --out mu.csv\n"
     "  formpursuit sweep --param w_3 --from -3 --to 6 --count 10 --simulate\n"
     "  formpursuit sweep --param T --from 0.005 --to 0.035 --count 7\n"
+    "  formpursuit sweep links.json --param loss --from 0 --to 0.5 --count 6 --simulate   (sampled law)\n"
     "  formpursuit sweep --param w_3 --from -3 --to 6 --count 10 --simulate --out w3.csv --resume\n\n"
-    "CSV: value,abscissa_<id>...,network_abscissa,stable[,final_error,settling_time,peak_u]\n"
-    "[,spectral_radius,consensus_radius,theta_radius,radius_<id>... (--param T only)]\n"
+    "CSV: value,abscissa_<id>...,network_abscissa,stable[,final_error,settling_time,peak_u,converged,rms_error]\n"
+    "[,spectral_radius,consensus_radius,theta_radius,radius_<id>... (--param T, loss, delay, sigma_p)]\n"
     "(stable is 1 or 0). See docs/robustness.md.";
 
 }  // namespace
@@ -158,11 +165,11 @@ Action register_sweep(CLI::App& app) {
   auto a = std::make_shared<SweepArguments>();
   CLI::App* cmd = app.add_subcommand("sweep", kDescription);
   add_scenario_option(*cmd, a->scenario);
-  cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta or T")->type_name("NAME")->required();
+  cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta, T, loss, delay or sigma_p")->type_name("NAME")->required();
   cmd->add_option("--from", a->from, "first value")->type_name("A")->required()->check(real_in(ranges::sweep_from));
   cmd->add_option("--to", a->to, "last value")->type_name("B")->required()->check(real_in(ranges::sweep_to));
   cmd->add_option("--count,--points", a->count, "number of values, 1 .. 1000000 (kMaxSweepPoints)")->type_name("K")->required()->check(count_in(ranges::sweep_count));
-  cmd->add_flag("--simulate", a->simulate, "also simulate every point: final_error, settling_time, peak_u");
+  cmd->add_flag("--simulate", a->simulate, "also simulate every point: final_error, settling_time, peak_u, converged, rms_error");
   cmd->add_option("--out", a->out, "write the sweep as CSV")->type_name("FILE.csv");
   cmd->add_flag("--resume", a->resume, "complete an interrupted --out file instead of starting over");
   add_progress_flags(*cmd, a->progress);

@@ -21,10 +21,15 @@ namespace formpursuit {
 
 /// The swept quantity: every w_i, one drone's w_i, mu_eta, mu_theta or the sample period.
 struct SweepParameter {
-  enum class Kind { all_w, one_w, mu_eta, mu_theta, sample_period } kind{Kind::all_w};
+  /// loss, delay, sigma_p: the sampled law's links.loss, links.delay_samples (whole numbers)
+  /// and noise.sigma_p at the scenario's simulation.sample_period (docs/sampled-data.md 5-7).
+  enum class Kind { all_w, one_w, mu_eta, mu_theta, sample_period, loss, delay, sigma_p } kind{Kind::all_w};
   std::size_t drone{0};  ///< index into Scenario::drones for one_w
 
-  /// `w`, `w_<id>`, `mu_eta`, `mu_theta` or `T`.
+  /// loss, delay or sigma_p: a setting of the sampled law at the file's sample period.
+  bool unreliable() const { return kind == Kind::loss || kind == Kind::delay || kind == Kind::sigma_p; }
+
+  /// `w`, `w_<id>`, `mu_eta`, `mu_theta`, `T`, `loss`, `delay` or `sigma_p`.
   /// @throws UsageError naming --param: unknown name, malformed id, or no drone with that id.
   static SweepParameter parse(const std::string& name, const Scenario& scenario);
 };
@@ -85,6 +90,10 @@ class SweepEvaluator {
   std::string row(const SweepPoint& point) const;
 
   bool sampled() const { return parameter_.kind == SweepParameter::Kind::sample_period; }
+  /// The rows carry the sampled loop's radii: --param T, loss, delay, sigma_p. For delay the
+  /// network radius is rho(T, d) of the delayed loop (exact); for loss and sigma_p it is the
+  /// lossless sampled loop's (noise does not move it; with loss there is no exact radius).
+  bool has_radii() const { return sampled() || parameter_.unreliable(); }
   const SweepSpec& spec() const { return spec_; }
   const NetworkModel& model() const { return model_; }
   /// --param T: the largest stable sample period (+inf if none up to 100 s is found).
