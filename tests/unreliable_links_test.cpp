@@ -6,13 +6,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <map>
 #include <numeric>
 #include <sstream>
 
+#include "formpursuit/batch/montecarlo.hpp"
 #include "formpursuit/batch/sweep.hpp"
+#include "formpursuit/core/rng.hpp"
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
@@ -489,6 +492,40 @@ TEST(UnreliableLinks, SweepOverDelayLossAndSigma) {
   // A row decodes to the same numbers (resume).
   const std::vector<double> v = loss.numbers(p1);
   EXPECT_EQ(loss.numbers(loss.point(v)), v);
+}
+
+TEST(UnreliableLinks, MonteCarloVariesLinkSeedsAndLoss) {
+  Scenario s = paper_scenario();
+  s.simulation.t_end = 1.0;
+  MonteCarloSpec spec;
+  spec.seed = 11;
+  spec.loss = Distribution::parse("uniform:0:0.5", "--loss-dist");
+  spec.vary_seeds = true;
+  EXPECT_THROW(MonteCarloEvaluator(s, spec), UsageError);  // needs --simulate
+  spec.simulate = true;
+  EXPECT_THROW(MonteCarloEvaluator(s, spec), UsageError);  // needs simulation.sample_period
+  s.simulation.sample_period = 0.01;
+  const MonteCarloEvaluator ev(s, spec);
+  const std::size_t N = s.drones.size();
+  for (std::uint64_t k : {0u, 1u, 7u}) {
+    const SampleResult r = ev.evaluate(k);
+    ASSERT_TRUE(r.parameters.loss && r.parameters.link_seed);
+    EXPECT_EQ(*r.parameters.link_seed, counter_bits(11, k, link_seed_stream(N), 0));
+    EXPECT_EQ(*r.parameters.noise_seed, counter_bits(11, k, noise_seed_stream(N), 0));
+    EXPECT_GE(*r.parameters.loss, 0.0);
+    EXPECT_LE(*r.parameters.loss, 0.5);
+    // The sample is the run of the scenario with that loss and seed.
+    Scenario one = s;
+    one.links = LinkSettings{};
+    one.links->loss = *r.parameters.loss;
+    one.links->seed = *r.parameters.link_seed;
+    EXPECT_EQ(r.simulation->final_error, simulate(one, SimulationOptions::from_settings(one.simulation)).final_error);
+  }
+  const std::string header = ev.header();
+  EXPECT_NE(header.find(",rms_error,loss,link_seed,noise_seed\n"), std::string::npos) << header;
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','), static_cast<long>(ev.columns() - 1));
+  spec.loss = Distribution::parse("normal:0.1:0.01", "--loss-dist");
+  EXPECT_THROW(MonteCarloEvaluator(s, spec), UsageError);
 }
 
 TEST(RunMetrics, ConvergedAndRmsErrorFromTheRows) {

@@ -11,6 +11,7 @@
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/core/limits.hpp"
+#include "formpursuit/core/rng.hpp"
 #include "formpursuit/model/ranges.hpp"
 
 namespace formpursuit {
@@ -104,6 +105,20 @@ std::string Distribution::describe() const {
 
 MonteCarloEvaluator::MonteCarloEvaluator(const Scenario& scenario, MonteCarloSpec spec)
     : model_(prepare_network_model(scenario)), spec_(std::move(spec)) {
+  const bool loss = spec_.loss.kind != Distribution::Kind::keep;
+  if ((loss || spec_.vary_seeds) && !spec_.simulate)
+    throw UsageError(std::string(loss ? "--loss-dist" : "--vary-seeds") +
+                     " acts on the simulated runs (the abscissae are the lossless loop's): add --simulate");
+  if (loss) {
+    if (!scenario.simulation.sample_period)
+      throw UsageError("--loss-dist: link loss acts on the sampled-data law; the scenario needs simulation.sample_period");
+    const bool in_unit = spec_.loss.kind != Distribution::Kind::normal && spec_.loss.a >= 0.0 && spec_.loss.a <= 1.0 &&
+                         (spec_.loss.kind == Distribution::Kind::fixed || (spec_.loss.b >= 0.0 && spec_.loss.b <= 1.0));
+    if (!in_unit)
+      throw UsageError("--loss-dist: expected fixed:P or uniform:LO:HI within [0, 1] (a probability), got " + spec_.loss.describe());
+  }
+  if (spec_.vary_seeds && !loss && !scenario.links && !scenario.noise)
+    throw UsageError("--vary-seeds: the scenario has no links or noise block (and no --loss-dist): no seed to vary");
   if (!needs_draw(spec_.w))
     for (std::size_t i = 0; i < model_.size(); ++i)
       fixed_drone_abscissa_.push_back(model_.drones[i].abscissa(spec_.w.draw(0.5, 0.5, scenario.drones[i].w)));
@@ -118,6 +133,13 @@ SampleParameters MonteCarloEvaluator::parameters(std::uint64_t k) const {
   for (std::size_t i = 0; i < p.w.size(); ++i) p.w[i] = draw(spec_.w, spec_.seed, k, kFirstWStream + i, s.drones[i].w);
   p.mu_eta = draw(spec_.mu_eta, spec_.seed, k, kMuEtaStream, s.gains.mu_eta);
   p.mu_theta = draw(spec_.mu_theta, spec_.seed, k, kMuThetaStream, s.gains.mu_theta);
+  const std::size_t N = s.drones.size();
+  if (spec_.loss.kind != Distribution::Kind::keep)
+    p.loss = draw(spec_.loss, spec_.seed, k, loss_stream(N), s.links ? s.links->loss : 0.0);
+  if (spec_.vary_seeds) {
+    p.link_seed = counter_bits(spec_.seed, k, link_seed_stream(N), 0);
+    p.noise_seed = counter_bits(spec_.seed, k, noise_seed_stream(N), 0);
+  }
   return p;
 }
 
@@ -131,9 +153,18 @@ SampleResult MonteCarloEvaluator::evaluate(std::uint64_t k, const std::function<
   const double theta =
       needs_draw(spec_.mu_theta) ? model_theta_error_abscissa(model_, r.parameters.mu_theta) : fixed_theta_error_;
   r.abscissa = combine_network_abscissa(std::move(drones), theta, model_consensus_abscissa(model_, r.parameters.mu_eta));
-  if (spec_.simulate)
-    r.simulation = simulation_metrics(
-        with_parameters(model_.scenario, r.parameters.w, r.parameters.mu_eta, r.parameters.mu_theta), model_, cancelled);
+  if (spec_.simulate) {
+    Scenario variant = with_parameters(model_.scenario, r.parameters.w, r.parameters.mu_eta, r.parameters.mu_theta);
+    const SampleParameters& q = r.parameters;
+    if (q.loss || (q.link_seed && variant.links)) {
+      LinkSettings links = variant.links.value_or(LinkSettings{});
+      if (q.loss) links.loss = *q.loss;
+      if (q.link_seed) links.seed = *q.link_seed;
+      variant.links = links;
+    }
+    if (q.noise_seed && variant.noise) variant.noise->seed = *q.noise_seed;
+    r.simulation = simulation_metrics(variant, model_, cancelled);
+  }
   return r;
 }
 
@@ -144,10 +175,14 @@ std::string MonteCarloEvaluator::header() const {
   for (const auto& d : model_.scenario.drones) h += ",abscissa_" + std::to_string(d.id);
   h += ",network_abscissa,stable";
   if (spec_.simulate) h += SimulationMetrics::header();
+  // After every earlier column, so that their positions do not move.
+  if (spec_.loss.kind != Distribution::Kind::keep) h += ",loss";
+  if (spec_.vary_seeds) h += ",link_seed,noise_seed";
   return h + "\n";
 }
 
-std::size_t MonteCarloEvaluator::columns() const { return 5 + 2 * model_.size() + (spec_.simulate ? SimulationMetrics::columns() : 0); }
+std::size_t MonteCarloEvaluator::columns() const { return 5 + 2 * model_.size() + (spec_.simulate ? SimulationMetrics::columns() : 0) +
+                                                    (spec_.loss.kind != Distribution::Kind::keep ? 1 : 0) + (spec_.vary_seeds ? 2 : 0); }
 
 std::string MonteCarloEvaluator::row(const SampleResult& r) const {
   std::string out = std::to_string(r.index);
@@ -164,6 +199,11 @@ std::string MonteCarloEvaluator::row(const SampleResult& r) const {
   out += r.abscissa.stable() ? ",1" : ",0";
   if (r.simulation) {
     for (double v : r.simulation->values()) add(v);
+  }
+  if (r.parameters.loss) add(*r.parameters.loss);
+  if (r.parameters.link_seed) {  // whole numbers up to 2^64 - 1: exact digits, not %.17g
+    out += ',' + std::to_string(*r.parameters.link_seed);
+    out += ',' + std::to_string(*r.parameters.noise_seed);
   }
   out += '\n';
   return out;

@@ -28,7 +28,8 @@ struct MonteCarloArguments {
   std::string scenario;
   std::uint64_t samples{0};
   std::uint64_t seed{1};
-  std::string w_dist, mu_eta_dist, mu_theta_dist;
+  std::string w_dist, mu_eta_dist, mu_theta_dist, loss_dist;
+  bool vary_seeds{false};
   unsigned threads{0};
   bool simulate{false};
   std::string out;
@@ -43,6 +44,8 @@ MonteCarloSpec make_spec(const MonteCarloArguments& a) {
   spec.mu_eta = Distribution::parse(a.mu_eta_dist, "--mu-eta-dist");
   spec.mu_theta = Distribution::parse(a.mu_theta_dist, "--mu-theta-dist");
   spec.simulate = a.simulate;
+  spec.loss = Distribution::parse(a.loss_dist, "--loss-dist");
+  spec.vary_seeds = a.vary_seeds;
   return spec;
 }
 
@@ -156,7 +159,11 @@ constexpr const char* kDescription =
     "  formpursuit montecarlo --samples 100000 --w-dist uniform:-2:5 --out mc.csv --resume\n"
     "  formpursuit montecarlo --samples 20 --w-dist normal:0.5:1 --simulate --out mcsim.csv\n\n"
     "CSV: sample,w_<id>...,mu_eta,mu_theta,abscissa_<id>...,network_abscissa,stable (stable 1 or 0;\n"
-    "samples numbered from 0), with --simulate also final_error,settling_time,peak_u.\n"
+    "samples numbered from 0), with --simulate also final_error,settling_time,peak_u,converged,rms_error,\n"
+    "then loss with --loss-dist and link_seed,noise_seed with --vary-seeds.\n"
+    "--loss-dist DIST (fixed or uniform within [0, 1]) draws links.loss per sample and --vary-seeds runs\n"
+    "sample k with link and noise seeds derived from (seed, k) (both need --simulate and the scenario's\n"
+    "simulation.sample_period: the sampled law; docs/sampled-data.md section 8).\n"
     "See docs/robustness.md.";
 
 }  // namespace
@@ -171,7 +178,10 @@ Action register_montecarlo(CLI::App& app) {
   cmd->add_option("--mu-eta-dist", a->mu_eta_dist, "distribution of mu_eta (default: the scenario's)")->type_name("DIST");
   cmd->add_option("--mu-theta-dist", a->mu_theta_dist, "distribution of mu_theta (default: the scenario's)")->type_name("DIST");
   cmd->add_option("--threads", a->threads, "worker threads (default or 0: the number of cores; 1 per rank under MPI)")->type_name("K")->check(thread_count());
-  cmd->add_flag("--simulate", a->simulate, "also simulate every sample: final_error, settling_time, peak_u (slow)");
+  cmd->add_flag("--simulate", a->simulate, "also simulate every sample: final_error, settling_time, peak_u, converged, rms_error (slow)");
+  cmd->add_option("--loss-dist", a->loss_dist, "distribution of links.loss per sample, fixed or uniform in [0, 1] (with --simulate)")
+      ->type_name("DIST");
+  cmd->add_flag("--vary-seeds", a->vary_seeds, "sample k's link and noise seeds derived from (seed, k) (with --simulate)");
   cmd->add_option("--out", a->out, "append the rows to this CSV as they finish")->type_name("FILE.csv");
   cmd->add_flag("--resume", a->resume, "complete an interrupted --out file instead of starting over");
   add_progress_flags(*cmd, a->progress);

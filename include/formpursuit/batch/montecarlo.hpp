@@ -44,6 +44,12 @@ struct Distribution {
 inline constexpr std::uint64_t kMuEtaStream = 0;
 inline constexpr std::uint64_t kMuThetaStream = 1;
 inline constexpr std::uint64_t kFirstWStream = 2;
+/// With N drones: stream 2 + N draws links.loss (--loss-dist, counters 0 and 1); with
+/// --vary-seeds sample k's link seed is counter_bits(seed, k, 3 + N, 0) and its noise seed
+/// counter_bits(seed, k, 4 + N, 0) (docs/sampled-data.md section 8).
+inline std::uint64_t loss_stream(std::size_t drones) { return kFirstWStream + drones; }
+inline std::uint64_t link_seed_stream(std::size_t drones) { return kFirstWStream + drones + 1; }
+inline std::uint64_t noise_seed_stream(std::size_t drones) { return kFirstWStream + drones + 2; }
 
 struct MonteCarloSpec {
   std::uint64_t seed{1};
@@ -51,12 +57,21 @@ struct MonteCarloSpec {
   Distribution mu_eta;
   Distribution mu_theta;
   bool simulate{false};   ///< also simulate each sample (final_error, settling_time, peak_u)
+  /// links.loss per sample (`--loss-dist`; fixed or uniform within [0, 1]); needs simulate and
+  /// the scenario's simulation.sample_period. Keep: the scenario's links as they are.
+  Distribution loss;
+  /// `--vary-seeds`: sample k runs with link and noise seeds derived from (seed, k); needs
+  /// simulate and a `links` or `noise` block (or --loss-dist).
+  bool vary_seeds{false};
 };
 
 struct SampleParameters {
   std::vector<double> w;  ///< like Scenario::drones
   double mu_eta{0.0};
   double mu_theta{0.0};
+  std::optional<double> loss;                ///< --loss-dist
+  std::optional<std::uint64_t> link_seed;    ///< --vary-seeds
+  std::optional<std::uint64_t> noise_seed;   ///< --vary-seeds
 };
 
 struct SampleResult {
