@@ -264,14 +264,33 @@ TEST(UnreliableLinks, DelayedRunIsTheLiftedDelayedMap) {
   EXPECT_LE(err, 1e-11 * scale) << err;
 }
 
-TEST(UnreliableLinks, UndelayedRadiusIsTheSampledSpectralRadius) {
+/// The paper's graph with the edge 2 -> 3 added: the cycle 3 -> 4 -> 2 -> 3 (a small cyclic case).
+Scenario paper_with_a_cycle() {
+  Scenario s = paper_scenario();
+  s.edges.push_back(Edge{2, 3, 1.0});
+  return s;
+}
+
+TEST(UnreliableLinks, UndelayedRadiusIsTheSampledLoopsRadius) {
+  // Against a direct eigenvalue computation of the full transition Ad: the largest |lambda|
+  // off the unit circle (the neutral modes: exosystem Jordan blocks, whose computed
+  // eigenvalues scatter by eps^(1/3) ~ 1e-5 around 1, and the consensus's 1; every other
+  // |lambda| here is below 0.9975, so 1 - 1e-4 separates them).
   for (const char* name : {"paper-sec4.json", "swarm-6.json"}) {
     const Loop L(load_data_scenario(name));
     for (double T : {0.01, 0.02}) {
       const double rho = delayed_sampled_radius(L.scenario, L.cert.design, L.system, T, 0);
-      EXPECT_NEAR(rho, sampled_stability(L.scenario, L.cert, T).spectral_radius, 1e-8) << name << " T " << T;
+      const Eigen::VectorXcd ev = sampled_transition(L.scenario, L.cert.graph, L.cert.design, L.system, T).eigenvalues();
+      double direct = 0.0;
+      for (const auto& z : ev)
+        if (std::abs(std::abs(z) - 1.0) > 1e-4) direct = std::max(direct, std::abs(z));
+      EXPECT_NEAR(rho, direct, 1e-8) << name << " T " << T;
     }
   }
+  // On the paper's graph also section 3's block radii (there the seer's block is the largest).
+  const Loop P(paper_scenario());
+  EXPECT_NEAR(delayed_sampled_radius(P.scenario, P.cert.design, P.system, 0.01, 0),
+              sampled_stability(P.scenario, P.cert, 0.01).spectral_radius, 1e-8);
 }
 
 TEST(UnreliableLinks, DelaysCannotDestabiliseTheAcyclicPaperGraph) {
@@ -288,38 +307,36 @@ TEST(UnreliableLinks, DelaysCannotDestabiliseTheAcyclicPaperGraph) {
 }
 
 TEST(UnreliableLinks, DelayMarginOfACyclicGraphIsTheFirstCrossing) {
-  const Loop L(load_data_scenario("swarm-6.json"));
+  const Loop L(paper_with_a_cycle());
   const double T = 0.01;
   const DelayMargin m = delay_margin(L.scenario, L.cert, T, 0);
   EXPECT_FALSE(m.acyclic);
   ASSERT_TRUE(m.d_max.has_value()) << "search limit " << m.search_limit;
   ASSERT_GE(*m.d_max, 0);
   const long d = *m.d_max;
+  EXPECT_EQ(d, 29);  // measured: rho(T, 29) = 0.999816, rho(T, 30) = 1.00026
   EXPECT_LT(delayed_sampled_radius(L.scenario, L.cert.design, L.system, T, d), 1.0);
-  const double above = delayed_sampled_radius(L.scenario, L.cert.design, L.system, T, d + 1);
-  EXPECT_GE(above, 1.0);
-  std::cout << "swarm-6, T = 0.01 s: d_max = " << d << ", rho(d_max + 1) = " << above << "\n";
+  EXPECT_GE(delayed_sampled_radius(L.scenario, L.cert.design, L.system, T, d + 1), 1.0);
 }
 
 TEST(UnreliableLinks, RadiusOfAnUnstableDelayIsTheSimulatedGrowth) {
-  const Loop L(load_data_scenario("swarm-6.json"));
+  const Loop L(paper_with_a_cycle());
   const double T = 0.01;
-  const DelayMargin m = delay_margin(L.scenario, L.cert, T, 0);
-  ASSERT_TRUE(m.d_max.has_value());
-  const long d = *m.d_max + 3;  // clearly unstable
+  const long d = 58;  // twice the margin: rho(T, 58) = 1.00547 (measured)
   const double rho = delayed_sampled_radius(L.scenario, L.cert.design, L.system, T, d);
   ASSERT_GT(rho, 1.0);
   LinkSettings links;
   links.delay_samples = d;
   auto integrator = make_unreliable_sampled_integrator(L.scenario, L.cert.design, L.system, T, links, NoiseSettings{});
-  // Long enough for the growing mode to dominate everything bounded (the exosystem's modes):
-  // the growth over the last K2 samples, (||x(k2)|| / ||x(k1)||)^(1 / (k2 - k1)).
-  const int K = static_cast<int>(std::min(20000.0, std::ceil(60.0 / std::log(rho))));
+  // Long enough for the growing mode to dominate everything bounded (the exosystem's modes)
+  // by e^60: the growth over the last quarter, (||x(K)|| / ||x(k1)||)^(1 / (K - k1)).
+  const int K = static_cast<int>(std::ceil(60.0 / std::log(rho)));
   const auto run = states(*integrator, L.system.initial_state(), T, K);
   const int k1 = K - K / 4;
   const double growth = std::pow(run[static_cast<std::size_t>(K)].norm() / run[static_cast<std::size_t>(k1)].norm(), 1.0 / (K - k1));
-  // A complex dominant pair makes the norm oscillate: relative 1e-3 of the rate rho - 1.
-  EXPECT_NEAR(growth, rho, 1e-3 * (rho - 1.0) + 1e-9) << "d " << d << " K " << K;
+  // The dominant pair is complex (the norm oscillates with its angle) and a subdominant mode of
+  // nearly the same modulus decays only slowly relative to it: 2 % of the rate rho - 1.
+  EXPECT_NEAR(growth, rho, 0.02 * (rho - 1.0)) << "d " << d << " K " << K;
 }
 
 TEST(UnreliableLinks, NoiseDrawsAreStandardNormal) {
@@ -368,16 +385,16 @@ TEST(UnreliableLinks, TheLoopIsLinearInTheNoise) {
 }
 
 TEST(UnreliableLinks, RmsErrorRatioAtTwoSigmas) {
-  // Large sigmas, so the deterministic O(T) error (0.12 m) is small beside the noise's:
+  // Large sigmas, so the deterministic O(T) error (0.12 m at t >= 30 s) is small beside the noise's:
   // the RMS error is then nearly proportional to sigma_p; the ratio of two sigmas is 2
   // within the deterministic part's share, a few per cent.
   const Scenario s = paper_scenario();
   SimulationOptions o = sampled_options();
-  o.t_end = 20.0;
+  o.t_end = 60.0;  // the last half [30, 60] s: the transient has settled (11.95 s continuous)
   o.noise = NoiseSettings{};
-  o.noise->sigma_p = 2.0;
+  o.noise->sigma_p = 5.0;
   const double r1 = simulate(s, o).metrics.rms_error;
-  o.noise->sigma_p = 4.0;
+  o.noise->sigma_p = 10.0;
   const double r2 = simulate(s, o).metrics.rms_error;
   EXPECT_NEAR(r2 / r1, 2.0, 0.1) << r1 << " " << r2;
 }
