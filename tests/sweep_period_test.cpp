@@ -119,7 +119,9 @@ TEST(SweepSamplePeriod, SimulatesTheSampledLoopAtEveryPeriod) {
   std::remove(out.c_str());
   ASSERT_EQ(csv.rows.size(), 2u);
   EXPECT_EQ(csv.header.at(7), "final_error");  // the contract's --simulate columns keep their place
-  EXPECT_EQ(csv.header.at(10), "spectral_radius");
+  EXPECT_EQ(csv.header.at(10), "converged");  // the run metrics (run/run_metrics.hpp) follow them
+  EXPECT_EQ(csv.header.at(11), "rms_error");
+  EXPECT_EQ(csv.header.at(12), "spectral_radius");
   for (std::size_t k = 0; k < 2; ++k) {
     SimulationOptions o;
     o.sample_period = csv.at(k, "value");
@@ -129,6 +131,8 @@ TEST(SweepSamplePeriod, SimulatesTheSampledLoopAtEveryPeriod) {
     EXPECT_EQ(csv.at(k, "peak_u"), s.peak_u);
     ASSERT_TRUE(std::isfinite(s.settling_time));
     EXPECT_EQ(csv.at(k, "settling_time"), s.settling_time);
+    EXPECT_EQ(csv.at(k, "converged"), s.metrics.converged ? 1.0 : 0.0);
+    EXPECT_EQ(csv.at(k, "rms_error"), s.metrics.rms_error);
   }
   // The sampled loop keeps an O(T) tracking error (docs/sampled-data.md section 4): 0.119 m at
   // T = 0.01, 2.5 times that at T = 0.025 -- not the continuous loop's 3e-7 m.
