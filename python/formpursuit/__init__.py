@@ -655,7 +655,8 @@ class MonteCarlo(_Table):
 
 def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist: Optional[str] = None,
                mu_eta_dist: Optional[str] = None, mu_theta_dist: Optional[str] = None, threads: int = 0,
-               simulate: bool = False, out: Optional[PathLike] = None, resume: bool = False) -> MonteCarlo:
+               simulate: bool = False, out: Optional[PathLike] = None, resume: bool = False,
+               loss_dist: Optional[str] = None, vary_seeds: bool = False) -> MonteCarlo:
     """Monte Carlo over the uncertain parameters (``formpursuit montecarlo``): per sample k
     draw each drone's w_i, mu_eta and mu_theta, evaluate every drone's abscissa, the network
     abscissa and stable. Row k depends only on (seed, k): the same rows for any thread count.
@@ -671,6 +672,10 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
             rms_error.
         out: also append the CSV here as rows finish (with its digest file FILE.digest).
         resume: complete an interrupted ``out`` instead of starting over.
+        loss_dist: DIST of links.loss per sample (``"fixed:P"`` or ``"uniform:LO:HI"`` within
+            [0, 1]; the CLI's ``--loss-dist``); needs simulate and simulation.sample_period.
+        vary_seeds: sample k runs with link and noise seeds derived from (seed, k) (the CLI's
+            ``--vary-seeds``; with simulate).
 
     Returns:
         :class:`MonteCarlo`.
@@ -680,5 +685,6 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
         (``out`` then holds every finished row: complete it with resume=True).
     """
     raw = _core.montecarlo(_handle(scenario), int(samples), int(seed), w_dist or "", mu_eta_dist or "",
-                           mu_theta_dist or "", int(threads), bool(simulate), _path(out), bool(resume))
+                           mu_theta_dist or "", int(threads), bool(simulate), _path(out), bool(resume),
+                           loss_dist or "", bool(vary_seeds))
     return MonteCarlo(raw)

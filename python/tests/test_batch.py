@@ -113,3 +113,17 @@ def test_montecarlo_swarm_simulated(cli, swarm, tmp_path):
     cli("montecarlo", p2, "--samples", 4, "--w-dist", "normal:0:0.3", "--simulate", "--out", out)
     r = fp.montecarlo(s2, 4, w_dist="normal:0:0.3", simulate=True)
     assert same(r.values, read_csv(out)[1])
+
+
+def test_montecarlo_loss_and_seeds_like_the_cli(cli, paper, tmp_path):
+    s = paper.copy().edit(lambda d: d.setdefault("simulation", {}).update(t_end=1, sample_period=0.01))
+    path = tmp_path / "links.json"
+    path.write_text(s.to_json())
+    out = tmp_path / "cli.csv"
+    cli("montecarlo", path, "--samples", 3, "--simulate", "--vary-seeds", "--loss-dist", "uniform:0:0.5",
+        "--seed", 5, "--out", out)
+    r = fp.montecarlo(s, 3, seed=5, simulate=True, vary_seeds=True, loss_dist="uniform:0:0.5")
+    assert r.columns[-3:] == ["loss", "link_seed", "noise_seed"]
+    columns, values = read_csv(out)
+    assert columns == r.columns
+    assert same(r.values[:, :-2], values[:, :-2])

@@ -474,7 +474,7 @@ py::dict run_sweep_points(const ScenarioHandle& h, const std::string& param, dou
 py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, std::uint64_t seed,
                                 const std::string& w_dist, const std::string& mu_eta_dist,
                                 const std::string& mu_theta_dist, unsigned threads, bool simulate_samples,
-                                const std::string& out, bool resume) {
+                                const std::string& out, bool resume, const std::string& loss_dist, bool vary_seeds) {
   // The CLI's order of checks (src/cli/montecarlo_command.cpp): counts and distributions
   // before the scenario's design.
   check_sample_count(samples);
@@ -485,6 +485,8 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
   spec.mu_eta = Distribution::parse(mu_eta_dist, "mu_eta_dist");
   spec.mu_theta = Distribution::parse(mu_theta_dist, "mu_theta_dist");
   spec.simulate = simulate_samples;
+  spec.loss = Distribution::parse(loss_dist, "loss_dist");
+  spec.vary_seeds = vary_seeds;
   const Cancellation cancel;
   std::string header, rows_text;
   std::vector<double> values;
@@ -647,5 +649,5 @@ PYBIND11_MODULE(_core, m) {
         py::arg("count"), py::arg("simulate"), py::arg("out"), py::arg("resume"));
   m.def("montecarlo", &run_montecarlo_samples, py::arg("scenario"), py::arg("samples"), py::arg("seed"),
         py::arg("w_dist"), py::arg("mu_eta_dist"), py::arg("mu_theta_dist"), py::arg("threads"), py::arg("simulate"),
-        py::arg("out"), py::arg("resume"));
+        py::arg("out"), py::arg("resume"), py::arg("loss_dist"), py::arg("vary_seeds"));
 }
