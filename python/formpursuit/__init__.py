@@ -393,7 +393,11 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
              controller: str = "robust", sample_period: Optional[float] = None, coords: str = "physical",
              *, linear_solver: str = "klu", verify: bool = False,
              drones_out: Optional[Union[str, Iterable[int]]] = None, out: Optional[PathLike] = None,
-             export_system: Optional[PathLike] = None, threads: int = 0, force: bool = False) -> Run:
+             export_system: Optional[PathLike] = None, threads: int = 0, force: bool = False,
+             loss: Optional[float] = None, loss_policy: Optional[str] = None,
+             delay_samples: Optional[int] = None, link_seed: Optional[int] = None,
+             noise_p: Optional[float] = None, noise_v: Optional[float] = None,
+             noise_seed: Optional[int] = None) -> Run:
     """Simulates the networked closed loop x' = A x (``formpursuit simulate``, model.md
     section 5) from t = 0 to t_end with outputs at 0, dt, 2 dt, ..., t_end. Options left at
     None take the scenario's ``simulation`` block (60 s, 0.05 s, 1e-10, 1e-10 for the paper).
@@ -425,6 +429,11 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
         force: run a design that is not certified (a failing nominal check of analyze);
             the run is then labelled UNCERTIFIED: ``summary["certified"]`` is False and
             ``summary["nominal_failures"]`` names the failing checks (the CLI's ``--force``).
+        loss, loss_policy, delay_samples, link_seed: unreliable links of the sampled law
+            (model.md section 11; the CLI's ``--loss``, ``--loss-policy`` ``"omit"|"hold"``,
+            ``--delay-samples``, ``--link-seed``), overriding the scenario's ``links`` block.
+        noise_p, noise_v, noise_seed: sensor noise of the sampled law in m and m/s (model.md
+            section 12; ``--noise-p``, ``--noise-v``, ``--noise-seed``), overriding ``noise``.
 
     Returns:
         :class:`Run`. A diverging run (some w_i outside its robustness set) is a result
@@ -445,7 +454,8 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
     raw = _core.simulate(_handle(scenario), t_end, dt, rtol, atol, method, linear_solver, controller,
                          sample_period, coords, bool(verify), ids, _path(out),
                          None if export_system is None else _os.fspath(export_system), int(threads),
-                         bool(force))
+                         bool(force), loss, loss_policy, delay_samples, link_seed, noise_p, noise_v,
+                         noise_seed)
     return Run(raw)
 
 
@@ -548,7 +558,7 @@ class Sweep(_Table):
 
     Attributes:
         columns: ``value, abscissa_<id>..., network_abscissa, stable`` (+ ``final_error,
-            settling_time, peak_u`` with simulate; + the radii for ``param="T"``).
+            settling_time, peak_u, converged, rms_error`` with simulate; + the radii for ``param="T"``).
         values: the rows (float array; ``stable`` is 1.0 or 0.0).
         stable_points: how many values are stable.
         largest_stable_period: for ``param="T"``, the largest stable sample period (inf if
@@ -590,7 +600,7 @@ def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float]
         start, stop: the first and last value (or ``start`` = the sequence of values, 1 ..
             1,000,000 of them).
         count: number of values, 1 .. 1,000,000.
-        simulate: also simulate every point (final_error, settling_time, peak_u).
+        simulate: also simulate every point (final_error, settling_time, peak_u, converged, rms_error).
         out: also append the CSV here as points finish.
         resume: complete an interrupted ``out`` instead of starting over.
         force: with simulate, run a base design that is not certified (otherwise refused with
@@ -622,7 +632,7 @@ class MonteCarlo(_Table):
 
     Attributes:
         columns: ``sample, w_<id>..., mu_eta, mu_theta, abscissa_<id>..., network_abscissa,
-            stable`` (+ ``final_error, settling_time, peak_u`` with simulate).
+            stable`` (+ ``final_error, settling_time, peak_u, converged, rms_error`` with simulate).
         values: the rows (float array; ``sample`` holds the index, ``stable`` 1.0 or 0.0).
         summary: P(stable) with its 95 % Wilson interval, the 5/50/95 % quantiles of the
             network margin, the worst sample and its parameters (dict); None on the ranks
@@ -655,7 +665,8 @@ class MonteCarlo(_Table):
 def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist: Optional[str] = None,
                mu_eta_dist: Optional[str] = None, mu_theta_dist: Optional[str] = None, threads: int = 0,
                simulate: bool = False, out: Optional[PathLike] = None, resume: bool = False,
-               force: bool = False) -> MonteCarlo:
+               force: bool = False, loss_dist: Optional[str] = None,
+               vary_seeds: bool = False) -> MonteCarlo:
     """Monte Carlo over the uncertain parameters (``formpursuit montecarlo``): per sample k
     draw each drone's w_i, mu_eta and mu_theta, evaluate every drone's abscissa, the network
     abscissa and stable. Row k depends only on (seed, k): the same rows for any thread count.
@@ -667,12 +678,17 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
         w_dist, mu_eta_dist, mu_theta_dist: DIST = ``"uniform:LO:HI"``, ``"normal:MEAN:SD"``
             or ``"fixed:V"``; None keeps the scenario's value.
         threads: worker threads (0, the default: every core).
-        simulate: also simulate every sample (slow): final_error, settling_time, peak_u.
+        simulate: also simulate every sample (slow): final_error, settling_time, peak_u, converged,
+            rms_error.
         out: also append the CSV here as rows finish (with its digest file FILE.digest).
         resume: complete an interrupted ``out`` instead of starting over.
         force: with simulate, run a base design that is not certified (otherwise refused with
             DesignError, as by :func:`simulate`) and simulate samples whose design is not
             certified (the CLI's --force).
+        loss_dist: DIST of links.loss per sample (``"fixed:P"`` or ``"uniform:LO:HI"`` within
+            [0, 1]; the CLI's ``--loss-dist``); needs simulate and simulation.sample_period.
+        vary_seeds: sample k runs with link and noise seeds derived from (seed, k) (the CLI's
+            ``--vary-seeds``; with simulate).
 
     Returns:
         :class:`MonteCarlo`.
@@ -683,5 +699,5 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
     """
     raw = _core.montecarlo(_handle(scenario), int(samples), int(seed), w_dist or "", mu_eta_dist or "",
                            mu_theta_dist or "", int(threads), bool(simulate), _path(out), bool(resume),
-                           bool(force))
+                           bool(force), loss_dist or "", bool(vary_seeds))
     return MonteCarlo(raw)

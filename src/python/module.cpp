@@ -31,6 +31,7 @@
 #include "formpursuit/io/robust_report.hpp"
 #include "formpursuit/io/system_export.hpp"
 #include "formpursuit/model/generate.hpp"
+#include "formpursuit/model/ranges.hpp"
 #include "formpursuit/model/scenario.hpp"
 #include "formpursuit/run/analysis.hpp"
 #include "formpursuit/run/output_sink.hpp"
@@ -254,6 +255,8 @@ py::dict summary_dict(const SimulationSummary& s) {
   d["final_error"] = s.final_error;
   d["settling_time"] = s.settling_time;
   d["peak_u"] = s.peak_u;
+  d["converged"] = s.metrics.converged;
+  d["rms_error"] = s.metrics.rms_error;
   d["ids"] = s.ids;
   py::list bias;
   for (const Eigen::Vector3d& b : s.bias_found) bias.append(vector3(b));
@@ -304,7 +307,11 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
                       const std::string& linear_solver, const std::string& controller,
                       std::optional<double> sample_period, const std::string& coords, bool verify,
                       std::optional<std::vector<int>> drones_out, const std::string& out,
-                      std::optional<std::string> export_dir, unsigned threads, bool force) {
+                      std::optional<std::string> export_dir, unsigned threads, bool force,
+                      std::optional<double> loss, std::optional<std::string> loss_policy,
+                      std::optional<long> delay_samples, std::optional<std::uint64_t> link_seed,
+                      std::optional<double> noise_p, std::optional<double> noise_v,
+                      std::optional<std::uint64_t> noise_seed) {
   const Scenario& scenario = *h.scenario;
   // The library's one options builder (run/simulate_request.hpp), as the CLI's make_options.
   SimulateRequest request;
@@ -323,6 +330,13 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
   request.export_system = export_dir.has_value();
   request.threads = threads;
   request.force = force;
+  request.loss = loss;
+  request.loss_policy = loss_policy;
+  request.delay_samples = delay_samples;
+  request.link_seed = link_seed;
+  request.noise_p = noise_p;
+  request.noise_v = noise_v;
+  request.noise_seed = noise_seed;
   SimulationOptions o = simulation_options(scenario, request, OptionSpelling::python);
 
   const Cancellation cancel;
@@ -373,7 +387,8 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
 
 py::tuple run_analyze(const ScenarioHandle& h, std::optional<double> sample_period, unsigned threads) {
   AnalysisOptions request;
-  request.sample_period = sample_period;
+  // The CLI's: the file's simulation.sample_period unless the caller gives one.
+  request.sample_period = sample_period ? sample_period : h.scenario->simulation.sample_period;
   request.threads = threads;
   std::string json, text;
   {
@@ -464,7 +479,8 @@ py::dict run_sweep_points(const ScenarioHandle& h, const std::string& param, dou
 py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, std::uint64_t seed,
                                 const std::string& w_dist, const std::string& mu_eta_dist,
                                 const std::string& mu_theta_dist, unsigned threads, bool simulate_samples,
-                                const std::string& out, bool resume, bool force) {
+                                const std::string& out, bool resume, bool force, const std::string& loss_dist,
+                                bool vary_seeds) {
   // The CLI's order of checks (src/cli/montecarlo_command.cpp): counts and distributions
   // before the scenario's design.
   check_sample_count(samples);
@@ -476,6 +492,8 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
   spec.mu_theta = Distribution::parse(mu_theta_dist, "mu_theta_dist");
   spec.simulate = simulate_samples;
   spec.force = force;
+  spec.loss = Distribution::parse(loss_dist, "loss_dist");
+  spec.vary_seeds = vary_seeds;
   const Cancellation cancel;
   std::string header, rows_text;
   std::vector<double> values;
@@ -628,7 +646,8 @@ PYBIND11_MODULE(_core, m) {
   m.def("simulate", &run_simulate, py::arg("scenario"), py::arg("t_end"), py::arg("dt"), py::arg("rtol"),
         py::arg("atol"), py::arg("method"), py::arg("linear_solver"), py::arg("controller"), py::arg("sample_period"),
         py::arg("coords"), py::arg("verify"), py::arg("drones_out"), py::arg("out"), py::arg("export_dir"),
-        py::arg("threads"), py::arg("force"));
+        py::arg("threads"), py::arg("force"), py::arg("loss"), py::arg("loss_policy"), py::arg("delay_samples"),
+        py::arg("link_seed"), py::arg("noise_p"), py::arg("noise_v"), py::arg("noise_seed"));
 
   py::class_<RobustHandle>(m, "RobustHandle", "robust's analysis (wrapped by formpursuit.Robust).")
       .def("text",
@@ -651,5 +670,5 @@ PYBIND11_MODULE(_core, m) {
         py::arg("values"));
   m.def("montecarlo", &run_montecarlo_samples, py::arg("scenario"), py::arg("samples"), py::arg("seed"),
         py::arg("w_dist"), py::arg("mu_eta_dist"), py::arg("mu_theta_dist"), py::arg("threads"), py::arg("simulate"),
-        py::arg("out"), py::arg("resume"), py::arg("force"));
+        py::arg("out"), py::arg("resume"), py::arg("force"), py::arg("loss_dist"), py::arg("vary_seeds"));
 }

@@ -2,6 +2,8 @@
 
 #include "formpursuit/core/enum_names.hpp"
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/model/ranges.hpp"
+#include "formpursuit/model/unreliable.hpp"
 
 namespace formpursuit {
 namespace {
@@ -28,6 +30,34 @@ E choice(const std::string& value, const std::string& python_name, OptionSpellin
   return *parsed;
 }
 
+/// The range table's check of an override (the CLI's own checks give the same bounds first).
+void check_range(const std::string& python_name, const RealRange& range, const std::optional<double>& v,
+                 OptionSpelling spelling) {
+  if (v)
+    if (const auto why = range_violation(range, *v)) throw UsageError(option_name(python_name, spelling) + ": " + *why);
+}
+
+/// The file's `links` and `noise` blocks with the request's overrides merged over them.
+void apply_unreliable(const Scenario& scenario, const SimulateRequest& r, OptionSpelling spelling, SimulationOptions& o) {
+  check_range("loss", ranges::loss, r.loss, spelling);
+  check_range("noise_p", ranges::sigma_p, r.noise_p, spelling);
+  check_range("noise_v", ranges::sigma_v, r.noise_v, spelling);
+  if (r.delay_samples && (*r.delay_samples < 0 || static_cast<std::uint64_t>(*r.delay_samples) > ranges::delay_samples.hi))
+    throw UsageError(option_name("delay_samples", spelling) + ": expected a whole number 0 .. " +
+                     std::to_string(ranges::delay_samples.hi) + ", got " + std::to_string(*r.delay_samples));
+  LinkOverrides links;
+  links.loss = r.loss;
+  if (r.loss_policy) links.policy = choice<LossPolicy>(*r.loss_policy, "loss_policy", spelling);
+  links.delay_samples = r.delay_samples;
+  links.seed = r.link_seed;
+  if (links.any()) o.links = merge_links(scenario.links, links);
+  NoiseOverrides noise;
+  noise.sigma_p = r.noise_p;
+  noise.sigma_v = r.noise_v;
+  noise.seed = r.noise_seed;
+  if (noise.any()) o.noise = merge_noise(scenario.noise, noise);
+}
+
 }  // namespace
 
 SimulationOptions simulation_options(const Scenario& scenario, const SimulateRequest& r, OptionSpelling spelling) {
@@ -46,12 +76,13 @@ SimulationOptions simulation_options(const Scenario& scenario, const SimulateReq
   o.verify = r.verify;
   o.drones_out = r.drones_out;
   o.csv_path = r.out;
-  o.sample_period = r.sample_period;
+  if (r.sample_period) o.sample_period = r.sample_period;  // else the file's simulation.sample_period
   o.threads = r.threads;
   o.force = r.force;
   if (r.export_system && o.sample_period)
     throw UsageError(option_name("export_system", spelling) + " exports the continuous loop x' = A x; it does not combine with " +
                      option_name("sample_period", spelling));
+  apply_unreliable(scenario, r, spelling, o);
   return o;
 }
 

@@ -5,6 +5,7 @@
 /// and the one builder that turns it into SimulationOptions. Both faces then give the same
 /// options, the same defaults and the same refusals, in their own spelling of the names.
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +30,14 @@ struct SimulateRequest {
   bool export_system{false};                   ///< the caller will export the continuous loop
   unsigned threads{0};
   bool force{false};
+  /// Overrides of the sampled law's `links` and `noise` blocks (model/unreliable.hpp); the
+  /// loss policy by its core/enum_names spelling.
+  std::optional<double> loss;
+  std::optional<std::string> loss_policy;
+  std::optional<long> delay_samples;
+  std::optional<std::uint64_t> link_seed;
+  std::optional<double> noise_p, noise_v;
+  std::optional<std::uint64_t> noise_seed;
 };
 
 /// How a refusal names the options: the command line's `--linear-solver gmres`, or the Python
@@ -40,7 +49,8 @@ enum class OptionSpelling { command_line, python };
 /// @throws UsageError, in this order, for: a name that is not one of the choices (method,
 ///         linear_solver, then coords and controller: "method: expected one of ..., got 'x'");
 ///         linear_solver gmres with method expm (CVODE's linear solver, and expm has none);
-///         export_system with a sample_period (the export is the continuous loop).
+///         export_system with a sample_period (the export is the continuous loop); loss,
+///         noise_p, noise_v or delay_samples outside the range table's bounds.
 SimulationOptions simulation_options(const Scenario& scenario, const SimulateRequest& request,
                                      OptionSpelling spelling = OptionSpelling::command_line);
 
