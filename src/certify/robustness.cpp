@@ -8,6 +8,7 @@
 #include <string>
 
 #include "formpursuit/certify/certification.hpp"
+#include "formpursuit/model/switching.hpp"
 #include "formpursuit/design/closed_loop.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/numerics/spectral.hpp"
@@ -259,6 +260,11 @@ NetworkModel assemble_network_model(const Scenario& scenario, GraphAnalysis grap
 }  // namespace
 
 NetworkModel prepare_network_model(const Scenario& scenario) {
+  // robust, sweep and montecarlo evaluate one static graph: the file's top-level edges.
+  if (scenario.switching) {
+    require_static_graph(scenario, "robust, sweep and montecarlo evaluate one static graph, so this command");
+    return prepare_network_model(scenario_with_edges(scenario, scenario.edges));
+  }
   GraphAnalysis graph = analyze_graph(scenario);
   require_assumptions(graph);
   NetworkModel model = assemble_network_model(scenario, std::move(graph), design_network(scenario));

@@ -96,6 +96,8 @@ int run_simulate(const SimulateArguments& args) {
   if (args.export_opt->count() > 0) {
     if (options.sample_period)
       throw UsageError("--export-system exports the continuous loop x' = A x; it does not combine with --sample-period");
+    if (scenario.switching)
+      throw UsageError("--export-system exports one constant loop x' = A x; a switching scenario has one per graph");
     export_dir = prepare_export_dir(args.export_dir);
   }
   ProgressReporter progress(args.progress.mode(), "simulate", "s");

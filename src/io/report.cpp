@@ -10,6 +10,8 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "io/switched_report.hpp"
+
 namespace formpursuit {
 namespace {
 
@@ -283,6 +285,7 @@ json report_json(const Scenario& s, const Analysis& a) {
   json j = report_json(s, a.certificate);
   j["feedforward_baseline"] = baseline_json(a.baseline);
   if (a.sampled) j["sampled"] = sampled_json(*a.sampled);
+  if (a.switched) add_switched_json(j, s, *a.switched);
   return j;
 }
 
@@ -290,6 +293,7 @@ void write_report_text(std::ostream& out, const Scenario& s, const Analysis& a) 
   write_report_text(out, s, a.certificate);
   write_baseline_text(out, a.baseline, s.simulation.t_end);
   if (a.sampled) write_sampled_text(out, *a.sampled);
+  if (a.switched) write_switched_text(out, s, *a.switched);
 }
 
 }  // namespace formpursuit

@@ -22,11 +22,13 @@
 #include <set>
 #include <sstream>
 #include <system_error>
+#include <tuple>
 #include <utility>
 
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/model/ranges.hpp"
+#include "formpursuit/model/switching.hpp"
 
 namespace formpursuit {
 namespace {
@@ -578,6 +580,125 @@ std::string default_name(const std::string& source) {
   return stem.empty() ? "scenario" : stem;
 }
 
+// ---------------------------------------------------------------- switching (model.md section 10)
+
+/// An array of at most `max` entries (at least one).
+void require_array(const Field& f, long long max, const std::string& what) {
+  if (!f.value.is_array()) f.fail("expected an array of " + what + ", got " + describe(f.value));
+  if (f.value.empty()) f.fail("expected at least one of " + what + ", got an empty array");
+  if (static_cast<long long>(f.value.size()) > max)
+    f.fail("expected at most " + std::to_string(max) + " " + what + ", got " + entries(f.value.size()));
+}
+
+std::string graph_names(const Switching& sw) {
+  std::string out;
+  const std::size_t shown = std::min<std::size_t>(sw.graphs.size(), 12);
+  for (std::size_t g = 0; g < shown; ++g) out += (g ? ", " : "") + sw.graphs[g].name;
+  return sw.graphs.size() > shown ? out + ", ..." : out;
+}
+
+std::vector<ScheduleEntry> read_schedule(const Field& f, const Switching& sw) {
+  require_array(f, kMaxScheduleEntries, "schedule entries {\"t\": s, \"graph\": name}");
+  std::vector<ScheduleEntry> out;
+  for (std::size_t k = 0; k < f.value.size(); ++k) {
+    const Field entry = f.at(k);
+    const Object o = read_object(entry, {"t", "graph"});
+    const Field t = o.required("t", "the time from which the graph holds, s");
+    ScheduleEntry e;
+    e.t = read_number(t);
+    if (k == 0 && e.t != 0.0) t.fail("expected the first entry's t to be 0 (the signal starts at t = 0), got " + fmt(e.t));
+    if (k > 0 && !(e.t > out.back().t))
+      t.fail("expected t strictly increasing: greater than schedule[" + std::to_string(k - 1) + "].t = " +
+             fmt(out.back().t) + ", got " + fmt(e.t));
+    const Field g = o.required("graph", "the name of one of switching.graphs");
+    if (!g.value.is_string()) g.fail("expected a graph name (a string), got " + describe(g.value));
+    const std::string name = g.value.get<std::string>();
+    const auto it = std::find_if(sw.graphs.begin(), sw.graphs.end(), [&](const SwitchingGraph& x) { return x.name == name; });
+    if (it == sw.graphs.end()) g.fail("unknown graph name " + describe(g.value).substr(11) + " (graphs: " + graph_names(sw) + ")");
+    e.graph = static_cast<std::size_t>(it - sw.graphs.begin());
+    out.push_back(e);
+  }
+  return out;
+}
+
+RandomDwell read_random_dwell(const Field& f) {
+  const Object o = read_object(f, {"dwell", "seed"});
+  RandomDwell r;
+  r.seed = 1;  // the default seed of every seeded feature
+  const Field dwell = o.required("dwell", "the dwell time tau > 0, s");
+  r.dwell = read_number(dwell);
+  if (!(r.dwell > 0.0)) dwell.fail("expected a dwell time > 0, got " + fmt(r.dwell));
+  if (const auto seed = o.get("seed")) {
+    const json& j = seed->value;
+    const std::string expected = "expected a seed: an integer in [0, 2^53], got " + describe(j);
+    if (!j.is_number()) seed->fail(expected);
+    if (j.is_number_unsigned()) r.seed = j.get<std::uint64_t>();
+    else {
+      const double x = j.get<double>();
+      if (!(x >= 0.0 && x == std::floor(x) && x <= 9007199254740992.0)) seed->fail(expected);
+      r.seed = static_cast<std::uint64_t>(x);
+    }
+  }
+  return r;
+}
+
+/// The set of (from, to, weight), for comparing a graph with the top-level edges.
+std::vector<std::tuple<int, int, double>> edge_set(const std::vector<Edge>& edges) {
+  std::vector<std::tuple<int, int, double>> out;
+  for (const Edge& e : edges) out.emplace_back(e.from, e.to, e.weight);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+/// `switching`: graphs (unique names, edges as the top-level list), then a schedule (with an
+/// optional period) or a random dwell; `edges` (if given) must equal one of the graphs.
+std::shared_ptr<const Switching> read_switching(const Field& f, const Scenario& s, bool edges_given) {
+  const Object o = read_object(f, {"graphs", "schedule", "period", "random"});
+  auto sw = std::make_shared<Switching>();
+  const Field graphs = o.required("graphs", "an array of graphs {\"name\": ..., \"edges\": [...]}");
+  require_array(graphs, kMaxSwitchingGraphs, "graphs {\"name\": ..., \"edges\": [...]}");
+  for (std::size_t k = 0; k < graphs.value.size(); ++k) {
+    const Field g = graphs.at(k);
+    const Object go = read_object(g, {"name", "edges"});
+    SwitchingGraph graph;
+    const Field name = go.required("name", "a unique non-empty name");
+    graph.name = read_name(name);
+    for (std::size_t j = 0; j < sw->graphs.size(); ++j)
+      if (sw->graphs[j].name == graph.name)
+        name.fail("duplicate graph name, also switching.graphs[" + std::to_string(j) + "]; names must be unique");
+    graph.edges = read_edges(go.required("edges", "an array of edges {\"from\": j, \"to\": i, \"weight\": a}"), s);
+    sw->graphs.push_back(std::move(graph));
+  }
+  const auto schedule = o.get("schedule");
+  const auto period = o.get("period");
+  const auto random = o.get("random");
+  if (random && (schedule || period))
+    random->fail(std::string("give either \"schedule\" (with an optional \"period\") or \"random\", not both; remove ") +
+                 (schedule ? "\"schedule\"" : "\"period\"") + " or \"random\"");
+  if (random) {
+    sw->random = read_random_dwell(*random);
+  } else {
+    if (!schedule)
+      f.fail("expected \"schedule\" (an array of {\"t\": s, \"graph\": name}) or \"random\" ({\"dwell\": s, \"seed\": n})");
+    sw->schedule = read_schedule(*schedule, *sw);
+    if (period) {
+      const double P = read_number(*period);
+      if (!(P > sw->schedule.back().t))
+        period->fail("expected a period beyond the last t (" + fmt(sw->schedule.back().t) + "), got " + fmt(P));
+      sw->period = P;
+    }
+  }
+  if (edges_given) {
+    const auto mine = edge_set(s.edges);
+    for (std::size_t g = 0; g < sw->graphs.size() && !sw->static_graph; ++g)
+      if (edge_set(sw->graphs[g].edges) == mine) sw->static_graph = g;
+    if (!sw->static_graph)
+      throw ScenarioError("edges", "expected the static graph to equal one of switching.graphs (" + graph_names(*sw) +
+                                       ") as a set of edges; omit \"edges\" or copy one of the graphs");
+  }
+  return sw;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------- public API
@@ -616,14 +737,19 @@ Scenario parse_scenario(std::string_view text, const std::string& source) {
   if (!root.is_object())
     throw ScenarioError("", source + ": expected a JSON object at the top level, got " + describe(root));
   const Object o = read_object(
-      Field{root, ""}, {"name", "target", "drones", "edges", "gains", "design", "initial", "simulation"});
+      Field{root, ""}, {"name", "target", "drones", "edges", "gains", "design", "initial", "simulation", "switching"});
   Scenario s;
   const auto name = o.get("name");
   s.name = name ? read_name(*name) : default_name(source);
   s.target = read_target(o.required("target", "an object {\"order\": n, \"state0\": [...]}"));
   std::vector<DroneDesignBlock> drone_designs;
   s.drones = read_drones(o.required("drones", "a non-empty array of drones"), drone_designs);
-  s.edges = read_edges(o.required("edges", "an array of edges {\"from\": j, \"to\": i, \"weight\": a}"), s);
+  const auto switching = o.get("switching");
+  const auto edges = o.get("edges");
+  // With "switching" the static graph may be omitted (extensions.md section 3).
+  if (edges || !switching)
+    s.edges = read_edges(o.required("edges", "an array of edges {\"from\": j, \"to\": i, \"weight\": a}"), s);
+  if (switching) s.switching = read_switching(*switching, s, edges.has_value());
   s.gains = read_gains(o.required("gains", "an object {\"mu_eta\": ..., \"mu_theta\": ...}"));
   s.design = read_design(o.required("design", "an object {\"controller_poles\": [...], \"observer_poles\": [...]}"));
   for (const DroneDesignBlock& block : drone_designs)

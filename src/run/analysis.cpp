@@ -4,6 +4,7 @@
 
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/model/ranges.hpp"
+#include "formpursuit/model/switching.hpp"
 
 namespace formpursuit {
 
@@ -11,7 +12,15 @@ Analysis analyze(const Scenario& scenario, const AnalysisOptions& options) {
   if (options.sample_period)
     if (const auto why = range_violation(ranges::sample_period, *options.sample_period))
       throw UsageError("--sample-period: " + *why);
-  Analysis a{certify_network(scenario, options.threads), {}, std::nullopt};
+  if (scenario.switching) {
+    if (options.sample_period)
+      throw UsageError("--sample-period with switching topologies is not implemented yet; omit --sample-period");
+    const Scenario reference = reference_scenario(scenario);
+    Analysis a = analyze(reference, options);
+    a.switched = certify_switching(scenario, a.certificate.design.riccati, a.certificate.drones);
+    return a;
+  }
+  Analysis a{certify_network(scenario, options.threads), {}, std::nullopt, std::nullopt};
   a.baseline.drones = feedforward_steady_errors(scenario, a.certificate.design);
   a.baseline.abscissa = feedforward_abscissa(scenario, a.certificate);
   if (options.sample_period)

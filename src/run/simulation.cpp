@@ -15,6 +15,7 @@
 #include "formpursuit/loop/loop_factory.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
 #include "formpursuit/model/ranges.hpp"
+#include "formpursuit/model/switching.hpp"
 #include "formpursuit/numerics/spectral.hpp"
 
 namespace formpursuit {
@@ -186,6 +187,30 @@ struct ErrorTracker {
   }
 };
 
+/// The exact switched propagation (one expm per distinct (graph, step)) at every output time.
+Eigen::MatrixXd switched_reference(const Switching& switching, const SwitchedLoop& loop, const ClosedLoopSystem& system,
+                                   const std::vector<double>& times) {
+  Eigen::MatrixXd ref(system.dim(), static_cast<Index>(times.size()));
+  auto exact = make_switched_exact_integrator(loop.A, switched_intervals(switching, times.back()));
+  exact->integrate(system.initial_state(), times, [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
+    ref.col(static_cast<Index>(k)) = x;
+    return true;
+  });
+  return ref;
+}
+
+/// A switching scenario's run: the robust law in physical coordinates, continuous.
+void validate_switched(const SimulationOptions& o) {
+  if (o.coords != Coordinates::physical)
+    throw UsageError("--coords error needs one fixed graph (a fixed eta_c*); a switching scenario runs in physical "
+                     "coordinates only: use --coords physical");
+  if (o.controller != Controller::robust)
+    throw UsageError("--controller feedforward is not available with switching topologies; use --controller robust");
+  if (o.sample_period)
+    throw UsageError("--sample-period with switching topologies is not implemented yet; run the continuous law "
+                     "(omit --sample-period)");
+}
+
 /// The exact reference (physical coordinates) at every output time, dim x n_times.
 Eigen::MatrixXd exact_reference(const ClosedLoopSystem& system, const std::vector<double>& times) {
   Eigen::MatrixXd ref(system.physical_layout().dim, static_cast<Index>(times.size()));
@@ -244,9 +269,17 @@ SimulationSummary summary_header(const Scenario& scenario, const NetworkCertific
 class Verifier {
  public:
   Verifier(const Scenario& scenario, const NetworkCertificate& cert, const ClosedLoopSystem& system,
-           const SimulationOptions& o, const std::vector<double>& times, bool unstable)
+           const SimulationOptions& o, const std::vector<double>& times, bool unstable,
+           const SwitchedLoop* switched = nullptr)
       : system_(system) {
     if (!o.verify) return;
+    if (switched) {  // the exact product of matrix exponentials over the switching intervals
+      if (system.dim() > o.dense_limit)
+        throw UsageError("--verify needs the dense exponentials of the " + std::to_string(system.dim()) +
+                         "-state system (limit " + std::to_string(o.dense_limit) + ")");
+      reference_ = switched_reference(*scenario.switching, *switched, system, times);
+      return;
+    }
     if (o.sample_period) {
       reference_ = sampled_reference(scenario, cert, system, times, *o.sample_period);
       return;
@@ -326,6 +359,36 @@ std::unique_ptr<Integrator> run_integrator(const Scenario& scenario, const Netwo
   return make_sampled_main_integrator(scenario, cert, system, o, s.unstable);
 }
 
+/// The summary's switching facts: the signal, its switches, the periodic certificate (whose
+/// verdict replaces the reference graph's abscissa as "unstable") and the predicted bias.
+void switched_header(const Scenario& scenario, const SwitchedLoop& loop, const SimulationOptions& o, SimulationSummary& s) {
+  s.switching = loop.certificate.signal;
+  s.switches = switched_intervals(*scenario.switching, o.t_end).size() - 1;
+  if (loop.certificate.periodic) {
+    s.switched_certificate = loop.certificate.periodic;
+    s.unstable = !loop.certificate.periodic->converges();
+  }
+  s.bias_predicted_known = loop.certificate.consensus_bias.has_value();
+  if (s.bias_predicted_known) s.bias_predicted = *loop.certificate.consensus_bias;
+}
+
+/// A switched run's integrator: the exact propagator (one expm per distinct (graph, step))
+/// where `auto` or `expm` would take it for the fixed loop, CVODE re-initialised at every
+/// switch otherwise.
+std::unique_ptr<Integrator> switched_run_integrator(const Scenario& scenario, const NetworkCertificate& cert,
+                                                    const ClosedLoopSystem& system, const SwitchedLoop& loop,
+                                                    const SimulationOptions& o, const SimulationSummary& s) {
+  if (o.method == SimulationMethod::expm && system.dim() > o.dense_limit)
+    throw UsageError("--method expm propagates densely; this system has " + std::to_string(system.dim()) +
+                     " states (limit " + std::to_string(o.dense_limit) + "): use --method bdf");
+  const bool exact = o.method == SimulationMethod::expm ||
+                     (o.method == SimulationMethod::automatic && system.dim() <= o.auto_expm_states &&
+                      o.linear_solver == LinearSolverKind::klu);
+  const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
+  return make_switched_loop_integrator(loop, system.layout(), switched_intervals(*scenario.switching, o.t_end), exact,
+                                       cvode_options(system, cert.graph, o, m, !s.unstable));
+}
+
 /// What the integration loop leaves behind besides the summary flags.
 struct RunRecord {
   ErrorTracker track;
@@ -382,6 +445,7 @@ void record_metrics(const Scenario& scenario, const RunRecord& rec, const std::v
 /// The checks of a run's options that need the assembled loop, and the loop itself.
 ClosedLoopSystem assemble_run_loop(const Scenario& scenario, const NetworkCertificate& cert,
                                    const SimulationOptions& o) {
+  if (scenario.switching) return assemble_loop(reference_scenario(scenario), cert.graph, cert.design, o.coords, o.controller);
   if (o.sample_period && o.coords == Coordinates::error)
     throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
   ClosedLoopSystem system = assemble_loop(scenario, cert.graph, cert.design, o.coords, o.controller);
@@ -398,18 +462,28 @@ PreparedSimulation prepare_simulation(const Scenario& scenario, NetworkCertifica
                                       const SimulationOptions& o) {
   const auto start = Clock::now();
   validate(scenario, o);
+  if (scenario.switching) validate_switched(o);
   if (!o.force) require_certified(certificate, kRefusal);
   ClosedLoopSystem system = assemble_run_loop(scenario, certificate, o);
-  return PreparedSimulation{std::move(certificate), std::move(system), seconds_since(start)};
+  PreparedSimulation p{std::move(certificate), std::move(system), 0.0, nullptr};
+  if (scenario.switching) p.switched = std::make_shared<const SwitchedLoop>(assemble_switched_loop(scenario, p.certificate, p.system));
+  p.preparation_seconds = seconds_since(start);
+  return p;
 }
 
 PreparedSimulation prepare_simulation(const Scenario& scenario, const SimulationOptions& o) {
   const auto start = Clock::now();
   validate(scenario, o);
-  NetworkCertificate cert = certify_network(scenario, o.threads);
+  if (scenario.switching) validate_switched(o);
+  // With switching the static stages run on the reference graph (model/switching.hpp).
+  NetworkCertificate cert = scenario.switching ? certify_network(reference_scenario(scenario), o.threads)
+                                               : certify_network(scenario, o.threads);
   if (!o.force) require_certified(cert, kRefusal);
   ClosedLoopSystem system = assemble_run_loop(scenario, cert, o);
-  return PreparedSimulation{std::move(cert), std::move(system), seconds_since(start)};
+  PreparedSimulation p{std::move(cert), std::move(system), 0.0, nullptr};
+  if (scenario.switching) p.switched = std::make_shared<const SwitchedLoop>(assemble_switched_loop(scenario, p.certificate, p.system));
+  p.preparation_seconds = seconds_since(start);
+  return p;
 }
 
 SimulationSummary simulate(const Scenario& scenario, const PreparedSimulation& prepared, const SimulationOptions& o,
@@ -421,9 +495,12 @@ SimulationSummary simulate(const Scenario& scenario, const PreparedSimulation& p
     throw std::invalid_argument("simulate: the prepared loop was assembled for other coordinates or another controller");
   const std::vector<double> times = output_times(o.t_end, o.dt);
   SimulationSummary s = summary_header(scenario, cert, system, o);
-  Verifier verifier(scenario, cert, system, o, times, s.unstable);
+  if (prepared.switched) switched_header(scenario, *prepared.switched, o, s);
+  Verifier verifier(scenario, cert, system, o, times, s.unstable, prepared.switched.get());
   sink.begin(scenario, csv_drone_indices(scenario, o));
-  std::unique_ptr<Integrator> integrator = run_integrator(scenario, cert, system, o, s);
+  std::unique_ptr<Integrator> integrator = prepared.switched
+                                               ? switched_run_integrator(scenario, cert, system, *prepared.switched, o, s)
+                                               : run_integrator(scenario, cert, system, o, s);
   s.integrator = integrator->name();
   const auto t_integrate = Clock::now();
   const RunRecord rec = integrate_run(system, *integrator, times, o, sink, verifier, s);
@@ -463,6 +540,19 @@ namespace {
 /// The integrator statistics line, in the integrator's own terms.
 void print_statistics(std::ostream& out, const SimulationSummary& s) {
   const auto& st = s.stats;
+  if (s.integrator == "switched-expm") {
+    out << "integrator statistics: switching intervals " << st.restarts << ", steps " << st.steps
+        << ", expm evaluations " << st.expm_evaluations << " (one per distinct (graph, step))\n";
+    return;
+  }
+  if (s.integrator.starts_with("switched-")) {
+    out << "integrator statistics: switching intervals " << st.restarts << " (CVODE re-initialised at each), steps "
+        << st.steps << ", rhs evals " << st.rhs_evals << linear_solver_counts(s) << ", newton iterations "
+        << st.nonlinear_iterations << ", newton failures " << st.nonlinear_failures << ", error test failures "
+        << st.error_test_failures << ", last order " << st.last_order << ", last step "
+        << format_significant(st.last_step) << " s\n";
+    return;
+  }
   if (s.integrator == "sampled-exact") {
     out << "integrator statistics: sample steps " << st.steps << " (exact one-period transition, one expm";
     if (st.expm_evaluations > 1) out << "; " << st.expm_evaluations - 1 << " more for the rows between samples";
@@ -511,14 +601,24 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
   out << "settling time (1 % of initial max|e|): "
       << (std::isfinite(s.settling_time) ? format_significant(s.settling_time) + " s" : std::string("not settled")) << "\n";
   out << "peak |u|: " << format_significant(s.peak_u) << " m/s^2\n";
-  out << "consensus bias predicted eta_c*: " << vec3(s.bias_predicted, 10) << " m\n";
+  if (s.bias_predicted_known) out << "consensus bias predicted eta_c*: " << vec3(s.bias_predicted, 10) << " m\n";
+  else out << "consensus bias predicted eta_c*: none (no closed form for this switching signal)\n";
   if (s.bias_found.size() <= 10)
     for (std::size_t i = 0; i < s.bias_found.size(); ++i)
       out << "consensus bias found, drone " << s.ids[i] << " (eta - p at t = " << format_significant(s.t_reached) << "): "
           << vec3(s.bias_found[i], 10) << " m\n";
   out << "consensus bias max deviation: " << format_significant(s.bias_deviation) << " m\n";
-  out << "network abscissa: " << format_significant(s.network_abscissa, 10) << (s.network_abscissa < 0.0 ? " stable" : " unstable")
+  out << (s.switching.empty() ? "network abscissa: " : "network abscissa (reference graph): ") << format_significant(s.network_abscissa, 10) << (s.network_abscissa < 0.0 ? " stable" : " unstable")
       << "\n";
+  if (!s.switching.empty()) {
+    out << "switching: " << s.switching << "; " << s.switches << (s.switches == 1 ? " switch" : " switches")
+        << " up to t = " << format_significant(s.t_end) << " s\n";
+    if (s.switched_certificate) {
+      const PeriodicCertificate& c = *s.switched_certificate;
+      out << "switched certificate: rho_eta " << format_significant(c.rho_eta, 10) << ", rho_theta "
+          << format_significant(c.rho_theta, 10) << (c.converges() ? " converges" : " does not converge") << "\n";
+    }
+  }
   if (s.sample_period)
     out << "sample period: " << format_significant(*s.sample_period) << " s (sampled-data law, model.md section 9), spectral radius "
         << format_significant(*s.sampled_spectral_radius, 10) << (*s.sampled_spectral_radius < 1.0 ? " stable" : " unstable") << "\n";

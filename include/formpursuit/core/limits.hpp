@@ -22,4 +22,16 @@ inline constexpr unsigned long long kMaxSamples = 100000000;
 /// The most points of `sweep --count`: every point's value and row are kept until the run ends.
 inline constexpr long long kMaxSweepPoints = 1000000;
 
+/// The most graphs of a scenario's `switching.graphs` (each is analysed and, for a run,
+/// assembled into its own closed-loop matrix).
+inline constexpr long long kMaxSwitchingGraphs = 1000;
+
+/// The most entries of `switching.schedule`.
+inline constexpr long long kMaxScheduleEntries = 100000;
+
+/// The most switching intervals one run or certificate may cover (t_end / dwell, or the
+/// schedule repeated over t_end): each interval is one CVODE re-initialisation and one entry
+/// of the segment list kept in memory.
+inline constexpr long long kMaxSwitchingIntervals = 1000000;
+
 }  // namespace formpursuit

@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 #include <array>
 #include <complex>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -93,6 +94,8 @@ struct SimulationSettings {
   double atol{1e-10};
 };
 
+struct Switching;  // model/switching.hpp
+
 struct Scenario {
   std::string name;
   Target target;
@@ -104,6 +107,10 @@ struct Scenario {
   InitialValues theta;  ///< theta_i(0), 3(n+1) entries per drone
   InitialValues z;      ///< z_i(0), 6 + 3 m_i entries per drone
   SimulationSettings simulation;
+  /// The optional `switching` block (model.md section 10, model/switching.hpp); null for a
+  /// fixed topology. Immutable and shared by copies. With it, `edges` may be empty (omitted in
+  /// the file): Switching::static_graph says whether the file gave a static graph.
+  std::shared_ptr<const Switching> switching;
 
   /// Index into `drones` of the drone with this id, or -1.
   int index_of(int id) const;

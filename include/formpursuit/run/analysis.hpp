@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "formpursuit/certify/certification.hpp"
+#include "formpursuit/certify/switched.hpp"
 #include "formpursuit/loop/feedforward.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
 #include "formpursuit/model/scenario.hpp"
@@ -36,11 +37,15 @@ struct Analysis {
   NetworkCertificate certificate;
   FeedforwardBaseline baseline;
   std::optional<SampledAnalysis> sampled;
+  /// A switching scenario's certificate (model.md section 10); `certificate` and `baseline`
+  /// are then those of the reference graph (model/switching.hpp reference_scenario).
+  std::optional<SwitchedCertificate> switched;
 };
 
 /// Runs `analyze`: certify_network, the feedforward baseline and the sampled analysis.
 /// @throws UsageError if the sample period is not a positive finite number (or below
 ///         kMinSamplePeriod, sampled_stability).
+/// @throws UsageError for a sample period with a switching scenario (not implemented).
 /// @throws ScenarioError, DesignError as certify_network.
 Analysis analyze(const Scenario& scenario, const AnalysisOptions& options = {});
 

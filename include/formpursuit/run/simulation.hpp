@@ -13,6 +13,7 @@
 #include <functional>
 #include <iosfwd>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -20,6 +21,7 @@
 
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/loop/closed_loop_system.hpp"
+#include "formpursuit/loop/switched_loop.hpp"
 #include "formpursuit/ode/integrate.hpp"
 #include "formpursuit/model/scenario.hpp"
 #include "formpursuit/run/output_sink.hpp"
@@ -150,6 +152,13 @@ struct SimulationSummary {
   /// through (`--force`); the summary text then has a line `certificate: UNCERTIFIED ...`.
   bool certified{true};
   std::vector<std::string> nominal_failures;  ///< the failing nominal checks (empty when certified)
+  /// Switching topologies (model.md section 10): Switching::describe(), empty for a fixed graph.
+  std::string switching;
+  std::size_t switches{0};  ///< switching instants in (0, t_end]
+  /// Periodic schedules: the exact certificate's radii and verdict (certify/switched.hpp).
+  std::optional<PeriodicCertificate> switched_certificate;
+  /// false when no eta_c* can be predicted (random switching, or a union without spanning tree).
+  bool bias_predicted_known{true};
 };
 
 /// The stages a run consumes, each computed once and handed on: the certificate (network
@@ -157,8 +166,11 @@ struct SimulationSummary {
 /// coordinates and law.
 struct PreparedSimulation {
   NetworkCertificate certificate;
+  /// The reference loop (model/switching.hpp reference_scenario: layout, outputs, x(0)); with
+  /// switching also `switched`, the loop on every graph, which the run integrates.
   ClosedLoopSystem system;
   double preparation_seconds{0.0};  ///< wall time of the stages computed here (part of the summary's)
+  std::shared_ptr<const SwitchedLoop> switched;  ///< null for a fixed graph
 };
 
 /// Validates the options, certifies (certify_network with options.threads) and assembles the loop.
