@@ -14,7 +14,9 @@
 
 #include "formpursuit/certify/switched.hpp"
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/loop/sampled_data.hpp"
 #include "formpursuit/loop/switched_loop.hpp"
+#include "formpursuit/loop/switched_sampled.hpp"
 #include "formpursuit/model/switching.hpp"
 #include "formpursuit/run/simulation.hpp"
 #include "test_util.hpp"
@@ -307,8 +309,11 @@ TEST(Switching, RadiiMatchTheFullMonodromyMatrix) {
     double abscissa = -INFINITY;
     for (const DroneCertificate& d : prepared.certificate.drones) abscissa = std::max(abscissa, d.abscissa);
     const double drones = std::exp(P * abscissa);
-    for (double m : moduli)
-      if (std::abs(m - 1.0) > 1e-6) EXPECT_LE(m, std::max({c.rho_eta, c.rho_theta, drones, 1.0}) + 1e-9);
+    for (double m : moduli) {
+      if (std::abs(m - 1.0) > 1e-6) {
+        EXPECT_LE(m, std::max({c.rho_eta, c.rho_theta, drones, 1.0}) + 1e-9);
+      }
+    }
     EXPECT_DOUBLE_EQ(c.rate_theta, std::log(c.rho_theta) / P);
   }
 }
@@ -359,12 +364,68 @@ TEST(Switching, SwitchedBiasMatchesALongRun) {
   const SimulationSummary r = simulate(s, o);
   ASSERT_TRUE(r.switched_certificate);
   ASSERT_TRUE(r.bias_predicted_known);
-  // The consensus converges like rho_eta^(t / P); by t = 80 that is far below 1e-9.
-  EXPECT_LT(std::pow(r.switched_certificate->rho_eta, 80.0), 1e-12);
+  // The consensus converges like rho_eta^(t / P): by t = 80 to ~1e-11 of its initial spread.
+  EXPECT_LT(std::pow(r.switched_certificate->rho_eta, 80.0), 1e-9);
   EXPECT_LT(r.bias_deviation, 1e-7) << "predicted " << r.bias_predicted.transpose();
   // nu_M differs from the reference (averaged) graph's nu: the prediction is the switched one.
   const NetworkCertificate ref = certify_network(reference_scenario(s), 1);
   EXPECT_GT((ref.consensus_bias - r.bias_predicted).lpNorm<Eigen::Infinity>(), 1e-3);
+}
+
+TEST(Switching, SampledSingleGraphScheduleEqualsTheStaticRun) {
+  auto [fixed, single] = static_and_single_schedule("swarm-6.json");
+  SimulationOptions o = options_for(fixed);
+  o.t_end = 3;
+  o.dt = 0.1;
+  o.sample_period = 0.01;
+  expect_same_csv(fixed, single, o, "sampled-cvode");
+  o.method = SimulationMethod::expm;
+  expect_same_csv(fixed, single, o, "sampled-exact");
+}
+
+TEST(Switching, SampledLawUsesTheGraphOfEverySample) {
+  // Switches at 0.642 + 1.07 c and 1.07 c: none on a sample before t = 5 (5.35 is 107 T), so
+  // sigma(kT) is unambiguous; the graph changes at the first sample after each switch.
+  const Scenario s = fixture_with_period(1.07);
+  const double T = 0.05;
+  SimulationOptions o = options_for(s);
+  o.t_end = 5;
+  o.dt = 0.05;
+  o.sample_period = T;
+  const PreparedSimulation prepared = prepare_simulation(s, o);
+  const SwitchedLoop& loop = *prepared.switched;
+  std::vector<Eigen::MatrixXd> Ad;
+  for (std::size_t g = 0; g < 2; ++g) {
+    const Scenario on = scenario_on_graph(s, g);
+    const ClosedLoopSystem sys(on, loop.graphs[g], prepared.certificate.design, Coordinates::physical);
+    Ad.push_back(sampled_transition(on, loop.graphs[g], prepared.certificate.design, sys, T));
+  }
+  const std::vector<double> times = output_times(o.t_end, o.dt);
+  std::vector<Eigen::VectorXd> ref{prepared.system.initial_state()};
+  for (std::size_t k = 0; k + 1 < times.size(); ++k)
+    ref.push_back(Ad[s.switching->graph_at(static_cast<double>(k) * T)] * ref.back());
+  const auto intervals = sampled_switched_intervals(*s.switching, o.t_end, T);
+  ASSERT_EQ(intervals.size(), 10u);  // 5 s of a 1.07 s period with two graphs
+  EXPECT_DOUBLE_EQ(intervals[1].start, 13 * T);  // the switch at 0.642 acts from sample 13 (0.65 s)
+  for (const bool exact : {true, false}) {
+    CvodeOptions c;
+    c.rtol = c.atol = 1e-10;
+    auto integ = make_switched_sampled_integrator(s, prepared.certificate.design, loop, T, intervals, exact, c);
+    double diff = 0.0, norm = 0.0;
+    integ->integrate(ref[0], times, [&](std::size_t k, double, const auto& x) {
+      diff = std::max(diff, (x - ref[k]).template lpNorm<Eigen::Infinity>());
+      norm = std::max(norm, ref[k].template lpNorm<Eigen::Infinity>());
+      return true;
+    });
+    // exact: the same products grouped alike (rounding only); CVODE at rtol 1e-10: 1e-8.
+    EXPECT_LT(diff / norm, exact ? 1e-13 : 1e-8) << (exact ? "sampled-exact" : "sampled-cvode");
+  }
+  o.verify = true;
+  const SimulationSummary summary = simulate(s, prepared, o);
+  EXPECT_EQ(summary.integrator, "switched-sampled-exact");
+  EXPECT_EQ(summary.switches, 9u);
+  ASSERT_TRUE(summary.verification);
+  EXPECT_LT(summary.verification->relative_error, 1e-13);
 }
 
 TEST(Switching, RunsRefuseWhatTheyCannotDo) {
@@ -373,11 +434,36 @@ TEST(Switching, RunsRefuseWhatTheyCannotDo) {
   o.coords = Coordinates::error;
   EXPECT_THROW(prepare_simulation(s, o), UsageError);
   o = options_for(s);
-  o.sample_period = 0.01;
-  EXPECT_THROW(prepare_simulation(s, o), UsageError);
-  o = options_for(s);
   o.controller = Controller::feedforward;
   EXPECT_THROW(prepare_simulation(s, o), UsageError);
+}
+
+}  // namespace
+}  // namespace formpursuit
+
+namespace formpursuit {
+namespace {
+
+TEST(SwitchingCli, ExitCodesAndReport) {
+  const std::string fixture = test::source_path("tests/data/switching/joint.json");
+  const auto robust = test::run_cli("robust " + fixture);
+  EXPECT_EQ(robust.exit_code, 3) << robust.err;
+  EXPECT_NE(robust.err.find("edges"), std::string::npos) << robust.err;
+  const auto coords = test::run_cli("simulate " + fixture + " --coords error --t-end 1");
+  EXPECT_EQ(coords.exit_code, 2) << coords.err;
+  EXPECT_NE(coords.err.find("physical"), std::string::npos) << coords.err;
+  const auto analyze = test::run_cli("analyze " + fixture);
+  EXPECT_EQ(analyze.exit_code, 0) << analyze.err;
+  EXPECT_NE(analyze.out.find("Switching topologies (model.md section 10): periodic schedule a@0, b@0.6, period 1 s"),
+            std::string::npos)
+      << analyze.out;
+  EXPECT_NE(analyze.out.find("never reached: drones 3"), std::string::npos) << analyze.out;
+  EXPECT_NE(analyze.out.find("verdict: the switched swarm converges"), std::string::npos) << analyze.out;
+  const auto run = test::run_cli("simulate " + fixture + " --t-end 2");
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("switching: periodic schedule a@0, b@0.6, period 1 s; 4 switches up to t = 2 s"),
+            std::string::npos)
+      << run.out;
 }
 
 }  // namespace

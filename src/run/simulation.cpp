@@ -14,6 +14,7 @@
 #include "formpursuit/loop/feedforward.hpp"
 #include "formpursuit/loop/loop_factory.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/loop/switched_sampled.hpp"
 #include "formpursuit/model/ranges.hpp"
 #include "formpursuit/model/switching.hpp"
 #include "formpursuit/numerics/spectral.hpp"
@@ -188,10 +189,17 @@ struct ErrorTracker {
 };
 
 /// The exact switched propagation (one expm per distinct (graph, step)) at every output time.
-Eigen::MatrixXd switched_reference(const Switching& switching, const SwitchedLoop& loop, const ClosedLoopSystem& system,
+/// With a sample period: the exact sampled propagation with the graph sigma(kT) at sample k.
+Eigen::MatrixXd switched_reference(const Scenario& scenario, const NetworkCertificate& cert, const SwitchedLoop& loop,
+                                   const ClosedLoopSystem& system, const SimulationOptions& o,
                                    const std::vector<double>& times) {
   Eigen::MatrixXd ref(system.dim(), static_cast<Index>(times.size()));
-  auto exact = make_switched_exact_integrator(loop.A, switched_intervals(switching, times.back()));
+  const Switching& switching = *scenario.switching;
+  auto exact = o.sample_period
+                   ? make_switched_sampled_integrator(
+                         scenario, cert.design, loop, *o.sample_period,
+                         sampled_switched_intervals(switching, times.back(), *o.sample_period), true, CvodeOptions{})
+                   : make_switched_exact_integrator(loop.A, switched_intervals(switching, times.back()));
   exact->integrate(system.initial_state(), times, [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
     ref.col(static_cast<Index>(k)) = x;
     return true;
@@ -206,9 +214,6 @@ void validate_switched(const SimulationOptions& o) {
                      "coordinates only: use --coords physical");
   if (o.controller != Controller::robust)
     throw UsageError("--controller feedforward is not available with switching topologies; use --controller robust");
-  if (o.sample_period)
-    throw UsageError("--sample-period with switching topologies is not implemented yet; run the continuous law "
-                     "(omit --sample-period)");
 }
 
 /// The exact reference (physical coordinates) at every output time, dim x n_times.
@@ -277,7 +282,7 @@ class Verifier {
       if (system.dim() > o.dense_limit)
         throw UsageError("--verify needs the dense exponentials of the " + std::to_string(system.dim()) +
                          "-state system (limit " + std::to_string(o.dense_limit) + ")");
-      reference_ = switched_reference(*scenario.switching, *switched, system, times);
+      reference_ = switched_reference(scenario, cert, *switched, system, o, times);
       return;
     }
     if (o.sample_period) {
@@ -359,11 +364,20 @@ std::unique_ptr<Integrator> run_integrator(const Scenario& scenario, const Netwo
   return make_sampled_main_integrator(scenario, cert, system, o, s.unstable);
 }
 
+/// Switching instants in (0, t_end] (the intervals start at or before t_end).
+std::size_t switch_count(const std::vector<SwitchedInterval>& intervals) { return intervals.size() - 1; }
+
 /// The summary's switching facts: the signal, its switches, the periodic certificate (whose
 /// verdict replaces the reference graph's abscissa as "unstable") and the predicted bias.
 void switched_header(const Scenario& scenario, const SwitchedLoop& loop, const SimulationOptions& o, SimulationSummary& s) {
   s.switching = loop.certificate.signal;
-  s.switches = switched_intervals(*scenario.switching, o.t_end).size() - 1;
+  if (o.sample_period) {  // the sampled law: no closed-form certificate here (section 10 is continuous)
+    s.sample_period = o.sample_period;
+    s.switches = switch_count(sampled_switched_intervals(*scenario.switching, o.t_end, *o.sample_period));
+    s.bias_predicted_known = false;
+    return;
+  }
+  s.switches = switch_count(switched_intervals(*scenario.switching, o.t_end));
   if (loop.certificate.periodic) {
     s.switched_certificate = loop.certificate.periodic;
     s.unstable = !loop.certificate.periodic->converges();
@@ -385,6 +399,15 @@ std::unique_ptr<Integrator> switched_run_integrator(const Scenario& scenario, co
                      (o.method == SimulationMethod::automatic && system.dim() <= o.auto_expm_states &&
                       o.linear_solver == LinearSolverKind::klu);
   const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
+  if (o.sample_period) {
+    const double T = *o.sample_period;
+    const bool sampled_exact = o.method == SimulationMethod::expm ||
+                               (o.method == SimulationMethod::automatic && system.dim() <= o.auto_sampled_exact_states &&
+                                o.linear_solver == LinearSolverKind::klu);
+    return make_switched_sampled_integrator(scenario, cert.design, loop, T,
+                                            sampled_switched_intervals(*scenario.switching, o.t_end, T), sampled_exact,
+                                            cvode_options(system, cert.graph, o, m, !s.unstable));
+  }
   return make_switched_loop_integrator(loop, system.layout(), switched_intervals(*scenario.switching, o.t_end), exact,
                                        cvode_options(system, cert.graph, o, m, !s.unstable));
 }
@@ -445,7 +468,11 @@ void record_metrics(const Scenario& scenario, const RunRecord& rec, const std::v
 /// The checks of a run's options that need the assembled loop, and the loop itself.
 ClosedLoopSystem assemble_run_loop(const Scenario& scenario, const NetworkCertificate& cert,
                                    const SimulationOptions& o) {
-  if (scenario.switching) return assemble_loop(reference_scenario(scenario), cert.graph, cert.design, o.coords, o.controller);
+  if (scenario.switching) {
+    ClosedLoopSystem system = assemble_loop(reference_scenario(scenario), cert.graph, cert.design, o.coords, o.controller);
+    if (o.sample_period) validate_sampled(o, system.dim());
+    return system;
+  }
   if (o.sample_period && o.coords == Coordinates::error)
     throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
   ClosedLoopSystem system = assemble_loop(scenario, cert.graph, cert.design, o.coords, o.controller);
@@ -545,6 +572,19 @@ void print_statistics(std::ostream& out, const SimulationSummary& s) {
         << ", expm evaluations " << st.expm_evaluations << " (one per distinct (graph, step))\n";
     return;
   }
+  if (s.integrator == "switched-sampled-exact") {
+    out << "integrator statistics: switching intervals " << st.restarts << ", sample steps " << st.steps
+        << " (exact one-period transition per graph)\n";
+    return;
+  }
+  if (s.integrator.starts_with("switched-sampled-")) {
+    out << "integrator statistics: CVODE re-initialisations " << st.restarts << " (at every sample and switch), steps "
+        << st.steps << ", rhs evals " << st.rhs_evals << linear_solver_counts(s) << ", newton iterations "
+        << st.nonlinear_iterations << ", newton failures " << st.nonlinear_failures << ", error test failures "
+        << st.error_test_failures << ", last order " << st.last_order << ", last step "
+        << format_significant(st.last_step) << " s\n";
+    return;
+  }
   if (s.integrator.starts_with("switched-")) {
     out << "integrator statistics: switching intervals " << st.restarts << " (CVODE re-initialised at each), steps "
         << st.steps << ", rhs evals " << st.rhs_evals << linear_solver_counts(s) << ", newton iterations "
@@ -607,7 +647,7 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
     for (std::size_t i = 0; i < s.bias_found.size(); ++i)
       out << "consensus bias found, drone " << s.ids[i] << " (eta - p at t = " << format_significant(s.t_reached) << "): "
           << vec3(s.bias_found[i], 10) << " m\n";
-  out << "consensus bias max deviation: " << format_significant(s.bias_deviation) << " m\n";
+  if (s.bias_predicted_known) out << "consensus bias max deviation: " << format_significant(s.bias_deviation) << " m\n";
   out << (s.switching.empty() ? "network abscissa: " : "network abscissa (reference graph): ") << format_significant(s.network_abscissa, 10) << (s.network_abscissa < 0.0 ? " stable" : " unstable")
       << "\n";
   if (!s.switching.empty()) {
@@ -619,7 +659,10 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
           << format_significant(c.rho_theta, 10) << (c.converges() ? " converges" : " does not converge") << "\n";
     }
   }
-  if (s.sample_period)
+  if (s.sample_period && !s.sampled_spectral_radius)
+    out << "sample period: " << format_significant(*s.sample_period)
+        << " s (sampled-data law, model.md section 9; graph sigma(kT) at sample k: no single spectral radius)\n";
+  if (s.sample_period && s.sampled_spectral_radius)
     out << "sample period: " << format_significant(*s.sample_period) << " s (sampled-data law, model.md section 9), spectral radius "
         << format_significant(*s.sampled_spectral_radius, 10) << (*s.sampled_spectral_radius < 1.0 ? " stable" : " unstable") << "\n";
   if (s.diverged && s.integrator_failure.empty())
