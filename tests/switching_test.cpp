@@ -331,7 +331,7 @@ TEST(Switching, EachGraphFailsAloneButTheUnionIsConnected) {
   ASSERT_TRUE(c.periodic);
   EXPECT_TRUE(c.periodic->eigenvalue_one_simple);
   EXPECT_LT(c.periodic->rho_eta, 1.0);
-  EXPECT_FALSE(c.periodic->drones_hurwitz);  // no drone certificates were given
+  EXPECT_TRUE(c.periodic->drones_hurwitz);  // vacuously: no drone certificates were given
 }
 
 TEST(Switching, ShortPeriodConvergesLongPeriodDoesNot) {
@@ -357,7 +357,13 @@ TEST(Switching, ShortPeriodConvergesLongPeriodDoesNot) {
 }
 
 TEST(Switching, SwitchedBiasMatchesALongRun) {
-  const Scenario s = fixture();
+  // In the fixture nu_M equals the averaged graph's nu; drone 3 also hearing drone 2 in "b"
+  // (which still leaves drone 2 unreached there) makes them differ.
+  json j = fixture_json();
+  j["switching"]["graphs"][1]["edges"].push_back({{"from", 2}, {"to", 3}, {"weight", 1}});
+  const Scenario s = parse_scenario(j.dump(), "joint.json");
+  ASSERT_EQ(certify_switching(s, design_network(reference_scenario(s)).riccati, {}).graphs[1].unreachable,
+            std::vector<int>{2});
   SimulationOptions o = options_for(s);
   o.t_end = 80;
   o.dt = 0.5;
@@ -464,6 +470,25 @@ TEST(SwitchingCli, ExitCodesAndReport) {
   EXPECT_NE(run.out.find("switching: periodic schedule a@0, b@0.6, period 1 s; 4 switches up to t = 2 s"),
             std::string::npos)
       << run.out;
+  // --switch-seed overrides switching.random.seed; without random switching it is refused.
+  json j = fixture_json();
+  j["switching"].erase("schedule");
+  j["switching"].erase("period");
+  j["switching"]["random"] = {{"dwell", 0.5}, {"seed", 3}};
+  test::TempFile random_file("switching-random.json");
+  {
+    std::ofstream out(random_file.path());
+    out << j.dump();
+  }
+  const auto seeded = test::run_cli("simulate " + random_file.path() + " --t-end 2 --switch-seed 5");
+  EXPECT_EQ(seeded.exit_code, 0) << seeded.err;
+  EXPECT_NE(seeded.out.find("switching: random dwell 0.5 s, seed 5, 2 graphs"), std::string::npos) << seeded.out;
+  EXPECT_NE(seeded.out.find("consensus bias predicted eta_c*: none"), std::string::npos) << seeded.out;
+  const auto refused = test::run_cli("simulate " + fixture + " --t-end 2 --switch-seed 5");
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  const auto analyzed = test::run_cli("analyze " + random_file.path());
+  EXPECT_EQ(analyzed.exit_code, 0) << analyzed.err;
+  EXPECT_NE(analyzed.out.find("random dwell: no closed-form certificate"), std::string::npos) << analyzed.out;
 }
 
 }  // namespace

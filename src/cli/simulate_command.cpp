@@ -19,6 +19,7 @@
 #include "formpursuit/ode/integrate.hpp"
 #include "formpursuit/core/output_file.hpp"
 #include "formpursuit/io/system_export.hpp"
+#include "formpursuit/model/switch_seed.hpp"
 #include "formpursuit/run/simulation.hpp"
 
 namespace formpursuit::cli {
@@ -37,10 +38,11 @@ struct SimulateArguments {
   std::string out;
   std::string export_dir;
   bool force{false};
+  std::uint64_t switch_seed{1};
   ProgressFlags progress;
   // Which of the scenario's `simulation` settings the command line overrides.
   CLI::Option *t_end_opt{nullptr}, *dt_opt{nullptr}, *rtol_opt{nullptr}, *atol_opt{nullptr},
-      *sample_opt{nullptr}, *drones_opt{nullptr}, *export_opt{nullptr};
+      *sample_opt{nullptr}, *drones_opt{nullptr}, *export_opt{nullptr}, *switch_seed_opt{nullptr};
 };
 
 /// Drone ids are ints (the scenario file's limit, scenario-format.md).
@@ -90,7 +92,9 @@ SimulationOptions make_options(const SimulateArguments& a, const Scenario& scena
 }
 
 int run_simulate(const SimulateArguments& args) {
-  const Scenario scenario = load_scenario_or_default(args.scenario);
+  const Scenario loaded = load_scenario_or_default(args.scenario);
+  const Scenario scenario =
+      args.switch_seed_opt->count() > 0 ? with_switch_seed(loaded, args.switch_seed) : loaded;
   SimulationOptions options = make_options(args, scenario);
   std::optional<std::filesystem::path> export_dir;
   if (args.export_opt->count() > 0) {
@@ -207,6 +211,10 @@ Action register_simulate(CLI::App& app) {
                   "write the trajectory CSV here (t, then per drone p v u e eta rhat, then r0; %.17g);\n"
                   "without it only the summary is printed")
       ->type_name("FILE.csv");
+  a->switch_seed_opt = cmd->add_option("--switch-seed", a->switch_seed,
+                                       "seed of the scenario's random switching signal (switching.random.seed;\n"
+                                       "model.md section 10); only for a scenario with random switching")
+                           ->type_name("S");
   a->export_opt = cmd->add_option("--export-system", a->export_dir,
                                   "also write the run's closed loop into DIR (created if missing): A.mtx (Matrix Market,\n"
                                   "coordinate real general, 1-based, %.17g), x0.txt, times.txt (the output times) and,\n"
