@@ -28,7 +28,7 @@
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/model/ranges.hpp"
-#include "formpursuit/model/switching.hpp"
+#include "formpursuit/model/switching_types.hpp"
 
 namespace formpursuit {
 namespace {
