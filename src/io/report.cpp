@@ -10,6 +10,8 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "io/switched_report.hpp"
+
 namespace formpursuit {
 namespace {
 
@@ -316,6 +318,7 @@ json report_json(const Scenario& s, const Analysis& a) {
   j["feedforward_baseline"] = baseline_json(a.baseline);
   if (a.sampled) j["sampled"] = sampled_json(*a.sampled);
   if (a.sampled && a.sampled->delay) j["delay_margin"] = delay_json(*a.sampled);
+  if (a.switched) add_switched_json(j, s, *a.switched);
   return j;
 }
 
@@ -324,6 +327,7 @@ void write_report_text(std::ostream& out, const Scenario& s, const Analysis& a) 
   write_baseline_text(out, a.baseline, s.simulation.t_end);
   if (a.sampled) write_sampled_text(out, *a.sampled);
   if (a.sampled && a.sampled->delay) write_delay_text(out, *a.sampled);
+  if (a.switched) write_switched_text(out, s, *a.switched);
 }
 
 }  // namespace formpursuit

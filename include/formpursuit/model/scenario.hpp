@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 #include <array>
 #include <complex>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -96,6 +97,8 @@ struct SimulationSettings {
   std::optional<double> sample_period;
 };
 
+struct Switching;  // model/switching.hpp
+
 struct Scenario {
   std::string name;
   Target target;
@@ -109,6 +112,10 @@ struct Scenario {
   SimulationSettings simulation;
   std::optional<LinkSettings> links;   ///< `links` (sampled law only; model/unreliable.hpp)
   std::optional<NoiseSettings> noise;  ///< `noise` (sampled law only)
+  /// The optional `switching` block (model.md section 10, model/switching.hpp); null for a
+  /// fixed topology. Immutable and shared by copies. With it, `edges` may be empty (omitted in
+  /// the file): Switching::static_graph says whether the file gave a static graph.
+  std::shared_ptr<const Switching> switching;
 
   /// Index into `drones` of the drone with this id, or -1.
   int index_of(int id) const;
