@@ -1,11 +1,12 @@
 #include "formpursuit/ode/switched.hpp"
 
-#include <unsupported/Eigen/MatrixFunctions>
+#include "formpursuit/ode/structured_propagator.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -157,18 +158,17 @@ class SwitchedExactIntegrator final : public Integrator {
     for (const SparseMatrixCSR& A : systems) {
       if (A.rows() != A.cols() || A.rows() != systems.front().rows())
         throw std::invalid_argument("make_switched_exact_integrator: the matrices must be square and of one size");
-      A_.emplace_back(Eigen::MatrixXd(A));
+      propagators_.push_back(std::make_unique<StructuredPropagator>(A));
     }
-    cache_.resize(A_.size());
   }
   std::string name() const override { return "switched-expm"; }
 
   IntegrationResult integrate(const Eigen::Ref<const VectorXd>& x0, const std::vector<double>& times,
                               const Observer& observer) override {
-    if (x0.size() != A_.front().rows()) throw std::invalid_argument("switched-expm: x0 has the wrong size");
+    if (x0.size() != propagators_.front()->dim()) throw std::invalid_argument("switched-expm: x0 has the wrong size");
     for (std::size_t k = 1; k < times.size(); ++k)
       if (!(times[k] > times[k - 1])) throw std::invalid_argument("switched-expm: output times must increase strictly");
-    for (auto& c : cache_) c.clear();
+    for (auto& p : propagators_) p->clear();
     // As the exact propagator: steps k dt - (k - 1) dt that differ by rounding share one expm.
     const double same_step = 1e-12 * std::max(1.0, std::abs(times.back()));
     return run_pieces(x0, times, intervals_, observer, [&](const Piece& p, const VectorXd& x0p, const auto& point) {
@@ -177,8 +177,9 @@ class SwitchedExactIntegrator final : public Integrator {
       if (!point(0, x)) { r.stopped_early = true; return r; }
       for (std::size_t k = 1; k < p.local.size(); ++k) {
         const double h = p.local[k] - p.local[k - 1];
-        const Eigen::MatrixXd& E = exponential(p.system, h, same_step, r.stats);
-        next.noalias() = E * x;
+        StructuredPropagator& propagator = *propagators_[p.system];
+        if (propagator.select(h, same_step)) ++r.stats.expm_evaluations;
+        propagator.apply(x, next);
         x.swap(next);
         ++r.stats.steps;
         if (!point(k, x)) { r.stopped_early = true; break; }
@@ -188,18 +189,11 @@ class SwitchedExactIntegrator final : public Integrator {
   }
 
  private:
-  const Eigen::MatrixXd& exponential(std::size_t g, double h, double same_step, IntegratorStatistics& stats) {
-    for (const auto& [hc, E] : cache_[g])
-      if (std::abs(h - hc) <= same_step) return E;
-    ++stats.expm_evaluations;
-    Eigen::MatrixXd Ah = A_[g] * h;
-    cache_[g].emplace_back(h, Ah.exp());  // scaling and squaring with Pade 13, as make_exact_integrator
-    return cache_[g].back().second;
-  }
-
-  std::vector<Eigen::MatrixXd> A_;
+  // One structured exact propagator per system (ode/structured_propagator.hpp), each caching
+  // its blocks per step: the same arithmetic as the fixed loop's `expm`, so a schedule of one
+  // graph gives the static run's bits.
+  std::vector<std::unique_ptr<StructuredPropagator>> propagators_;
   std::vector<SwitchedInterval> intervals_;
-  std::vector<std::vector<std::pair<double, Eigen::MatrixXd>>> cache_;
 };
 
 }  // namespace

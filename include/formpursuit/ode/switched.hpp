@@ -33,8 +33,9 @@ struct SwitchedInterval {
 std::unique_ptr<Integrator> make_switched_integrator(std::vector<std::unique_ptr<Integrator>> systems,
                                                      std::vector<SwitchedInterval> intervals);
 
-/// The exact propagator over the intervals (dense; expm cached per (system, step)). Name
-/// "switched-expm"; `expm_evaluations` counts the distinct exponentials.
+/// The exact propagator over the intervals (structured, ode/structured_propagator.hpp: the
+/// fixed loop's arithmetic; blocks cached per (system, step)). Name "switched-expm";
+/// `expm_evaluations` counts the distinct steps per system.
 /// @throws std::invalid_argument as make_switched_integrator, or unless the matrices are
 ///         square and of one size.
 std::unique_ptr<Integrator> make_switched_exact_integrator(const std::vector<SparseMatrixCSR>& systems,
