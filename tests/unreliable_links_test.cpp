@@ -74,6 +74,16 @@ SimulationOptions sampled_options(double T = 0.01) {
   return o;
 }
 
+/// The lifted delayed loops of these tests have up to ~2,700 states, and their radii are dense
+/// eigenvalue problems: at -O0 under AddressSanitizer each takes minutes (the CI's ASan shards
+/// ran past 10 minutes on them). The arithmetic is Eigen's, which the Release suite checks; the
+/// sanitizers add nothing here, so the big cases run in Release only.
+#if defined(__SANITIZE_ADDRESS__)
+#define SKIP_LARGE_LIFTED_LOOP() GTEST_SKIP() << "large dense eigenvalue problems: Release build only"
+#else
+#define SKIP_LARGE_LIFTED_LOOP() static_cast<void>(0)
+#endif
+
 TEST(UnreliableLinks, OffEqualsTheLosslessSampledRunBitForBit) {
   const Scenario s = paper_scenario();
   SimulationOptions plain = sampled_options();
@@ -294,6 +304,7 @@ TEST(UnreliableLinks, UndelayedRadiusIsTheSampledLoopsRadius) {
 }
 
 TEST(UnreliableLinks, DelaysCannotDestabiliseTheAcyclicPaperGraph) {
+  SKIP_LARGE_LIFTED_LOOP();
   const Loop L(paper_scenario());
   const double T = 0.01;
   const double rho0 = delayed_sampled_radius(L.scenario, L.cert.design, L.system, T, 0);
@@ -307,6 +318,7 @@ TEST(UnreliableLinks, DelaysCannotDestabiliseTheAcyclicPaperGraph) {
 }
 
 TEST(UnreliableLinks, DelayMarginOfACyclicGraphIsTheFirstCrossing) {
+  SKIP_LARGE_LIFTED_LOOP();
   const Loop L(paper_with_a_cycle());
   const double T = 0.01;
   const DelayMargin m = delay_margin(L.scenario, L.cert, T, 0);
@@ -320,6 +332,7 @@ TEST(UnreliableLinks, DelayMarginOfACyclicGraphIsTheFirstCrossing) {
 }
 
 TEST(UnreliableLinks, RadiusOfAnUnstableDelayIsTheSimulatedGrowth) {
+  SKIP_LARGE_LIFTED_LOOP();
   const Loop L(paper_with_a_cycle());
   const double T = 0.01;
   const long d = 58;  // twice the margin: rho(T, 58) = 1.00547 (measured)
