@@ -8,6 +8,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -504,6 +507,62 @@ TEST(BatchSweep, ResumeRefusesAMismatchingHeaderOrOtherValues) {
   }
   EXPECT_THROW(resume(sweep_evaluator("w", 0.0, 2.0, 11)), UsageError);  // same values, other parameter
   EXPECT_EQ(std::filesystem::file_size(file.path()), bytes.size() / 2);
+}
+
+/// The first `rows` rows of a batch file as the release before the shortest formatter wrote
+/// them (every finite number by %.17g: 0.20000000000000001 for 0.2), with their digest file.
+void write_printf_spelled(const std::string& bytes, std::size_t rows, std::uint64_t rows_per_block,
+                          const std::string& path) {
+  std::istringstream in(bytes);
+  std::string header, line, out;
+  std::getline(in, header);
+  for (std::size_t k = 0; k < rows && std::getline(in, line); ++k) {
+    std::string row;
+    for (const auto field : csv_fields(line)) {
+      const std::string text(field);
+      const double v = std::strtod(text.c_str(), nullptr);
+      char spelled[40];
+      std::snprintf(spelled, sizeof spelled, "%.17g", v);
+      row += (row.empty() ? "" : ",") + (std::isfinite(v) ? std::string(spelled) : text);
+    }
+    out += row + "\n";
+  }
+  std::ofstream(path, std::ios::binary) << header << '\n' << out;
+  DigestWriter digests(rows_per_block);
+  std::ofstream(digest_path(path), std::ios::binary) << digests.header() << digests.add(out);
+}
+
+TEST(BatchSweep, ResumeTakesAFileWrittenWithPrintfDigits) {
+  // mu_theta = 0, 0.2, 0.4, ...: %.17g wrote 0.20000000000000001 where format_exact writes 0.2;
+  // the value check compares numbers, so the old file resumes and keeps its bytes.
+  const SweepEvaluator ev = sweep_evaluator("mu_theta", 0.0, 2.0, 11);
+  const TempFile full("sw-printf-full"), old("sw-printf-old");
+  const auto points = sweep_points(ev, full.path(), 0);
+  const std::string bytes = slurp(full.path());
+  write_printf_spelled(bytes, 5, 1, old.path());
+  const std::string old_bytes = slurp(old.path());
+  ASSERT_NE(old_bytes.find("0.20000000000000001,"), std::string::npos) << old_bytes;
+  EXPECT_EQ(sweep_points(ev, old.path(), 0, 1, true), points);
+  const std::string resumed = slurp(old.path());
+  EXPECT_EQ(resumed.substr(0, old_bytes.size()), old_bytes);
+  // The rows computed after the resume are the uninterrupted run's rows, byte for byte.
+  std::size_t at = 0;
+  for (int line = 0; line < 6; ++line) at = bytes.find('\n', at) + 1;
+  EXPECT_EQ(resumed.substr(old_bytes.size()), bytes.substr(at));
+}
+
+TEST(BatchMonteCarlo, ResumeTakesAFileWrittenWithPrintfDigits) {
+  const MonteCarloEvaluator ev = mc_evaluator();
+  const TempFile full("mc-printf-full"), old("mc-printf-old");
+  const MonteCarloRun reference = mc_run(ev, full.path(), 1);
+  write_printf_spelled(slurp(full.path()), 600, 256, old.path());
+  ASSERT_NE(slurp(old.path()), slurp(full.path()).substr(0, slurp(old.path()).size()));  // respelled
+  const MonteCarloRun r = mc_run(ev, old.path(), 1, true);
+  ASSERT_TRUE(r.complete);
+  EXPECT_EQ(r.batch.rows(), 1500u);
+  EXPECT_EQ(r.summary.stable, reference.summary.stable);
+  EXPECT_EQ(r.summary.worst, reference.summary.worst);
+  EXPECT_EQ(r.summary.margin_q50, reference.summary.margin_q50);
 }
 
 TEST(BatchSweep, UsageErrorsComeFromTheEvaluator) {

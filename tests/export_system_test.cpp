@@ -103,7 +103,7 @@ TEST(ExportSystem, PaperScenarioMatchesSummaryAndExactSolution) {
   Eigen::SparseMatrix<double> A(states, states);
   A.setFromTriplets(m.entries.begin(), m.entries.end());
 
-  // The exported A is the library's closed loop, bit for bit (%.17g round-trips).
+  // The exported A is the library's closed loop, bit for bit (format_exact round-trips).
   const Scenario scenario = paper_scenario();
   const NetworkCertificate cert = certify_network(scenario);
   const ClosedLoopSystem system(scenario, cert.graph, cert.design, Coordinates::physical);
@@ -185,7 +185,7 @@ TEST(ExportSystem, LibraryCallWritesThePreparedLoopExactly) {
   ASSERT_EQ(static_cast<Eigen::Index>(m.entries.size()), prepared.system.A().nonZeros());
   Eigen::SparseMatrix<double> A(m.rows, m.cols);
   A.setFromTriplets(m.entries.begin(), m.entries.end());
-  // %.17g round-trips, so the read-back matrix equals the run's bit for bit.
+  // format_exact round-trips, so the read-back matrix equals the run's bit for bit.
   EXPECT_EQ((Eigen::MatrixXd(A) - Eigen::MatrixXd(prepared.system.A())).cwiseAbs().maxCoeff(), 0.0);
   const std::vector<double> x0 = read_column(dir / "x0.txt");
   const Eigen::VectorXd expected = prepared.system.initial_state();

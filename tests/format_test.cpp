@@ -3,13 +3,18 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "formpursuit/core/format.hpp"
@@ -35,6 +40,100 @@ TEST(Format, ExactTextReadsBackToTheSameDouble) {
     append_exact(appended, v);
     EXPECT_EQ(appended, "x" + s);
   }
+}
+
+TEST(Format, ExactIsTheShortestRoundTripInPrintfNotation) {
+  // The spelling rules of format_exact (core/format.hpp), one case each: %.17g's notation
+  // (fixed for decimal exponents -4 .. 16), the fewest digits that read back.
+  const std::pair<double, const char*> cases[] = {
+      {0.1, "0.1"},                                  // %.17g: 0.10000000000000001
+      {0.1 + 0.2, "0.30000000000000004"},            // 17 digits are the shortest here: as %.17g
+      {1.0 / 3.0, "0.3333333333333333"},             // %.17g: 0.33333333333333331
+      {0.0001, "0.0001"},                            // X = -4: fixed, as %.17g
+      {0.00012, "0.00012"},
+      {1e-05, "1e-05"},                              // X = -5: exponent, two digits
+      {3.15396e-07, "3.15396e-07"},                  // %.17g: 3.1539599999999997e-07
+      {146.0, "146"},                                // integers without a point
+      {-350.0, "-350"},
+      {100000.0, "100000"},                          // not 1e+05 (std::to_chars' own choice)
+      {123456789012.0, "123456789012"},
+      {1e16, "10000000000000000"},                   // X = 16: still fixed, as %.17g
+      {1e17, "1e+17"},                               // X = 17: exponent, as %.17g
+      {123456789012345678.0, "1.2345678901234568e+17"},  // to_chars alone: 123456789012345680
+      {-1.5e21, "-1.5e+21"},
+      {1e23, "1e+23"},                               // %.17g: 9.9999999999999992e+22
+      {1472.0403, "1472.0403"},
+      {-0.0, "-0"},                                  // the sign bit survives
+      {0.0, "0"},
+      {5e-324, "5e-324"},                            // the smallest subnormal
+      {2.2250738585072014e-308, "2.2250738585072014e-308"},  // the smallest normal
+      {1.7976931348623157e308, "1.7976931348623157e+308"},   // the largest double
+  };
+  for (const auto& [value, text] : cases) {
+    EXPECT_EQ(format_exact(value), text);
+    std::string appended = "x";
+    append_exact(appended, value);
+    EXPECT_EQ(appended, std::string("x") + text);
+  }
+}
+
+/// The significant digits of a number's text (no sign, point, leading zeros or exponent).
+std::string significant_digits(const std::string& text) {
+  std::string digits;
+  for (const char c : text.substr(0, text.find('e')))
+    if (c >= '0' && c <= '9' && !(digits.empty() && c == '0')) digits += c;
+  while (!digits.empty() && digits.back() == '0') digits.pop_back();
+  return digits;
+}
+
+TEST(Format, ExactReadsBackBitForBitAndIsNeverLongerThanPrintf) {
+  // A property over many doubles: strtod (and std::from_chars) of format_exact(x) is x bit for
+  // bit, the text is no longer than %.17g's, uses the same notation (an exponent or not) and,
+  // where it has as many significant digits as %.17g's text, is that very text.
+  std::vector<double> values{0.1 + 0.2, 0.1, 1.0 / 3.0, -2.0 / 7.0, 1e-310, 5e-324, -5e-324,
+                             std::numeric_limits<double>::max(), std::numeric_limits<double>::lowest(),
+                             std::numeric_limits<double>::min(), std::numeric_limits<double>::epsilon(),
+                             std::nextafter(1.0, 2.0), std::nextafter(1.0, 0.0), -0.0, 0.0, 9007199254740992.0,
+                             9007199254740993.0, std::nextafter(9007199254740992.0, kInf), 3.15396e-07};
+  for (int e = -324; e <= 308; ++e) {  // powers of ten (the decimal literal and pow's) and neighbours
+    const double p = std::strtod(("1e" + std::to_string(e)).c_str(), nullptr);
+    for (double v : {p, std::pow(10.0, e), std::nextafter(p, 0.0), std::nextafter(p, kInf), 2.5 * p, 9.999999 * p})
+      values.insert(values.end(), {v, -v});
+  }
+  for (int k = -2000; k <= 2000; ++k) values.push_back(k * 0.05);  // output times and integers
+  std::uint64_t state = 0x9e3779b97f4a7c15ULL;
+  auto next = [&state] {  // SplitMix64 (a test-local copy: no dependence on core/rng here)
+    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  };
+  for (int k = 0; k < 200000; ++k) {  // random bit patterns: every exponent, subnormals, signs
+    const std::uint64_t bits = next();
+    values.push_back(std::bit_cast<double>(bits));
+    values.push_back(std::bit_cast<double>(bits & 0x800fffffffffffffULL));  // subnormal (or zero)
+    values.push_back(static_cast<double>(static_cast<std::int64_t>(bits) >> (bits % 64)));  // integers
+  }
+  std::size_t checked = 0;
+  for (const double x : values) {
+    if (!std::isfinite(x)) continue;  // NaN payloads and infinities: NonFiniteValues... below
+    const std::string s = format_exact(x);
+    char printf_text[40];
+    std::snprintf(printf_text, sizeof printf_text, "%.17g", x);
+    const std::string p = printf_text;
+    const double back = std::strtod(s.c_str(), nullptr);
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(back), std::bit_cast<std::uint64_t>(x)) << s << " from " << p;
+    double from_chars_back = 0.0;
+    std::from_chars(s.data(), s.data() + s.size(), from_chars_back);
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(from_chars_back), std::bit_cast<std::uint64_t>(x)) << s;
+    ASSERT_LE(s.size(), p.size()) << s << " vs " << p;
+    ASSERT_EQ(s.find('e') == std::string::npos, p.find('e') == std::string::npos) << s << " vs " << p;
+    if (significant_digits(s).size() == significant_digits(p).size()) {
+      ASSERT_EQ(s, p);
+    }
+    ++checked;
+  }
+  EXPECT_GT(checked, 600000u);
 }
 
 TEST(Format, NonFiniteValuesHaveOneSpellingInEveryFormatter) {

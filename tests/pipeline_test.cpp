@@ -3,8 +3,8 @@
 //
 // Tolerances: none. Every stage is deterministic and the staged entry points run the very same
 // computations as the one-call simulate(scenario, options), so summaries must agree bit for bit
-// (EXPECT_EQ on doubles). The CSV holds %.17g, which round-trips a double exactly, so the
-// in-memory arrays must equal the parsed CSV bit for bit too.
+// (EXPECT_EQ on doubles). The CSV holds round-trip exact numbers (format_exact), which read
+// back to the same double, so the in-memory arrays must equal the parsed CSV bit for bit too.
 
 #include <gtest/gtest.h>
 

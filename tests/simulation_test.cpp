@@ -179,7 +179,7 @@ std::vector<std::vector<std::string>> read_csv(const std::string& path) {
   return rows;
 }
 
-// The CSV contract: header, one row per k dt (exact), %.17g round-trip numbers, the chosen
+// The CSV contract: header, one row per k dt (exact), round-trip exact numbers, the chosen
 // drones in ascending id order, and a settling time consistent with the e columns.
 TEST(Simulation, CsvFollowsTheContract) {
   const std::string csv = temp_path("paper.csv");

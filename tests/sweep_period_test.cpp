@@ -73,7 +73,7 @@ TEST(SweepSamplePeriod, TabulatesTheSampledRadiiAndTheLargestStablePeriod) {
     const double T = csv.at(k, "value");
     EXPECT_NEAR(T, 0.01 * static_cast<double>(k + 1), 1e-15);
     const SampledStability st = sampled_stability(paper, cert, T);
-    // %.17g round trips: the library's radii exactly.
+    // format_exact round trips: the library's radii exactly.
     EXPECT_EQ(csv.at(k, "spectral_radius"), st.spectral_radius);
     EXPECT_EQ(csv.at(k, "theta_radius"), st.theta_radius);
     EXPECT_EQ(csv.at(k, "consensus_radius"), st.consensus_radius);

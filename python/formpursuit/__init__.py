@@ -422,7 +422,7 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
             ``summary["verification"]``.
         drones_out: the drones in the arrays and the CSV: ids (e.g. ``[1, 3]``), ``"none"``
             or ``[]`` for none; default all.
-        out: also write the CSV (%.17g) here, atomically.
+        out: also write the CSV (round-trip exact numbers) here, atomically.
         export_system: also write the run's A.mtx, x0.txt, times.txt (and, up to 3000 states,
             reference.txt) into this directory; not with sample_period.
         threads: workers of the per-drone certification (0: every core).

@@ -1,5 +1,5 @@
 """Shared fixtures: the CLI (build/formpursuit or $FORMPURSUIT_BINARY), the scenarios, and
-readers of the CLI's CSV (%.17g values read back exactly by float())."""
+readers of the CLI's CSV (shortest round-trip values read back exactly by float())."""
 
 import os
 import pathlib

@@ -3,7 +3,12 @@
 #include "formpursuit/core/format.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
+#include <cstdlib>
 #include <optional>
+#include <string>
+#include <string_view>
 
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/output_file.hpp"
@@ -27,6 +32,28 @@ struct OpenedOutput {
 };
 
 std::uint64_t rows_per_block(const BatchJob& job) { return std::max<std::uint64_t>(job.chunk_size, 1); }
+
+/// Two rows with the same fields, a field either the same text or, in both rows, a number
+/// (the whole field, strtod) with the same bits: a row written by a release that spelled its
+/// numbers with %.17g's digits (0.20000000000000001) equals the recomputed row (0.2).
+bool same_row(std::string_view a, std::string_view b) {
+  auto trim = [](std::string_view r) { return r.empty() || r.back() != '\n' ? r : r.substr(0, r.size() - 1); };
+  const auto fa = csv_fields(trim(a)), fb = csv_fields(trim(b));
+  if (fa.size() != fb.size()) return false;
+  auto number = [](std::string_view field) -> std::optional<std::uint64_t> {
+    const std::string s(field);
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (s.empty() || end != s.c_str() + s.size()) return std::nullopt;
+    return std::bit_cast<std::uint64_t>(v);
+  };
+  for (std::size_t k = 0; k < fa.size(); ++k) {
+    if (fa[k] == fb[k]) continue;
+    const auto x = number(fa[k]), y = number(fb[k]);
+    if (!x || !y || *x != *y) return false;
+  }
+  return true;
+}
 
 /// The message for a block whose rows do not match their digest: the first changed line,
 /// found by recomputing that block (at most one chunk) when it holds more than one row.
@@ -55,7 +82,8 @@ std::string changed_block_message(const BatchJob& job, const std::string& path, 
 }
 
 /// --resume: the rows already in the file, checked (the parser, the row count, and the first
-/// and last row recomputed byte for byte, which catches options the header does not show),
+/// and last row recomputed, every number bit for bit (same_row), which catches options the
+/// header does not show),
 /// the partial last line left for the caller to cut off.
 ResumedRows prepare_resume(const BatchJob& job, const std::string& path) {
   const std::optional<RowDigests> digests = read_row_digests(path);
@@ -76,7 +104,7 @@ ResumedRows prepare_resume(const BatchJob& job, const std::string& path) {
     throw UsageError("--resume: " + path + " already has " + std::to_string(e.rows) + " rows, more than " +
                      job.count_option + " " + std::to_string(job.items));
   auto check = [&](std::uint64_t k, const std::string& text) {
-    if (job.evaluate(k, k + 1, {}).text != text)
+    if (!same_row(job.evaluate(k, k + 1, {}).text, text))
       throw UsageError("--resume: row " + std::to_string(k) + " of " + path + " differs from what " + job.row_source +
                        " give; rerun without --resume to start over");
   };

@@ -202,7 +202,7 @@ std::string MonteCarloEvaluator::row(const SampleResult& r) const {
     for (double v : r.simulation->values()) add(v);
   }
   if (r.parameters.loss) add(*r.parameters.loss);
-  if (r.parameters.link_seed) {  // whole numbers up to 2^64 - 1: exact digits, not %.17g
+  if (r.parameters.link_seed) {  // whole numbers up to 2^64 - 1: exact digits, not format_exact (a double)
     out += ',' + std::to_string(*r.parameters.link_seed);
     out += ',' + std::to_string(*r.parameters.noise_seed);
   }

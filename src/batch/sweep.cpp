@@ -1,6 +1,7 @@
 #include "formpursuit/batch/sweep.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -134,8 +135,12 @@ std::string parse_point_row(const SweepEvaluator& ev, std::uint64_t k, std::stri
   const auto fields = csv_fields(line);
   if (fields.size() != ev.columns())
     return "expected " + std::to_string(ev.columns()) + " fields, got " + std::to_string(fields.size());
-  const std::string expected = format_exact(ev.value(k));
-  if (fields[0] != expected) return "expected the value " + expected + ", got '" + std::string(fields[0]) + "'";
+  // The position's value compared as a number, bit for bit, not as text: a file written before
+  // the shortest formatter spells it with %.17g's digits (0.20000000000000001 for 0.2).
+  const double expected = ev.value(k);
+  const auto value = parse_number(fields[0]);
+  if (!value || std::bit_cast<std::uint64_t>(*value) != std::bit_cast<std::uint64_t>(expected))
+    return "expected the value " + format_exact(expected) + ", got '" + std::string(fields[0]) + "'";
   const std::size_t stable = ev.model().size() + 2;
   if (fields[stable] != "0" && fields[stable] != "1") return "the stable column must be 0 or 1";
   std::vector<double> numbers;

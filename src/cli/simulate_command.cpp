@@ -222,7 +222,7 @@ Action register_simulate(CLI::App& app) {
   a->drones_opt = cmd->add_option("--drones-out", a->drones_out, "drones written to the CSV: ids like 1,5,9, or none")
                       ->type_name("IDS|none");
   cmd->add_option("--out", a->out,
-                  "write the trajectory CSV here (t, then per drone p v u e eta rhat, then r0; %.17g);\n"
+                  "write the trajectory CSV here (t, then per drone p v u e eta rhat, then r0; shortest round-trip numbers);\n"
                   "without it only the summary is printed")
       ->type_name("FILE.csv");
   a->switch_seed_opt = cmd->add_option("--switch-seed", a->switch_seed,
@@ -231,7 +231,7 @@ Action register_simulate(CLI::App& app) {
                            ->type_name("S");
   a->export_opt = cmd->add_option("--export-system", a->export_dir,
                                   "also write the run's closed loop into DIR (created if missing): A.mtx (Matrix Market,\n"
-                                  "coordinate real general, 1-based, %.17g), x0.txt, times.txt (the output times) and,\n"
+                                  "coordinate real general, 1-based, round-trip numbers), x0.txt, times.txt (the output times) and,\n"
                                   "up to 3000 states, reference.txt (expm(A t_k) x0, one row per time); not with\n"
                                   "--sample-period")
                       ->type_name("DIR");

@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <system_error>
 
 
@@ -14,6 +15,58 @@ const char* non_finite(double value) {
   if (std::isnan(value)) return "nan";
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
   return nullptr;
+}
+
+/// The shortest round-trip text of a finite `value` in %.17g's notation (format_exact's
+/// rules), written at `out` (32 bytes suffice: 24 at most); returns the end.
+///
+/// std::to_chars without a format gives the shortest digits d1..dn (n <= 17) that read back to
+/// `value` (the nearest such string when several have n digits), fixed or as d1[.d2..dn]e(+|-)XX
+/// with X the decimal exponent of d1, whichever text is shorter (fixed on a tie). %.17g's
+/// notation is fixed exactly for -4 <= X < 17, so two cases are laid out again, both with the
+/// same digits: a fixed integer of 18 digits or more (X >= 17, e.g. 123456789012345680000)
+/// gets an exponent, and an exponent X in -4 .. 16 (0.0001 written 1e-04, 100000 written
+/// 1e+05, 1.2e+08) is written out as %g does: d1..d(X+1)[.d(X+2)..dn], with zeros up to the
+/// units when n <= X + 1, or 0.0..0d1..dn with -X-1 zeros after the point for X < 0. Every
+/// other value (350.2272984090866, 0.05, 3.15396e-07) is to_chars' text as it is.
+char* write_exact(char* out, double value) {
+  char* const end = std::to_chars(out, out + 32, value).ptr;
+  const char* const p = out + (*out == '-');  // the digits
+  const char* e = p;
+  bool point = false;
+  for (; e != end && *e != 'e'; ++e) point |= *e == '.';
+  if (e == end) {  // fixed: X >= 17 only for an integer of 18 digits or more
+    if (point || end - p < 18) return end;
+    return std::to_chars(out, out + 32, value, std::chars_format::scientific).ptr;
+  }
+  int exponent = 0;
+  for (const char* q = e + 2; q != end; ++q) exponent = 10 * exponent + (*q - '0');
+  if (e[1] == '-') exponent = -exponent;
+  if (exponent < -4 || exponent >= 17) return end;
+  char digits[17];
+  std::size_t n = 0;
+  for (const char* q = p; q != e; ++q)
+    if (*q != '.') digits[n++] = *q;
+  char* o = out + (p - out);
+  if (exponent < 0) {
+    *o++ = '0';
+    *o++ = '.';
+    for (int k = -1; k > exponent; --k) *o++ = '0';
+    std::memcpy(o, digits, n);
+    return o + n;
+  }
+  const auto integer_digits = static_cast<std::size_t>(exponent) + 1;
+  if (n <= integer_digits) {
+    std::memcpy(o, digits, n);
+    o += n;
+    for (std::size_t k = n; k < integer_digits; ++k) *o++ = '0';
+    return o;
+  }
+  std::memcpy(o, digits, integer_digits);
+  o += integer_digits;
+  *o++ = '.';
+  std::memcpy(o, digits + integer_digits, n - integer_digits);
+  return o + (n - integer_digits);
 }
 
 }  // namespace
@@ -76,8 +129,7 @@ std::optional<double> parse_decimal(std::string_view text, bool allow_infinity) 
 std::string format_exact(double value) {
   if (const char* s = non_finite(value)) return s;
   char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.17g", value);
-  return buffer;
+  return std::string(buffer, write_exact(buffer, value));
 }
 
 void append_exact(std::string& out, double value) {
@@ -86,8 +138,7 @@ void append_exact(std::string& out, double value) {
     return;
   }
   char buffer[32];
-  const int length = std::snprintf(buffer, sizeof buffer, "%.17g", value);
-  out.append(buffer, static_cast<std::size_t>(length));
+  out.append(buffer, write_exact(buffer, value));
 }
 
 std::string format_shortest(double value) {

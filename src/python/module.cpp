@@ -117,7 +117,7 @@ std::vector<std::string> split_fields(const std::string& line) {
   return fields;
 }
 
-/// Appends the numbers of CSV rows (%.17g, inf, nan, integers: strtod reads each back
+/// Appends the numbers of CSV rows (shortest round-trip, inf, nan, integers: strtod reads each back
 /// exactly) to `values`; returns the rows read. Lines before `skip` (a header) are skipped.
 std::size_t parse_rows(const std::string& text, std::size_t columns, std::vector<double>& values, std::size_t skip = 0) {
   std::size_t rows = 0, line_no = 0;

@@ -63,7 +63,8 @@ class CsvSink::File {
   explicit File(std::string path) : file_(std::move(path)) { buffer_.reserve(1 << 16); }
 
   void text(std::string_view s) { buffer_.append(s); flush_if_full(); }
-  /// One number, round-trip exact (%.17g), preceded by a comma unless first in its row.
+  /// One number, round-trip exact (format_exact: the shortest text), preceded by a comma
+  /// unless first in its row.
   void number(double v, bool first) {
     if (!first) buffer_.push_back(',');
     append_exact(buffer_, v);

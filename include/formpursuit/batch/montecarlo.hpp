@@ -103,7 +103,7 @@ class MonteCarloEvaluator {
   /// `final_error,settling_time,peak_u` with simulate), with the newline.
   std::string header() const;
   std::size_t columns() const;
-  /// One CSV row with the newline; numbers %.17g, stable 1 or 0.
+  /// One CSV row with the newline; numbers round-trip exact (format_exact), stable 1 or 0.
   std::string row(const SampleResult& result) const;
   /// Index of the network_abscissa and stable columns.
   std::size_t network_column() const { return 3 + 2 * model_.size(); }

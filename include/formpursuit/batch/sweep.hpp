@@ -96,7 +96,7 @@ class SweepEvaluator {
   std::vector<double> numbers(const SweepPoint& point) const;
   /// The point whose numbers these are (the inverse of numbers()).
   SweepPoint point(std::span<const double> numbers) const;
-  /// The CSV row with the newline: every number %.17g (format_exact), stable 1 or 0.
+  /// The CSV row with the newline: every number round-trip exact (format_exact), stable 1 or 0.
   std::string row(const SweepPoint& point) const;
 
   bool sampled() const { return parameter_.kind == SweepParameter::Kind::sample_period; }

@@ -3,7 +3,7 @@
 /// System export (io): `simulate --export-system DIR` writes the run's closed loop x' = A x for
 /// other tools (SciPy, Octave; studies/benchmarks/compare-peers): A.mtx (Matrix Market,
 /// coordinate real general, 1-based), x0.txt, times.txt and, up to kExportReferenceLimit
-/// states, reference.txt = expm(A t_k) x0, one row per output time; numbers %.17g.
+/// states, reference.txt = expm(A t_k) x0, one row per output time; numbers round-trip exact (format_exact).
 
 #include <Eigen/Dense>
 #include <cstddef>

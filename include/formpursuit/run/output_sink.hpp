@@ -4,7 +4,7 @@
 /// written (ascending id), p v u e eta rhat (x, y, z each), then r0 (x, y, z): the columns of
 /// csv_header() after `t`. The run's summary metrics (max|e|, settling, bias) never depend on
 /// the sink.
-///   - CsvSink: today's CSV file, %.17g (round-trip exact), written atomically.
+///   - CsvSink: today's CSV file, round-trip exact numbers (format_exact: the shortest text), written atomically.
 ///   - MemorySink: the same numbers in memory, times (n_times) and values (n_times x columns),
 ///     for callers that want arrays (a Python binding, tests).
 ///   - MetricsOnlySink: stores nothing (sweeps, Monte Carlo): memory independent of n_times.
@@ -66,7 +66,7 @@ class MetricsOnlySink final : public OutputSink {
   bool wants_rows() const override { return false; }
 };
 
-/// The rows in memory, numerically identical to the CSV's %.17g values.
+/// The rows in memory, numerically identical to the CSV's round-trip values.
 class MemorySink final : public OutputSink {
  public:
   void begin(const Scenario& scenario, const std::vector<std::size_t>& drones) override;
