@@ -20,53 +20,48 @@ const char* non_finite(double value) {
 /// The shortest round-trip text of a finite `value` in %.17g's notation (format_exact's
 /// rules), written at `out` (32 bytes suffice: 24 at most); returns the end.
 ///
-/// std::to_chars without a format gives the shortest digits d1..dn (n <= 17) that read back to
-/// `value` (the nearest such string when several have n digits), fixed or as d1[.d2..dn]e(+|-)XX
-/// with X the decimal exponent of d1, whichever text is shorter (fixed on a tie). %.17g's
-/// notation is fixed exactly for -4 <= X < 17, so two cases are laid out again, both with the
-/// same digits: a fixed integer of 18 digits or more (X >= 17, e.g. 123456789012345680000)
-/// gets an exponent, and an exponent X in -4 .. 16 (0.0001 written 1e-04, 100000 written
-/// 1e+05, 1.2e+08) is written out as %g does: d1..d(X+1)[.d(X+2)..dn], with zeros up to the
-/// units when n <= X + 1, or 0.0..0d1..dn with -X-1 zeros after the point for X < 0. Every
-/// other value (350.2272984090866, 0.05, 3.15396e-07) is to_chars' text as it is.
+/// std::to_chars(scientific) without a precision gives the shortest digits d1..dn (n <= 17)
+/// that read back to `value` (the nearest such string when several have n digits) and the
+/// decimal exponent X of d1, as `[-]d1[.d2..dn]e(+|-)XX[X]`. That text is kept when X < -4 or
+/// X >= 17 (where %.17g writes an exponent); otherwise the same digits are laid out without
+/// one, as %g does: `d1..d(X+1)[.d(X+2)..dn]` (zeros up to the units when n <= X + 1), or
+/// `0.0..0d1..dn` with -X-1 zeros after the point for X < 0.
 char* write_exact(char* out, double value) {
-  char* const end = std::to_chars(out, out + 32, value).ptr;
-  const char* const p = out + (*out == '-');  // the digits
-  const char* e = p;
-  bool point = false;
-  for (; e != end && *e != 'e'; ++e) point |= *e == '.';
-  if (e == end) {  // fixed: X >= 17 only for an integer of 18 digits or more
-    if (point || end - p < 18) return end;
-    return std::to_chars(out, out + 32, value, std::chars_format::scientific).ptr;
-  }
-  int exponent = 0;
-  for (const char* q = e + 2; q != end; ++q) exponent = 10 * exponent + (*q - '0');
+  char sci[32];
+  const char* const end = std::to_chars(sci, sci + sizeof sci, value, std::chars_format::scientific).ptr;
+  const char* p = sci;
+  if (*p == '-') *out++ = *p++;
+  const char* e = end[-5] == 'e' ? end - 5 : end - 4;  // two exponent digits, three from 1e100
+  int exponent = 10 * (e[2] - '0') + (e[3] - '0');
+  if (e + 5 == end) exponent = 10 * exponent + (e[4] - '0');
   if (e[1] == '-') exponent = -exponent;
-  if (exponent < -4 || exponent >= 17) return end;
-  char digits[17];
-  std::size_t n = 0;
-  for (const char* q = p; q != e; ++q)
-    if (*q != '.') digits[n++] = *q;
-  char* o = out + (p - out);
+  if (exponent < -4 || exponent >= 17) {
+    const auto n = static_cast<std::size_t>(end - p);
+    std::memcpy(out, p, n);
+    return out + n;
+  }
+  const char* const tail = p + 2;                                           // d2..dn
+  const std::size_t rest = e - p > 1 ? static_cast<std::size_t>(e - p - 2) : 0;  // n - 1
   if (exponent < 0) {
-    *o++ = '0';
-    *o++ = '.';
-    for (int k = -1; k > exponent; --k) *o++ = '0';
-    std::memcpy(o, digits, n);
-    return o + n;
+    *out++ = '0';
+    *out++ = '.';
+    for (int k = -1; k > exponent; --k) *out++ = '0';
+    *out++ = *p;
+    std::memcpy(out, tail, rest);
+    return out + rest;
   }
-  const auto integer_digits = static_cast<std::size_t>(exponent) + 1;
-  if (n <= integer_digits) {
-    std::memcpy(o, digits, n);
-    o += n;
-    for (std::size_t k = n; k < integer_digits; ++k) *o++ = '0';
-    return o;
+  *out++ = *p;
+  const auto x = static_cast<std::size_t>(exponent);
+  if (rest <= x) {
+    std::memcpy(out, tail, rest);
+    std::memset(out + rest, '0', x - rest);
+    return out + x;
   }
-  std::memcpy(o, digits, integer_digits);
-  o += integer_digits;
-  *o++ = '.';
-  std::memcpy(o, digits + integer_digits, n - integer_digits);
-  return o + (n - integer_digits);
+  std::memcpy(out, tail, x);
+  out += x;
+  *out++ = '.';
+  std::memcpy(out, tail + x, rest - x);
+  return out + (rest - x);
 }
 
 }  // namespace
