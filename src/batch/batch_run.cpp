@@ -5,9 +5,7 @@
 #include <algorithm>
 #include <bit>
 #include <cstdint>
-#include <cstdlib>
 #include <optional>
-#include <string>
 #include <string_view>
 
 #include "formpursuit/core/errors.hpp"
@@ -33,24 +31,17 @@ struct OpenedOutput {
 
 std::uint64_t rows_per_block(const BatchJob& job) { return std::max<std::uint64_t>(job.chunk_size, 1); }
 
-/// Two rows with the same fields, a field either the same text or, in both rows, a number
-/// (the whole field, strtod) with the same bits: a row written by a release that spelled its
-/// numbers with %.17g's digits (0.20000000000000001) equals the recomputed row (0.2).
+/// Two rows with the same fields, a field either the same text or, in both rows, a decimal
+/// number (parse_decimal's strict grammar) with the same bits: a row written by a release that
+/// spelled its numbers with %.17g's digits (0.20000000000000001) equals the recomputed row (0.2).
 bool same_row(std::string_view a, std::string_view b) {
   auto trim = [](std::string_view r) { return r.empty() || r.back() != '\n' ? r : r.substr(0, r.size() - 1); };
   const auto fa = csv_fields(trim(a)), fb = csv_fields(trim(b));
   if (fa.size() != fb.size()) return false;
-  auto number = [](std::string_view field) -> std::optional<std::uint64_t> {
-    const std::string s(field);
-    char* end = nullptr;
-    const double v = std::strtod(s.c_str(), &end);
-    if (s.empty() || end != s.c_str() + s.size()) return std::nullopt;
-    return std::bit_cast<std::uint64_t>(v);
-  };
   for (std::size_t k = 0; k < fa.size(); ++k) {
     if (fa[k] == fb[k]) continue;
-    const auto x = number(fa[k]), y = number(fb[k]);
-    if (!x || !y || *x != *y) return false;
+    const auto x = parse_decimal(fa[k], true), y = parse_decimal(fb[k], true);
+    if (!x || !y || std::bit_cast<std::uint64_t>(*x) != std::bit_cast<std::uint64_t>(*y)) return false;
   }
   return true;
 }
