@@ -393,7 +393,8 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
              controller: str = "robust", sample_period: Optional[float] = None, coords: str = "physical",
              *, linear_solver: str = "klu", verify: bool = False,
              drones_out: Optional[Union[str, Iterable[int]]] = None, out: Optional[PathLike] = None,
-             export_system: Optional[PathLike] = None, threads: int = 0, force: bool = False) -> Run:
+             export_system: Optional[PathLike] = None, threads: int = 0, force: bool = False,
+             u_max: Optional[float] = None, anti_windup: Optional[str] = None) -> Run:
     """Simulates the networked closed loop x' = A x (``formpursuit simulate``, model.md
     section 5) from t = 0 to t_end with outputs at 0, dt, 2 dt, ..., t_end. Options left at
     None take the scenario's ``simulation`` block (60 s, 0.05 s, 1e-10, 1e-10 for the paper).
@@ -424,6 +425,11 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
         force: run a design that is not certified (a failing nominal check of analyze);
             the run is then labelled UNCERTIFIED: ``summary["certified"]`` is False and
             ``summary["nominal_failures"]`` names the failing checks (the CLI's ``--force``).
+        u_max: every drone's actuator limit in m/s^2 per axis (the CLI's ``--u-max``;
+            ``float("inf")`` switches the file's limits off); the drone receives sat(u_i)
+            (docs/flight-loop.md). ``summary["saturated_fraction"]`` and
+            ``summary["last_saturation_time"]`` report it.
+        anti_windup: ``"none"`` or ``"observer"`` (the CLI's ``--anti-windup``).
 
     Returns:
         :class:`Run`. A diverging run (some w_i outside its robustness set) is a result
@@ -444,7 +450,7 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
     raw = _core.simulate(_handle(scenario), t_end, dt, rtol, atol, method, linear_solver, controller,
                          sample_period, coords, bool(verify), ids, _path(out),
                          None if export_system is None else _os.fspath(export_system), int(threads),
-                         bool(force))
+                         bool(force), None if u_max is None else float(u_max), anti_windup)
     return Run(raw)
 
 

@@ -67,7 +67,7 @@ def test_sweep_swarm_simulated(cli, swarm, tmp_path):
     out = tmp_path / "cli.csv"
     cli("sweep", p2, "--param", "mu_eta", "--from", 1, "--to", 4, "--count", 2, "--simulate", "--out", out)
     r = fp.sweep(s2, "mu_eta", 1, 4, 2, simulate=True)
-    assert r.columns[-3:] == ["final_error", "settling_time", "peak_u"]
+    assert r.columns[-4:] == ["final_error", "settling_time", "peak_u", "saturated_fraction"]
     assert same(r.values, read_csv(out)[1])
 
 

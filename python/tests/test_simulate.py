@@ -62,6 +62,9 @@ def test_shapes_dtypes_views_and_pandas(paper):
     (dict(controller="feedforward", t_end=10, method="adams"), ["--controller", "feedforward", "--t-end", 10, "--method", "adams"]),
     (dict(sample_period=0.01, t_end=5), ["--sample-period", 0.01, "--t-end", 5]),
     (dict(drones_out=[3, 1], t_end=5, dt=0.25), ["--drones-out", "3,1", "--t-end", 5, "--dt", 0.25]),
+    (dict(u_max=50, t_end=5), ["--u-max", 50, "--t-end", 5]),
+    (dict(u_max=50, anti_windup="observer", t_end=5), ["--u-max", 50, "--anti-windup", "observer", "--t-end", 5]),
+    (dict(u_max=50, sample_period=0.01, t_end=3), ["--u-max", 50, "--sample-period", 0.01, "--t-end", 3]),
 ])
 def test_options_like_the_cli(cli, paper, tmp_path, options, args):
     csv = tmp_path / "cli.csv"
@@ -91,3 +94,14 @@ def test_export_system(cli, paper, tmp_path):
     assert run.export["dim"] == 144 and run.export["reference"]
     for name in ("A.mtx", "x0.txt", "times.txt", "reference.txt"):
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
+
+
+def test_actuator_limit_summary(paper):
+    run = fp.simulate(paper, t_end=3, u_max=50)
+    s = run.summary
+    assert s["integrator"] == "cvode-bdf-saturated" and s["input_limits"] == [50.0] * 4
+    assert 0 < s["saturated_fraction"] <= 1 and s["last_saturation_time"] is not None
+    free = fp.simulate(paper, t_end=3, u_max=float("inf")).summary
+    assert free["input_limits"] == [] and free["saturated_fraction"] == 0 and free["last_saturation_time"] is None
+    with pytest.raises(fp.UsageError):
+        fp.simulate(paper, t_end=3, u_max=50, coords="error")

@@ -143,11 +143,11 @@ std::string MonteCarloEvaluator::header() const {
   h += ",mu_eta,mu_theta";
   for (const auto& d : model_.scenario.drones) h += ",abscissa_" + std::to_string(d.id);
   h += ",network_abscissa,stable";
-  if (spec_.simulate) h += ",final_error,settling_time,peak_u";
+  if (spec_.simulate) h += ",final_error,settling_time,peak_u,saturated_fraction";
   return h + "\n";
 }
 
-std::size_t MonteCarloEvaluator::columns() const { return 5 + 2 * model_.size() + (spec_.simulate ? 3 : 0); }
+std::size_t MonteCarloEvaluator::columns() const { return 5 + 2 * model_.size() + (spec_.simulate ? 4 : 0); }
 
 std::string MonteCarloEvaluator::row(const SampleResult& r) const {
   std::string out = std::to_string(r.index);
@@ -166,6 +166,7 @@ std::string MonteCarloEvaluator::row(const SampleResult& r) const {
     add(r.simulation->final_error);
     add(r.simulation->settling_time);
     add(r.simulation->peak_u);
+    add(r.simulation->saturated_fraction);
   }
   out += '\n';
   return out;

@@ -27,10 +27,11 @@ SimulationMetrics metrics_of(Run run) {
     m.final_error = s.final_error;
     m.settling_time = s.settling_time;
     m.peak_u = s.peak_u;
+    m.saturated_fraction = s.saturated_fraction;
     m.interrupted = s.interrupted;
   } catch (const DesignError&) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
-    m.final_error = m.settling_time = m.peak_u = nan;
+    m.final_error = m.settling_time = m.peak_u = m.saturated_fraction = nan;
   }
   return m;
 }

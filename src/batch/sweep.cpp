@@ -174,7 +174,7 @@ std::string SweepEvaluator::header() const {
   std::string h = "value";
   for (const auto& d : scenario.drones) h += ",abscissa_" + std::to_string(d.id);
   h += ",network_abscissa,stable";
-  if (spec_.simulate) h += ",final_error,settling_time,peak_u";
+  if (spec_.simulate) h += ",final_error,settling_time,peak_u,saturated_fraction";
   // The sampled loop's radii come after the contract's columns so that their positions do not move.
   if (sampled()) {
     h += ",spectral_radius,consensus_radius,theta_radius";
@@ -185,7 +185,7 @@ std::string SweepEvaluator::header() const {
 
 std::size_t SweepEvaluator::columns() const {
   const std::size_t n = model_.size();
-  return 3 + n + (spec_.simulate ? 3 : 0) + (sampled() ? 3 + n : 0);
+  return 3 + n + (spec_.simulate ? 4 : 0) + (sampled() ? 3 + n : 0);
 }
 
 std::vector<double> SweepEvaluator::numbers(const SweepPoint& p) const {
@@ -193,7 +193,8 @@ std::vector<double> SweepEvaluator::numbers(const SweepPoint& p) const {
   v.insert(v.end(), p.drone_abscissa.begin(), p.drone_abscissa.end());
   v.push_back(p.network_abscissa);
   v.push_back(p.stable ? 1.0 : 0.0);
-  if (p.simulation) v.insert(v.end(), {p.simulation->final_error, p.simulation->settling_time, p.simulation->peak_u});
+  if (p.simulation) v.insert(v.end(), {p.simulation->final_error, p.simulation->settling_time, p.simulation->peak_u,
+                                    p.simulation->saturated_fraction});
   if (p.radii) {
     v.insert(v.end(), {p.radii->spectral, p.radii->consensus, p.radii->theta});
     v.insert(v.end(), p.radii->drones.begin(), p.radii->drones.end());
@@ -211,8 +212,8 @@ SweepPoint SweepEvaluator::point(std::span<const double> v) const {
   p.stable = v[n + 2] != 0.0;
   std::size_t at = n + 3;
   if (spec_.simulate) {
-    p.simulation = SimulationMetrics{v[at], v[at + 1], v[at + 2], false};
-    at += 3;
+    p.simulation = SimulationMetrics{v[at], v[at + 1], v[at + 2], v[at + 3], false};
+    at += 4;
   }
   if (sampled())
     p.radii = SweepRadii{v[at], v[at + 1], v[at + 2],

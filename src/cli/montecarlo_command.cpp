@@ -156,7 +156,7 @@ constexpr const char* kDescription =
     "  formpursuit montecarlo --samples 100000 --w-dist uniform:-2:5 --out mc.csv --resume\n"
     "  formpursuit montecarlo --samples 20 --w-dist normal:0.5:1 --simulate --out mcsim.csv\n\n"
     "CSV: sample,w_<id>...,mu_eta,mu_theta,abscissa_<id>...,network_abscissa,stable (stable 1 or 0;\n"
-    "samples numbered from 0), with --simulate also final_error,settling_time,peak_u.\n"
+    "samples numbered from 0), with --simulate also final_error,settling_time,peak_u,saturated_fraction.\n"
     "See docs/robustness.md.";
 
 }  // namespace

@@ -37,10 +37,12 @@ struct SimulateArguments {
   std::string out;
   std::string export_dir;
   bool force{false};
+  std::string u_max;        ///< --u-max (text: "inf" switches the limits off)
+  std::string anti_windup;  ///< --anti-windup
   ProgressFlags progress;
   // Which of the scenario's `simulation` settings the command line overrides.
   CLI::Option *t_end_opt{nullptr}, *dt_opt{nullptr}, *rtol_opt{nullptr}, *atol_opt{nullptr},
-      *sample_opt{nullptr}, *drones_opt{nullptr}, *export_opt{nullptr};
+      *sample_opt{nullptr}, *drones_opt{nullptr}, *export_opt{nullptr}, *u_max_opt{nullptr}, *anti_windup_opt{nullptr};
 };
 
 /// Drone ids are ints (the scenario file's limit, scenario-format.md).
@@ -86,6 +88,12 @@ SimulationOptions make_options(const SimulateArguments& a, const Scenario& scena
   if (a.drones_opt->count()) o.drones_out = parse_drone_ids(a.drones_out);
   o.csv_path = a.out;
   if (a.sample_opt->count() > 0) o.sample_period = a.sample_period;
+  if (a.u_max_opt->count() > 0) {
+    double u = 0.0;
+    if (const auto why = option_text_violation(ranges::u_max, a.u_max, &u)) throw UsageError("--u-max: " + *why);
+    o.u_max = u;
+  }
+  if (a.anti_windup_opt->count() > 0) o.anti_windup = *parse_enum<AntiWindup>(a.anti_windup);
   return o;
 }
 
@@ -211,6 +219,19 @@ Action register_simulate(CLI::App& app) {
                                   "up to 3000 states, reference.txt (expm(A t_k) x0, one row per time); not with\n"
                                   "--sample-period")
                       ->type_name("DIR");
+  a->u_max_opt = cmd->add_option("--u-max", a->u_max,
+                                 "actuator limit in m/s^2 per axis, every drone (model.md section 12): the drone\n"
+                                 "receives sat(u_i); overrides the file's limits.u_max and drones' u_max; inf: off.\n"
+                                 "Continuous runs: CVODE with root functions at the kinks |u_ia| = u_max (physical\n"
+                                 "coordinates, not --method expm); --sample-period: the held u(k) is clipped")
+                     ->type_name("A")
+                     ->check(real_in(ranges::u_max));
+  a->anti_windup_opt = cmd->add_option("--anti-windup", a->anti_windup,
+                                       "anti-windup of the IMC law under --u-max (docs/flight-loop.md): none, or observer\n"
+                                       "(the observer part z_i1 is driven by the applied sat(u_i)); overrides\n"
+                                       "limits.anti_windup; continuous law only")
+                           ->type_name("NAME")
+                           ->check(CLI::IsMember(enum_names<AntiWindup>()));
   add_progress_flags(*cmd, a->progress);
   cmd->add_flag("--force", a->force,
                 "run a design that is not certified (a failing nominal check of analyze: ARE residual,\n"

@@ -148,7 +148,7 @@ constexpr const char* kDescription =
     "  formpursuit sweep --param w_3 --from -3 --to 6 --count 10 --simulate\n"
     "  formpursuit sweep --param T --from 0.005 --to 0.035 --count 7\n"
     "  formpursuit sweep --param w_3 --from -3 --to 6 --count 10 --simulate --out w3.csv --resume\n\n"
-    "CSV: value,abscissa_<id>...,network_abscissa,stable[,final_error,settling_time,peak_u]\n"
+    "CSV: value,abscissa_<id>...,network_abscissa,stable[,final_error,settling_time,peak_u,saturated_fraction]\n"
     "[,spectral_radius,consensus_radius,theta_radius,radius_<id>... (--param T only)]\n"
     "(stable is 1 or 0). See docs/robustness.md.";
 

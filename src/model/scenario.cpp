@@ -151,6 +151,13 @@ double read_in_range(const Field& f, const RealRange& range) {
   return x;
 }
 
+/// An actuator limit (ranges::u_max): a number > 0, or the string "inf" (JSON has no
+/// infinity; the command line's spelling) for none.
+double read_u_max(const Field& f) {
+  if (f.value.is_string() && f.value.get<std::string>() == "inf") return ranges::kInfinity;
+  return read_in_range(f, ranges::u_max);
+}
+
 /// An integer in [min, INT_MAX]; 3.0 counts as an integer since JSON has one number type.
 int read_int(const Field& f, int min, std::string_view expected) {
   const json& j = f.value;
@@ -415,7 +422,7 @@ DesignSpec complete_design(const DroneDesignBlock& block, const DesignSpec& glob
 }
 
 Drone read_drone(const Field& f, int file_index, std::vector<DroneDesignBlock>& designs) {
-  const Keys keys = {"id", "k_nominal", "w", "sees_target", "p0", "v0", "formation", "design"};
+  const Keys keys = {"id", "k_nominal", "w", "sees_target", "p0", "v0", "formation", "design", "u_max"};
   if (!f.value.is_object()) f.fail("expected a drone object, got " + describe(f.value));
   // The id goes into every later path ("drones[2] (id 3).formation.Phi"), so it is read
   // first; without one, an unknown key (perhaps a misspelt "id") is the better report.
@@ -435,6 +442,7 @@ Drone read_drone(const Field& f, int file_index, std::vector<DroneDesignBlock>& 
     d.formation.phi = Eigen::MatrixXd(3, 0);  // r_f = 0: a rigid pursuit
   }
   if (const auto design = o.get("design")) designs.push_back(read_drone_design(*design, d.id));
+  if (const auto u_max = o.get("u_max")) d.u_max = read_u_max(*u_max);
   return d;
 }
 
@@ -557,6 +565,21 @@ SimulationSettings read_simulation(const Field& f) {
   return s;
 }
 
+/// `limits`: {"u_max": m/s^2 or "inf", "anti_windup": "none" | "observer"} (model.md section 12).
+ActuatorLimits read_limits(const Field& f) {
+  const Object o = read_object(f, {"u_max", "anti_windup"});
+  ActuatorLimits l;
+  if (const auto u = o.get("u_max")) l.u_max = read_u_max(*u);
+  if (const auto aw = o.get("anti_windup")) {
+    const std::string expected = "one of " + enum_choices<AntiWindup>(", ");
+    if (!aw->value.is_string()) aw->fail("expected " + expected + ", got " + describe(aw->value));
+    const auto scheme = parse_enum<AntiWindup>(aw->value.get<std::string>());
+    if (!scheme) aw->fail("expected " + expected + ", got " + describe(aw->value));
+    l.anti_windup = *scheme;
+  }
+  return l;
+}
+
 bool is_control(char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; }
 
 /// The name is printed in every report and summary: a control character (a newline, an escape
@@ -616,7 +639,7 @@ Scenario parse_scenario(std::string_view text, const std::string& source) {
   if (!root.is_object())
     throw ScenarioError("", source + ": expected a JSON object at the top level, got " + describe(root));
   const Object o = read_object(
-      Field{root, ""}, {"name", "target", "drones", "edges", "gains", "design", "initial", "simulation"});
+      Field{root, ""}, {"name", "target", "drones", "edges", "gains", "design", "initial", "simulation", "limits"});
   Scenario s;
   const auto name = o.get("name");
   s.name = name ? read_name(*name) : default_name(source);
@@ -630,6 +653,7 @@ Scenario parse_scenario(std::string_view text, const std::string& source) {
     s.drones[static_cast<std::size_t>(s.index_of(block.id))].design = complete_design(block, s.design);
   if (const auto initial = o.get("initial")) read_initial(*initial, s);
   if (const auto simulation = o.get("simulation")) s.simulation = read_simulation(*simulation);
+  if (const auto limits = o.get("limits")) s.limits = read_limits(*limits);
   return s;
 }
 

@@ -77,6 +77,9 @@ class LinearOde {
 
   long linsys_calls{0};
   std::string last_error;
+  /// A constant term added to A x (the sampled loop's clipped held inputs); empty: none, and
+  /// the right-hand side is A x exactly.
+  VectorXd forcing;
 
  private:
   static bool keep_all(Index, Index) { return true; }
@@ -98,6 +101,7 @@ int LinearOde::rhs(sunrealtype, N_Vector y, N_Vector ydot, void* user_data) {
   Eigen::Map<const VectorXd> x(N_VGetArrayPointer(y), n);
   Eigen::Map<VectorXd> f(N_VGetArrayPointer(ydot), n);
   f.noalias() = self->A_ * x;  // CSR mat-vec, one pass over the nonzeros
+  if (self->forcing.size() > 0) f += self->forcing;
   return 0;
 }
 
@@ -116,8 +120,13 @@ int LinearOde::linsys(sunrealtype, N_Vector, N_Vector, SUNMatrix M, sunbooleanty
   return 0;
 }
 
-int LinearOde::jtimes(N_Vector v, N_Vector Jv, sunrealtype t, N_Vector, N_Vector, void* user_data, N_Vector) {
-  return rhs(t, v, Jv, user_data);  // the Jacobian of x' = A x is A
+int LinearOde::jtimes(N_Vector v, N_Vector Jv, sunrealtype, N_Vector, N_Vector, void* user_data, N_Vector) {
+  const auto* self = static_cast<const LinearOde*>(user_data);
+  const Index n = self->A_.rows();
+  Eigen::Map<const VectorXd> x(N_VGetArrayPointer(v), n);
+  Eigen::Map<VectorXd> f(N_VGetArrayPointer(Jv), n);
+  f.noalias() = self->A_ * x;  // the Jacobian of x' = A x (+ a constant forcing) is A
+  return 0;
 }
 
 // Callback errors are recorded and reported as unrecoverable (-1): an exception must not
@@ -335,6 +344,7 @@ class SampledCvodeIntegrator final : public Integrator {
         D_(std::move(system.update)),
         discrete_(std::move(system.discrete)),
         T_(system.period),
+        saturation_(std::move(system.saturation)),
         options_(options) {
     const Index n = ode_.dim();
     if (!(std::isfinite(T_) && T_ > 0.0))
@@ -354,6 +364,16 @@ class SampledCvodeIntegrator final : public Integrator {
                                       std::to_string(j));
     }
     D_.makeCompressed();
+    for (const SaturationChannel& c : saturation_) {
+      if (!(std::isfinite(c.limit) && c.limit > 0.0))
+        throw std::invalid_argument("make_sampled_cvode_integrator: a saturation limit must be positive and finite");
+      for (const auto& [j, g] : c.gain)
+        if (j < 0 || j >= n || !seen[static_cast<std::size_t>(j)] || !std::isfinite(g))
+          throw std::invalid_argument("make_sampled_cvode_integrator: a saturated input must read discrete states only");
+      for (const auto& [j, b] : c.input)
+        if (j < 0 || j >= n || !std::isfinite(b))
+          throw std::invalid_argument("make_sampled_cvode_integrator: a saturation input index is out of range");
+    }
   }
 
   std::string name() const override {
@@ -369,7 +389,23 @@ class SampledCvodeIntegrator final : public Integrator {
   SparseMatrixCSR D_;
   std::vector<Index> discrete_;
   double T_;
+  std::vector<SaturationChannel> saturation_;
   CvodeOptions options_;
+
+ public:
+  /// The clipped held inputs' forcing of the period that starts at the sampled state x
+  /// (LinearOde::forcing): sum_c b_c (sat(u_c) - u_c), u_c = g_c . x; empty when none clips.
+  void set_forcing(const Eigen::Ref<const VectorXd>& x) {
+    ode_.forcing.resize(0);
+    for (const SaturationChannel& c : saturation_) {
+      double u = 0.0;
+      for (const auto& [j, g] : c.gain) u += g * x(j);
+      const double clipped = std::max(-c.limit, std::min(c.limit, u));
+      if (clipped == u) continue;
+      if (ode_.forcing.size() == 0) ode_.forcing = VectorXd::Zero(ode_.dim());
+      for (const auto& [j, b] : c.input) ode_.forcing(j) += b * (clipped - u);
+    }
+  }
 };
 
 IntegrationResult SampledCvodeIntegrator::integrate(const Eigen::Ref<const VectorXd>& x0,
@@ -423,6 +459,7 @@ IntegrationResult SampledCvodeIntegrator::integrate(const Eigen::Ref<const Vecto
   }
   ode_.linsys_calls = 0;
   ode_.last_error.clear();
+  ode_.forcing.resize(0);
 
   IntegrationResult result;
   // One session for the whole run (context, vectors, matrix, KLU, CVODE memory, pattern): only
@@ -461,6 +498,7 @@ IntegrationResult SampledCvodeIntegrator::integrate(const Eigen::Ref<const Vecto
       const std::size_t inside = last ? R.inside : 0, at_end = last ? R.at_end : 0;
       const bool tail = last && q + 1 == plan.size() && at_end == 0;  // the run ends inside this period
       d.noalias() = D_ * y;  // the discrete update from the sampled state s(t_a)
+      if (!saturation_.empty()) set_forcing(y);  // the held u(k) = K z(k), clipped
       session.restart(ta);   // the held input jumped at t_a: no multistep history across it
       session.set_stop_time(tb);
       const IntegratorStatistics before = session.counters();

@@ -252,6 +252,10 @@ py::dict summary_dict(const SimulationSummary& s) {
   d["final_error"] = s.final_error;
   d["settling_time"] = s.settling_time;
   d["peak_u"] = s.peak_u;
+  d["input_limits"] = s.input_limits;  // [] without a finite limit (model.md section 12)
+  d["anti_windup"] = std::string(enum_name(s.anti_windup));
+  d["saturated_fraction"] = s.saturated_fraction;
+  d["last_saturation_time"] = optional_double(s.last_saturation_time);
   d["ids"] = s.ids;
   py::list bias;
   for (const Eigen::Vector3d& b : s.bias_found) bias.append(vector3(b));
@@ -302,7 +306,8 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
                       const std::string& linear_solver, const std::string& controller,
                       std::optional<double> sample_period, const std::string& coords, bool verify,
                       std::optional<std::vector<int>> drones_out, const std::string& out,
-                      std::optional<std::string> export_dir, unsigned threads, bool force) {
+                      std::optional<std::string> export_dir, unsigned threads, bool force,
+                      std::optional<double> u_max, std::optional<std::string> anti_windup) {
   const Scenario& scenario = *h.scenario;
   // The CLI's make_options (src/cli/simulate_command.cpp): the scenario's `simulation` block,
   // overridden by what the caller gives.
@@ -323,6 +328,11 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
   o.sample_period = sample_period;
   o.threads = threads;
   o.force = force;
+  if (u_max) {  // the CLI's --u-max: the same range table (inf: off)
+    if (const auto why = range_violation(ranges::u_max, *u_max)) throw UsageError("u_max: " + *why);
+    o.u_max = *u_max;
+  }
+  if (anti_windup) o.anti_windup = enum_option<AntiWindup>(*anti_windup, "anti_windup");
   if (export_dir && o.sample_period)
     throw UsageError("export_system exports the continuous loop x' = A x; it does not combine with sample_period");
 
@@ -594,7 +604,7 @@ PYBIND11_MODULE(_core, m) {
   m.def("simulate", &run_simulate, py::arg("scenario"), py::arg("t_end"), py::arg("dt"), py::arg("rtol"),
         py::arg("atol"), py::arg("method"), py::arg("linear_solver"), py::arg("controller"), py::arg("sample_period"),
         py::arg("coords"), py::arg("verify"), py::arg("drones_out"), py::arg("out"), py::arg("export_dir"),
-        py::arg("threads"), py::arg("force"));
+        py::arg("threads"), py::arg("force"), py::arg("u_max"), py::arg("anti_windup"));
 
   py::class_<RobustHandle>(m, "RobustHandle", "robust's analysis (wrapped by formpursuit.Robust).")
       .def("text",

@@ -14,6 +14,7 @@
 #include "formpursuit/loop/feedforward.hpp"
 #include "formpursuit/loop/loop_factory.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/loop/saturation.hpp"
 #include "formpursuit/model/ranges.hpp"
 #include "formpursuit/numerics/spectral.hpp"
 
@@ -56,6 +57,7 @@ void validate(const Scenario& scenario, const SimulationOptions& o) {
   check(ranges::rtol, o.rtol);
   check(ranges::atol, o.atol);
   if (const auto why = output_grid_violation(o.t_end, o.dt)) throw UsageError("--t-end / --dt: " + *why);
+  if (o.u_max) check(ranges::u_max, *o.u_max);
   if (o.drones_out)
     for (int id : *o.drones_out)
       if (scenario.index_of(id) < 0) throw UsageError("--drones-out: no drone with id " + std::to_string(id) + " in the scenario");
@@ -138,15 +140,21 @@ void validate_sampled(const SimulationOptions& o, Index dim) {
 /// the dense exact transition (expm).
 std::unique_ptr<Integrator> make_sampled_main_integrator(const Scenario& scenario, const NetworkCertificate& cert,
                                                          const ClosedLoopSystem& system, const SimulationOptions& o,
-                                                         bool unstable) {
+                                                         bool unstable, const std::vector<double>& input_limits) {
   const double T = *o.sample_period;
-  const bool exact = o.method == SimulationMethod::expm ||
-                     (o.method == SimulationMethod::automatic && system.dim() <= o.auto_sampled_exact_states &&
-                      o.linear_solver == LinearSolverKind::klu);
+  // The clipped held input is not linear: only CVODE (re-initialised at every sample) runs it.
+  const bool exact = input_limits.empty() &&
+                     (o.method == SimulationMethod::expm ||
+                      (o.method == SimulationMethod::automatic && system.dim() <= o.auto_sampled_exact_states &&
+                       o.linear_solver == LinearSolverKind::klu));
   if (exact)
     return make_sampled_integrator(sampled_transition(scenario, cert.graph, cert.design, system, T), sampled_hold_generator(system), T);
   const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
-  return make_sampled_cvode_integrator(scenario, cert.design, system, T, cvode_options(system, cert.graph, o, m, !unstable));
+  if (input_limits.empty())
+    return make_sampled_cvode_integrator(scenario, cert.design, system, T, cvode_options(system, cert.graph, o, m, !unstable));
+  SampledLinearSystem sampled = sampled_system(scenario, cert.design, system, T);
+  sampled.saturation = saturation_channels(system, input_limits, AntiWindup::none);
+  return make_sampled_cvode_integrator(std::move(sampled), cvode_options(system, cert.graph, o, m, !unstable));
 }
 
 /// The exact sampled propagation s(k+1) = Ad s(k) at every output time (expm(Ac tau) s(k)
@@ -237,6 +245,10 @@ SimulationSummary summary_header(const Scenario& scenario, const NetworkCertific
   for (const Drone& d : scenario.drones) s.ids.push_back(d.id);
   s.nominal_failures = cert.nominal_failures();
   s.certified = s.nominal_failures.empty();
+  if (std::vector<double> limits = drone_input_limits(scenario, o.u_max); any_input_limit(limits)) {
+    s.input_limits = std::move(limits);
+    s.anti_windup = o.anti_windup.value_or(scenario.limits.anti_windup);
+  }
   return s;
 }
 
@@ -318,17 +330,21 @@ class Verifier {
 std::unique_ptr<Integrator> run_integrator(const Scenario& scenario, const NetworkCertificate& cert,
                                            const ClosedLoopSystem& system, const SimulationOptions& o,
                                            SimulationSummary& s) {
+  if (!s.input_limits.empty() && !o.sample_period)  // actuator limits: the piecewise-linear loop
+    return make_saturated_cvode_integrator(saturated_system(system, s.input_limits, s.anti_windup),
+                                           cvode_options(system, cert.graph, o, o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf, !s.unstable));
   if (!o.sample_period) return make_main_integrator(system, cert.graph, o, s.unstable);
   const SampledStability st = sampled_stability(scenario, cert, *o.sample_period);
   s.sample_period = o.sample_period;
   s.sampled_spectral_radius = st.spectral_radius;
   s.unstable = !st.stable();
-  return make_sampled_main_integrator(scenario, cert, system, o, s.unstable);
+  return make_sampled_main_integrator(scenario, cert, system, o, s.unstable, s.input_limits);
 }
 
 /// What the integration loop leaves behind besides the summary flags.
 struct RunRecord {
   ErrorTracker track;
+  std::optional<SaturationTracker> saturation;  ///< with actuator limits
   Outputs last;
   IntegrationResult result;
 };
@@ -338,11 +354,13 @@ struct RunRecord {
 RunRecord integrate_run(const ClosedLoopSystem& system, Integrator& integrator, const std::vector<double>& times,
                         const SimulationOptions& o, OutputSink& sink, Verifier& verifier, SimulationSummary& s) {
   RunRecord rec;
+  if (!s.input_limits.empty()) rec.saturation.emplace(s.input_limits);
   const VectorXd xi0 = system.initial_state();
   const double divergence_limit = o.divergence_growth * std::max(1.0, xi0.lpNorm<Eigen::Infinity>());
   rec.result = integrator.integrate(xi0, times, [&](std::size_t k, double t, const Eigen::Ref<const VectorXd>& state) {
     Outputs out = system.outputs(state, t);
     rec.track.add(k, t, out);
+    if (rec.saturation) rec.saturation->add(t, out.u);
     s.t_reached = t;
     sink.row(t, out);
     verifier.add(k, t, state, out);
@@ -371,6 +389,10 @@ void record_metrics(const Scenario& scenario, const RunRecord& rec, const std::v
   s.peak_time = rec.track.peak_t;
   s.peak_u = rec.track.peak_u;
   s.settling_time = rec.track.settling(times).value_or(std::numeric_limits<double>::infinity());
+  if (rec.saturation) {
+    s.saturated_fraction = rec.saturation->fraction();
+    s.last_saturation_time = rec.saturation->last_time();
+  }
   if (s.diverged || s.interrupted) s.settling_time = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
     const Index r = static_cast<Index>(3 * i);
@@ -379,11 +401,31 @@ void record_metrics(const Scenario& scenario, const RunRecord& rec, const std::v
   }
 }
 
+/// Actuator limits (model.md section 12) make the loop nonlinear: what cannot run it says so.
+void validate_limits(const Scenario& scenario, const SimulationOptions& o) {
+  if (!any_input_limit(drone_input_limits(scenario, o.u_max))) return;
+  const std::string why = "the actuator limit (limits.u_max / u_max / --u-max) makes the loop nonlinear; ";
+  if (o.coords == Coordinates::error)
+    throw UsageError(why + "error coordinates need the linear loop: use --coords physical (or --u-max inf)");
+  if (o.method == SimulationMethod::expm)
+    throw UsageError(why + "the exact propagator (--method expm) needs the linear loop: use --method auto, bdf or adams (or --u-max inf)");
+  if (o.linear_solver == LinearSolverKind::gmres)
+    throw UsageError(why + "--linear-solver gmres is not supported with it: use --linear-solver klu");
+  if (o.verify)
+    throw UsageError(why + "--verify compares with the exact linear solution: it cannot be combined with a limit");
+  const AntiWindup aw = o.anti_windup.value_or(scenario.limits.anti_windup);
+  if (aw != AntiWindup::none && o.controller != Controller::robust)
+    throw UsageError("--anti-windup " + std::string(enum_name(aw)) + " acts on the robust law's z_i; it cannot be combined with --controller feedforward");
+  if (aw != AntiWindup::none && o.sample_period)
+    throw UsageError("--anti-windup " + std::string(enum_name(aw)) + " is implemented for the continuous law only; drop --sample-period or use --anti-windup none");
+}
+
 /// The checks of a run's options that need the assembled loop, and the loop itself.
 ClosedLoopSystem assemble_run_loop(const Scenario& scenario, const NetworkCertificate& cert,
                                    const SimulationOptions& o) {
   if (o.sample_period && o.coords == Coordinates::error)
     throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
+  validate_limits(scenario, o);
   ClosedLoopSystem system = assemble_loop(scenario, cert.graph, cert.design, o.coords, o.controller);
   if (o.sample_period) validate_sampled(o, system.dim());
   return system;
@@ -483,6 +525,16 @@ void print_statistics(std::ostream& out, const SimulationSummary& s) {
   }
 }
 
+/// The actuator-limit line (model.md section 12): only with a finite limit.
+void print_limits(std::ostream& out, const SimulationSummary& s) {
+  const auto [lo, hi] = std::minmax_element(s.input_limits.begin(), s.input_limits.end());
+  out << "actuator limit: u_max " << format_significant(*lo);
+  if (*hi != *lo) out << " .. " << format_significant(*hi);
+  out << " m/s^2 per axis, anti-windup " << enum_name(s.anti_windup) << "; saturated fraction "
+      << format_significant(s.saturated_fraction) << " of outputs, last saturated "
+      << (s.last_saturation_time ? "at t = " + format_significant(*s.last_saturation_time) + " s" : std::string("never")) << "\n";
+}
+
 /// The --verify lines.
 void print_verification(std::ostream& out, const SimulationSummary& s) {
   const auto& v = *s.verification;
@@ -511,6 +563,7 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
   out << "settling time (1 % of initial max|e|): "
       << (std::isfinite(s.settling_time) ? format_significant(s.settling_time) + " s" : std::string("not settled")) << "\n";
   out << "peak |u|: " << format_significant(s.peak_u) << " m/s^2\n";
+  if (!s.input_limits.empty()) print_limits(out, s);
   out << "consensus bias predicted eta_c*: " << vec3(s.bias_predicted, 10) << " m\n";
   if (s.bias_found.size() <= 10)
     for (std::size_t i = 0; i < s.bias_found.size(); ++i)

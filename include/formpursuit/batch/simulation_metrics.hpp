@@ -16,6 +16,9 @@ struct SimulationMetrics {
   double final_error{0.0};    ///< max|e| at t_end (m)
   double settling_time{0.0};  ///< s; +inf if max|e| never stays below 1 % of its t = 0 value
   double peak_u{0.0};         ///< max over time and drones of ||u_i||_inf
+  /// Share of output times with some axis at its actuator limit (0 without limits; model.md
+  /// section 12, loop/saturation.hpp).
+  double saturated_fraction{0.0};
   bool interrupted{false};    ///< `cancelled` stopped the run: the metrics are meaningless
 };
 

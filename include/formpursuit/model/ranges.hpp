@@ -58,6 +58,10 @@ inline constexpr RealRange atol{"simulation.atol", "--atol", 0.0, true, kInfinit
 inline constexpr RealRange sample_period{"", "--sample-period", 1e-9, false, kInfinity, true, false,
                                          "the sample period is in s, at least 1e-9 s"};
 
+/// Actuator limit (model.md section 12): `limits.u_max`, a drone's `u_max`, `--u-max`; inf: none.
+inline constexpr RealRange u_max{"limits.u_max", "--u-max", 0.0, true, kInfinity, false, true,
+                                 "the actuator limit is in m/s^2 per axis, > 0 (inf: no limit)"};
+
 // Scenario values (per drone and per edge: the path names the drone or the edge).
 inline constexpr RealRange k_nominal{"drones[k].k_nominal", "", 0.0, true, kInfinity, true, false,
                                      "the nominal damping k_i* must be > 0 (put a deviation into \"w\")"};
@@ -77,7 +81,7 @@ inline constexpr RealRange sweep_from{"", "--from", -kInfinity, true, kInfinity,
 inline constexpr RealRange sweep_to{"", "--to", -kInfinity, true, kInfinity, true, false, ""};
 
 /// Every real-valued setting, for the docs and the tests.
-inline constexpr std::array<const RealRange*, 14> kAll{&t_end,     &dt,     &rtol,       &atol,    &sample_period,
+inline constexpr std::array<const RealRange*, 15> kAll{&t_end,     &dt,     &rtol,       &atol,    &sample_period, &u_max,
                                                       &k_nominal, &w,      &weight,     &mu_eta,  &mu_theta,
                                                       &w_min,     &w_max,  &sweep_from, &sweep_to};
 

@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "formpursuit/core/enum_names.hpp"
 #include "formpursuit/core/limits.hpp"
 
 namespace formpursuit {
@@ -52,6 +53,11 @@ struct Drone {
   Eigen::Vector3d v0{Eigen::Vector3d::Zero()};
   Formation formation;
   std::optional<DesignSpec> design;  ///< overrides Scenario::design when present
+  /// Actuator limit of this drone, m/s^2 per axis (model.md section 12); overrides
+  /// Scenario::limits.u_max. +inf: no limit.
+  std::optional<double> u_max;
+  /// Inner-loop lag of this drone, s (model.md section 12); overrides Scenario::inner_loop.tau.
+  std::optional<double> tau;
   /// `drones[k] (id i)`, the JSON path prefix used in error messages.
   std::string json_path() const;
 };
@@ -86,6 +92,26 @@ struct InitialValues {
   Eigen::VectorXd value(std::size_t index, Eigen::Index size) const;
 };
 
+/// How the internal-model controller reacts to a clipped input (model.md section 12;
+/// docs/flight-loop.md): none (z_i runs on as in section 5) or observer conditioning (the
+/// observer part z_i1 of z_i is driven by the applied input sat(u_i) instead of u_i).
+enum class AntiWindup { none, observer };
+
+inline constexpr std::array<EnumName<AntiWindup>, 2> kAntiWindupNames{
+    {{AntiWindup::none, "none"}, {AntiWindup::observer, "observer"}}};
+constexpr const auto& enum_table(AntiWindup) { return kAntiWindupNames; }
+
+/// The scenario's `limits` block: actuator limits (model.md section 12).
+struct ActuatorLimits {
+  double u_max{__builtin_huge_val()};  ///< m/s^2 per axis, every drone without its own; +inf: none
+  AntiWindup anti_windup{AntiWindup::none};
+};
+
+/// The scenario's `inner_loop` block: the lag tau a' = sat(u) - a (model.md section 12).
+struct InnerLoop {
+  double tau{0.0};  ///< s, every drone without its own; 0: no lag
+};
+
 struct SimulationSettings {
   double t_end{60.0};
   double dt{0.05};
@@ -104,6 +130,8 @@ struct Scenario {
   InitialValues theta;  ///< theta_i(0), 3(n+1) entries per drone
   InitialValues z;      ///< z_i(0), 6 + 3 m_i entries per drone
   SimulationSettings simulation;
+  ActuatorLimits limits;  ///< `limits` (absent: no limit)
+  InnerLoop inner_loop;   ///< `inner_loop` (absent: no lag)
 
   /// Index into `drones` of the drone with this id, or -1.
   int index_of(int id) const;

@@ -17,6 +17,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "formpursuit/core/enum_names.hpp"
@@ -129,6 +130,37 @@ class Integrator {
 /// @throws std::invalid_argument unless A is square.
 std::unique_ptr<Integrator> make_cvode_integrator(const SparseMatrixCSR& A, const CvodeOptions& options = {});
 
+/// One saturating input of a linear loop (model.md section 12): the commanded value
+/// u = g . x, the applied value sat(u) = max(-limit, min(limit, u)); the difference
+/// sat(u) - u enters the derivative through the column b:
+///     x' = A x + sum_c b_c (sat(g_c . x) - g_c . x).
+/// Sparse (index, value) lists; limit > 0 (finite).
+struct SaturationChannel {
+  std::vector<std::pair<Eigen::Index, double>> gain;   ///< g
+  std::vector<std::pair<Eigen::Index, double>> input;  ///< b
+  double limit{0.0};
+};
+
+/// A linear loop with saturating inputs: piecewise affine, x' = A_S x + c_S on each set S of
+/// saturated channels (A_S = A - sum_{c in S} b_c g_c^T, c_S = sum_{c in S} b_c s_c limit_c
+/// with s_c = +-1 the side). The field is continuous across a kink |g_c . x| = limit_c.
+struct SaturatedLinearSystem {
+  SparseMatrixCSR A;
+  std::vector<SaturationChannel> channels;
+  /// Called at every kink CVODE's root finding locates: (t, channel, new side -1 / 0 / +1).
+  std::function<void(double, std::size_t, int)> on_kink;
+};
+
+/// CVODE (BDF or Adams, Newton + KLU on the pattern of I - gamma A_S) for a saturated loop:
+/// two root functions per channel, g_c . x -+ limit_c (CVodeRootInit); on a root the active
+/// set changes and CVODE is re-initialised there (CVodeReInit), so no step crosses a kink
+/// and every piece is integrated as the linear system it is. Output times are reached in
+/// CV_NORMAL mode (interpolated inside a piece). `restarts` counts the kinks. KLU only.
+/// Name "cvode-bdf-saturated" / "cvode-adams-saturated".
+/// @throws std::invalid_argument unless A is square, every index is in range and every limit
+///         is positive and finite, or for the gmres linear solver.
+std::unique_ptr<Integrator> make_saturated_cvode_integrator(SaturatedLinearSystem system, const CvodeOptions& options = {});
+
 /// A linear sampled-data loop with n states, r of them discrete (held between samples):
 ///   between samples        x' = H x           (H = `hold`: the rows of the discrete states are
 ///                                               zero, so they stay at their sampled values);
@@ -140,6 +172,10 @@ struct SampledLinearSystem {
   SparseMatrixCSR update;               ///< D, r x n
   std::vector<Eigen::Index> discrete;   ///< the r discrete states, in D's row order
   double period{0.0};                   ///< T > 0
+  /// Clipped held inputs (model.md section 12): each channel's gain reads discrete states
+  /// only, so u = g . x is constant over a period; the period's flow then gets the constant
+  /// forcing b (sat(u) - u) of the sample. Empty: no limit (the flow is x' = H x exactly).
+  std::vector<SaturationChannel> saturation;
 };
 
 /// CVODE (BDF or Adams, Newton + KLU on the pattern of I - gamma H) for a sampled loop:

@@ -93,6 +93,12 @@ struct SimulationOptions {
   /// a failing nominal check); the summary then says UNCERTIFIED. Without it
   /// prepare_simulation refuses such a design (DesignError, exit 4).
   bool force{false};
+  /// `--u-max A`: every drone's actuator limit (m/s^2 per axis, model.md section 12,
+  /// loop/saturation.hpp), overriding the file's `limits.u_max` and every drone's `u_max`;
+  /// +inf switches the limits off. nullopt: the file's.
+  std::optional<double> u_max;
+  /// `--anti-windup`: overrides the file's `limits.anti_windup`.
+  std::optional<AntiWindup> anti_windup;
 
   /// The scenario's `simulation` block as options (everything else at its default).
   static SimulationOptions from_settings(const SimulationSettings& settings);
@@ -150,6 +156,14 @@ struct SimulationSummary {
   /// through (`--force`); the summary text then has a line `certificate: UNCERTIFIED ...`.
   bool certified{true};
   std::vector<std::string> nominal_failures;  ///< the failing nominal checks (empty when certified)
+  /// Actuator limits (model.md section 12): every drone's u_max, empty when none is finite
+  /// (the run is then the linear loop, bit for bit).
+  std::vector<double> input_limits;
+  AntiWindup anti_windup{AntiWindup::none};
+  /// Share of output times at which some axis's commanded |u_ia| >= u_max_i (0 without limits).
+  double saturated_fraction{0.0};
+  /// The last such output time; nullopt if none (or without limits).
+  std::optional<double> last_saturation_time;
 };
 
 /// The stages a run consumes, each computed once and handed on: the certificate (network

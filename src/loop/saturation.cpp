@@ -1,0 +1,67 @@
+#include "formpursuit/loop/saturation.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace formpursuit {
+
+std::vector<double> drone_input_limits(const Scenario& scenario, std::optional<double> override_u_max) {
+  std::vector<double> out;
+  out.reserve(scenario.drones.size());
+  for (const Drone& d : scenario.drones) out.push_back(override_u_max ? *override_u_max : d.u_max.value_or(scenario.limits.u_max));
+  return out;
+}
+
+bool any_input_limit(const std::vector<double>& limits) {
+  for (double u : limits)
+    if (std::isfinite(u)) return true;
+  return false;
+}
+
+std::vector<SaturationChannel> saturation_channels(const ClosedLoopSystem& system, const std::vector<double>& limits,
+                                                   AntiWindup scheme) {
+  if (system.coordinates() != Coordinates::physical)
+    throw std::invalid_argument("saturation_channels: the physical loop is needed");
+  const StateLayout& s = system.layout();
+  if (limits.size() != s.drones.size()) throw std::invalid_argument("saturation_channels: one limit per drone is needed");
+  const SparseMatrixCSR& U = system.physical_outputs().u;
+  std::vector<SaturationChannel> channels;
+  for (std::size_t i = 0; i < s.drones.size(); ++i) {
+    if (!(limits[i] > 0.0)) throw std::invalid_argument("saturation_channels: limits must be positive");
+    if (!std::isfinite(limits[i])) continue;
+    const DroneOffsets& o = s.drones[i];
+    if (scheme == AntiWindup::observer && o.z_dim < 6)
+      throw std::invalid_argument("saturation_channels: observer anti-windup needs the robust law's z_i");
+    for (Eigen::Index a = 0; a < 3; ++a) {
+      SaturationChannel c;
+      c.limit = limits[i];
+      for (SparseMatrixCSR::InnerIterator it(U, static_cast<Eigen::Index>(3 * i) + a); it; ++it)
+        if (it.value() != 0.0) c.gain.emplace_back(it.col(), it.value());
+      c.input.emplace_back(o.x + 3 + a, 1.0);                                // v_ia' gets sat(u) - u
+      if (scheme == AntiWindup::observer) c.input.emplace_back(o.z + 3 + a, 1.0);  // and z_i1's velocity estimate
+      channels.push_back(std::move(c));
+    }
+  }
+  return channels;
+}
+
+SaturatedLinearSystem saturated_system(const ClosedLoopSystem& system, const std::vector<double>& limits,
+                                       AntiWindup scheme) {
+  SaturatedLinearSystem out;
+  out.channels = saturation_channels(system, limits, scheme);
+  out.A = system.A();
+  return out;
+}
+
+void SaturationTracker::add(double t, const Eigen::Ref<const Eigen::VectorXd>& u) {
+  ++count_;
+  for (std::size_t i = 0; i < limits_.size(); ++i)
+    for (Eigen::Index a = 0; a < 3; ++a)
+      if (std::abs(u(static_cast<Eigen::Index>(3 * i) + a)) >= limits_[i]) {
+        ++saturated_;
+        last_ = t;
+        return;
+      }
+}
+
+}  // namespace formpursuit
