@@ -6,6 +6,7 @@
 
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -209,7 +210,7 @@ TEST(Saturation, PaperLoopMatchesAnIndependentPiecewiseIntegration) {
   o.dt = 0.25;
   const PreparedSimulation prepared = prepare_simulation(scenario, o);
   const std::vector<double> limits(scenario.drones.size(), 50.0);
-  SaturatedLinearSystem sys = saturated_system(prepared.system, limits, AntiWindup::none);
+  SaturatedLinearSystem sys = saturated_system(prepared.system, prepared.certificate.design, limits, AntiWindup::none);
   std::size_t kinks = 0;
   sys.on_kink = [&](double, std::size_t, int) { ++kinks; };
   CvodeOptions c;
@@ -301,7 +302,7 @@ TEST(Saturation, SampledClipMatchesAHandPropagation) {
   const ClosedLoopSystem& system = prepared.system;
   SampledLinearSystem sampled = sampled_system(scenario, prepared.certificate.design, system, T);
   const std::vector<double> limits(scenario.drones.size(), 5.0);
-  sampled.saturation = saturation_channels(system, limits, AntiWindup::none);
+  sampled.saturation = saturation_channels(system, prepared.certificate.design, limits, AntiWindup::none);
   // A state with a large z, so that the held input clips.
   VectorXd x0 = system.initial_state();
   x0.segment(system.layout().drones[1].z, 6).setConstant(100.0);
@@ -390,6 +391,65 @@ TEST(Saturation, ScenarioFieldsAndOptions) {
   const test::CommandResult inf = test::run_cli("simulate --u-max inf --t-end 2");
   EXPECT_EQ(inf.exit_code, 0) << inf.err;
   EXPECT_EQ(inf.out.find("actuator limit"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace formpursuit
+
+namespace formpursuit {
+namespace {
+
+TEST(AntiWindup, GainPlacesTheControllerPolesPerAxis) {
+  const Scenario scenario = paper_scenario();
+  const NetworkCertificate cert = certify_network(scenario);
+  const DroneDesign& d = cert.design.drones[2];
+  const Eigen::MatrixXd Lambda = anti_windup_gain(d);
+  const Eigen::Index m = (d.Gc.rows() - 6) / 3;
+  for (Eigen::Index a = 0; a < 3; ++a) {
+    // The closed controller Gc - Lambda K restricted to axis a has the axis's controller poles.
+    std::vector<Eigen::Index> idx{a, 3 + a};
+    for (Eigen::Index j = 0; j < m; ++j) idx.push_back(6 + a * m + j);
+    const Eigen::MatrixXd closed = d.Gc(idx, idx) - Lambda(idx, Eigen::seqN(a, 1)) * d.K(Eigen::seqN(a, 1), idx);
+    Eigen::VectorXcd eig = closed.eigenvalues();
+    std::vector<double> got, want;
+    for (Eigen::Index k = 0; k < eig.size(); ++k) got.push_back(eig(k).real());
+    for (const auto& p : d.controller_poles[static_cast<std::size_t>(a)]) want.push_back(p.real());
+    std::sort(got.begin(), got.end());
+    std::sort(want.begin(), want.end());
+    ASSERT_EQ(got.size(), want.size());
+    // Distinct real poles 0.1 apart, placed by Ackermann on a 6-state axis: 1e-6 is generous.
+    for (std::size_t k = 0; k < got.size(); ++k) EXPECT_NEAR(got[k], want[k], 1e-6) << a << " " << k;
+    // No coupling to the other axes' states.
+    for (Eigen::Index j = 0; j < Lambda.rows(); ++j)
+      if (std::find(idx.begin(), idx.end(), j) == idx.end()) EXPECT_EQ(Lambda(j, a), 0.0);
+  }
+}
+
+TEST(AntiWindup, UnsaturatedItIsTheLawBitForBit) {
+  // A limit the run never reaches (peak |u| 1472 m/s^2): the scheme's term never acts.
+  const Scenario scenario = paper_scenario();
+  SimulationOptions o = SimulationOptions::from_settings(scenario.simulation);
+  o.t_end = 3.0;
+  o.u_max = 1e4;
+  const std::string none = csv_of(scenario, o, "aw-none.csv");
+  o.anti_windup = AntiWindup::observer;
+  EXPECT_EQ(csv_of(scenario, o, "aw-observer.csv"), none);
+}
+
+TEST(AntiWindup, PaperScenarioConvergesWithItAndWindsUpWithout) {
+  // u_max = 300 m/s^2 exceeds what tracking needs (max_i |p_ri'' + k_i p_ri'| = 226 m/s^2 per
+  // axis, docs/flight-loop.md section 3) but not the 1472 m/s^2 of the transient.
+  const Scenario scenario = paper_scenario();
+  SimulationOptions o = SimulationOptions::from_settings(scenario.simulation);
+  o.u_max = 300.0;
+  const SimulationSummary wound = simulate(scenario, o);
+  o.anti_windup = AntiWindup::observer;
+  const SimulationSummary held = simulate(scenario, o);
+  EXPECT_GT(wound.final_error, 100.0);   // measured 1548 m
+  EXPECT_LT(held.final_error, 1e-5);     // measured 3.3e-7 m: the linear loop's own decay
+  ASSERT_TRUE(held.last_saturation_time.has_value());
+  EXPECT_LT(*held.last_saturation_time, 10.0);  // measured 3.35 s
+  EXPECT_EQ(held.anti_windup, AntiWindup::observer);
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "formpursuit/design/pole_placement.hpp"
+
 namespace formpursuit {
 
 std::vector<double> drone_input_limits(const Scenario& scenario, std::optional<double> override_u_max) {
@@ -18,8 +20,33 @@ bool any_input_limit(const std::vector<double>& limits) {
   return false;
 }
 
-std::vector<SaturationChannel> saturation_channels(const ClosedLoopSystem& system, const std::vector<double>& limits,
-                                                   AntiWindup scheme) {
+namespace {
+
+/// The indices of axis a's states in z_i = col(z_i1 (p, v layout), z_i2 (axis by axis, m each)).
+std::vector<Eigen::Index> axis_states(Eigen::Index a, Eigen::Index m) {
+  std::vector<Eigen::Index> idx{a, 3 + a};
+  for (Eigen::Index j = 0; j < m; ++j) idx.push_back(6 + a * m + j);
+  return idx;
+}
+
+}  // namespace
+
+Eigen::MatrixXd anti_windup_gain(const DroneDesign& d) {
+  const Eigen::Index n = d.Gc.rows(), m = (n - 6) / 3;
+  Eigen::MatrixXd Lambda = Eigen::MatrixXd::Zero(n, 3);
+  for (Eigen::Index a = 0; a < 3; ++a) {
+    const std::vector<Eigen::Index> idx = axis_states(a, m);
+    const Eigen::MatrixXd Gc = d.Gc(idx, idx);
+    const Eigen::VectorXd k = d.K(a, idx).transpose();
+    // The dual placement: eig(Gc^T + k r) = poles gives eig(Gc - Lambda k^T) with Lambda = -r^T.
+    const Eigen::RowVectorXd r = place_single_input(Gc.transpose(), k, d.controller_poles[static_cast<std::size_t>(a)]);
+    for (std::size_t j = 0; j < idx.size(); ++j) Lambda(idx[j], a) = -r(static_cast<Eigen::Index>(j));
+  }
+  return Lambda;
+}
+
+std::vector<SaturationChannel> saturation_channels(const ClosedLoopSystem& system, const NetworkDesign& design,
+                                                   const std::vector<double>& limits, AntiWindup scheme) {
   if (system.coordinates() != Coordinates::physical)
     throw std::invalid_argument("saturation_channels: the physical loop is needed");
   const StateLayout& s = system.layout();
@@ -30,25 +57,28 @@ std::vector<SaturationChannel> saturation_channels(const ClosedLoopSystem& syste
     if (!(limits[i] > 0.0)) throw std::invalid_argument("saturation_channels: limits must be positive");
     if (!std::isfinite(limits[i])) continue;
     const DroneOffsets& o = s.drones[i];
-    if (scheme == AntiWindup::observer && o.z_dim < 6)
+    if (scheme == AntiWindup::observer && (o.z_dim < 6 || system.controller() != Controller::robust))
       throw std::invalid_argument("saturation_channels: observer anti-windup needs the robust law's z_i");
+    const Eigen::MatrixXd Lambda = scheme == AntiWindup::observer ? anti_windup_gain(design.drones.at(i)) : Eigen::MatrixXd();
     for (Eigen::Index a = 0; a < 3; ++a) {
       SaturationChannel c;
       c.limit = limits[i];
       for (SparseMatrixCSR::InnerIterator it(U, static_cast<Eigen::Index>(3 * i) + a); it; ++it)
         if (it.value() != 0.0) c.gain.emplace_back(it.col(), it.value());
       c.input.emplace_back(o.x + 3 + a, 1.0);                                // v_ia' gets sat(u) - u
-      if (scheme == AntiWindup::observer) c.input.emplace_back(o.z + 3 + a, 1.0);  // and z_i1's velocity estimate
+      if (scheme == AntiWindup::observer)  // and z_i, through Lambda_ia
+        for (Eigen::Index j = 0; j < Lambda.rows(); ++j)
+          if (Lambda(j, a) != 0.0) c.input.emplace_back(o.z + j, Lambda(j, a));
       channels.push_back(std::move(c));
     }
   }
   return channels;
 }
 
-SaturatedLinearSystem saturated_system(const ClosedLoopSystem& system, const std::vector<double>& limits,
-                                       AntiWindup scheme) {
+SaturatedLinearSystem saturated_system(const ClosedLoopSystem& system, const NetworkDesign& design,
+                                       const std::vector<double>& limits, AntiWindup scheme) {
   SaturatedLinearSystem out;
-  out.channels = saturation_channels(system, limits, scheme);
+  out.channels = saturation_channels(system, design, limits, scheme);
   out.A = system.A();
   return out;
 }

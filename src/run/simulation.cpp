@@ -153,7 +153,7 @@ std::unique_ptr<Integrator> make_sampled_main_integrator(const Scenario& scenari
   if (input_limits.empty())
     return make_sampled_cvode_integrator(scenario, cert.design, system, T, cvode_options(system, cert.graph, o, m, !unstable));
   SampledLinearSystem sampled = sampled_system(scenario, cert.design, system, T);
-  sampled.saturation = saturation_channels(system, input_limits, AntiWindup::none);
+  sampled.saturation = saturation_channels(system, cert.design, input_limits, AntiWindup::none);
   return make_sampled_cvode_integrator(std::move(sampled), cvode_options(system, cert.graph, o, m, !unstable));
 }
 
@@ -331,7 +331,7 @@ std::unique_ptr<Integrator> run_integrator(const Scenario& scenario, const Netwo
                                            const ClosedLoopSystem& system, const SimulationOptions& o,
                                            SimulationSummary& s) {
   if (!s.input_limits.empty() && !o.sample_period)  // actuator limits: the piecewise-linear loop
-    return make_saturated_cvode_integrator(saturated_system(system, s.input_limits, s.anti_windup),
+    return make_saturated_cvode_integrator(saturated_system(system, cert.design, s.input_limits, s.anti_windup),
                                            cvode_options(system, cert.graph, o, o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf, !s.unstable));
   if (!o.sample_period) return make_main_integrator(system, cert.graph, o, s.unstable);
   const SampledStability st = sampled_stability(scenario, cert, *o.sample_period);

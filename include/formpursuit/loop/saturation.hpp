@@ -7,13 +7,15 @@
 /// In the physical loop x' = A x this is one SaturationChannel per drone and axis with a
 /// finite limit: gain g = the row of u_ia in the output map, input b = e_{v_ia}, so that
 ///     x' = A x + sum_c b_c (sat(g_c . x) - g_c . x).
-/// Anti-windup (docs/flight-loop.md), AntiWindup::observer: the observer part of the
-/// internal-model controller, z_i1' = A_io z_i1 + B_i u_i + L_i (ehat_i - C_i z_i1) (the first
-/// row block of eq. 29 with u_i = K_i z_i), is driven by the applied input instead,
-///     z_i1' = A_io z_i1 + B_i sat(u_i) + L_i (ehat_i - C_i z_i1),
-/// i.e. the channel's b also holds e_{z_i1, v_a}: z_i1 then estimates the drone as it really
-/// moves, and u_i = K_i1 z_i1 + K_i2 z_i2 stops running away from it. The internal model
-/// z_i2' = G_i1 z_i2 + G_i2 ehat_i is unchanged (it keeps the regulation property).
+/// Anti-windup (docs/flight-loop.md), AntiWindup::observer: the controller is fed back the
+/// difference between the applied and the commanded input (the observer form of Astrom and
+/// Rundqwist),
+///     z_i' = Gc_i z_i + Gin_i ehat_i + Lambda_i (sat(u_i) - u_i),
+/// with Lambda_i = blockdiag over the axes of the column Lambda_ia that places
+/// eig(Gc_ia - Lambda_ia K_ia) at the axis's own controller poles (Gc_ia, K_ia: the axis's
+/// (2 + m) states of z_i, model.md section 5). While axis a is saturated its controller then
+/// runs as z' = (Gc - Lambda K) z + Gin ehat + Lambda s u_max: stable, so z_i (the internal
+/// model included) cannot wind up; unsaturated, the law is eq. 29 exactly.
 
 #include <Eigen/Dense>
 #include <optional>
@@ -34,16 +36,22 @@ bool any_input_limit(const std::vector<double>& limits);
 
 /// The channels of the physical loop `system` (one per drone with a finite limit and axis,
 /// drone by drone, x y z) with the anti-windup scheme's input columns.
+/// @param design  the loop's design (Gc_i, K_i and the dealt controller poles, for the scheme).
 /// @throws std::invalid_argument unless `system` is in physical coordinates and limits has a
 ///         (positive) entry per drone, or for AntiWindup::observer on a loop without z_i (the
 ///         feedforward baseline).
-std::vector<SaturationChannel> saturation_channels(const ClosedLoopSystem& system, const std::vector<double>& limits,
-                                                   AntiWindup scheme);
+/// @throws DesignError if an anti-windup placement fails (place_single_input).
+std::vector<SaturationChannel> saturation_channels(const ClosedLoopSystem& system, const NetworkDesign& design,
+                                                   const std::vector<double>& limits, AntiWindup scheme);
+
+/// Lambda_ia of AntiWindup::observer for one drone (6 + 3m rows, one column per axis).
+/// @throws DesignError if a placement fails.
+Eigen::MatrixXd anti_windup_gain(const DroneDesign& design);
 
 /// The saturated physical loop for make_saturated_cvode_integrator.
 /// @throws as saturation_channels.
-SaturatedLinearSystem saturated_system(const ClosedLoopSystem& system, const std::vector<double>& limits,
-                                       AntiWindup scheme);
+SaturatedLinearSystem saturated_system(const ClosedLoopSystem& system, const NetworkDesign& design,
+                                       const std::vector<double>& limits, AntiWindup scheme);
 
 /// The summary's saturation metrics, fed with every output row: saturated_fraction = the share
 /// of output times at which some drone's commanded |u_ia| >= u_max_i (at or beyond its limit),
