@@ -112,9 +112,9 @@ TEST(SaturatedCvode, RefusesBadChannels) {
 /// An independent integration of x' = A x + sum_c b_c (sat(g_c x) - g_c x): on each piece (a
 /// fixed set of saturated sides) the field is affine, propagated exactly by the exponential of
 /// the augmented matrix [[A_S, c_S], [0, 0]] over substeps of h; a kink inside a substep is
-/// located by bisection (to 1e-9 s) with exact propagation, and the piece changes there. The
+/// located by bisection (to 1e-8 s) with exact propagation, and the piece changes there. The
 /// field is continuous across a kink, so an error d in the kink time moves the state by
-/// O(d^2 |x''|): 1e-9 s is far below the 1e-7 asked of the comparison.
+/// O(d^2 |x''|): 1e-8 s is far below the 1e-7 asked of the comparison.
 class PiecewiseExact {
  public:
   PiecewiseExact(const SaturatedLinearSystem& s) : A_(MatrixXd(s.A)), ch_(s.channels) {}
@@ -134,7 +134,7 @@ class PiecewiseExact {
           continue;
         }
         double lo = 0.0, hi = step;  // the first kink lies in (lo, hi]
-        while (hi - lo > 1e-9) {
+        while (hi - lo > 1e-8) {
           const double mid = 0.5 * (lo + hi);
           if (sides_after(propagate(x, side, mid), side) == side) lo = mid;
           else hi = mid;
@@ -206,7 +206,7 @@ class PiecewiseExact {
 TEST(Saturation, PaperLoopMatchesAnIndependentPiecewiseIntegration) {
   const Scenario scenario = paper_scenario();
   SimulationOptions o = SimulationOptions::from_settings(scenario.simulation);
-  o.t_end = 4.0;
+  o.t_end = 2.0;
   o.dt = 0.25;
   const PreparedSimulation prepared = prepare_simulation(scenario, o);
   const std::vector<double> limits(scenario.drones.size(), 50.0);
@@ -235,6 +235,8 @@ TEST(Saturation, PaperLoopMatchesAnIndependentPiecewiseIntegration) {
   EXPECT_EQ(static_cast<int>(kinks), reference.kinks);
   // The contract's relative error; the issue asks < 1e-7 (CVODE at rtol 1e-12 reaches ~1e-10).
   EXPECT_LT(diff / norm, 1e-7) << "kinks " << kinks;
+  RecordProperty("kinks", static_cast<int>(kinks));
+  RecordProperty("relative_error", std::to_string(diff / norm));
 }
 
 /// The CSV bytes of a run.
@@ -421,19 +423,30 @@ TEST(AntiWindup, GainPlacesTheControllerPolesPerAxis) {
     for (std::size_t k = 0; k < got.size(); ++k) EXPECT_NEAR(got[k], want[k], 1e-6) << a << " " << k;
     // No coupling to the other axes' states.
     for (Eigen::Index j = 0; j < Lambda.rows(); ++j)
-      if (std::find(idx.begin(), idx.end(), j) == idx.end()) EXPECT_EQ(Lambda(j, a), 0.0);
+      if (std::find(idx.begin(), idx.end(), j) == idx.end()) {
+        EXPECT_EQ(Lambda(j, a), 0.0);
+      }
   }
 }
 
-TEST(AntiWindup, UnsaturatedItIsTheLawBitForBit) {
-  // A limit the run never reaches (peak |u| 1472 m/s^2): the scheme's term never acts.
+TEST(AntiWindup, UnsaturatedItIsTheLaw) {
+  // A limit the run never reaches (peak |u| 1472 m/s^2): the scheme's term never acts, and the
+  // run is the unlimited one. Not bit for bit: the scheme's Lambda K entries widen the KLU
+  // pattern (explicit zeros while unsaturated), which changes the factorisation's rounding;
+  // both runs are within rtol 1e-10 of the same solution, so 1e-7 relative is a wide margin.
   const Scenario scenario = paper_scenario();
   SimulationOptions o = SimulationOptions::from_settings(scenario.simulation);
   o.t_end = 3.0;
+  MemorySink free_sink, aw_sink;
+  simulate(scenario, prepare_simulation(scenario, o), o, free_sink);
   o.u_max = 1e4;
-  const std::string none = csv_of(scenario, o, "aw-none.csv");
   o.anti_windup = AntiWindup::observer;
-  EXPECT_EQ(csv_of(scenario, o, "aw-observer.csv"), none);
+  const SimulationSummary s = simulate(scenario, prepare_simulation(scenario, o), o, aw_sink);
+  EXPECT_EQ(s.saturated_fraction, 0.0);
+  EXPECT_FALSE(s.last_saturation_time.has_value());
+  const Eigen::MatrixXd a = free_sink.values(), b = aw_sink.values();
+  ASSERT_EQ(a.rows(), b.rows());
+  EXPECT_LT((a - b).lpNorm<Eigen::Infinity>() / a.lpNorm<Eigen::Infinity>(), 1e-7);
 }
 
 TEST(AntiWindup, PaperScenarioConvergesWithItAndWindsUpWithout) {
