@@ -429,7 +429,8 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
             ``float("inf")`` switches the file's limits off); the drone receives sat(u_i)
             (docs/flight-loop.md). ``summary["saturated_fraction"]`` and
             ``summary["last_saturation_time"]`` report it.
-        anti_windup: ``"none"`` or ``"observer"`` (the CLI's ``--anti-windup``).
+        anti_windup: ``"none"`` or ``"observer"`` (the CLI's ``--anti-windup``: the
+            controller gains Lambda_i (sat(u_i) - u_i), docs/flight-loop.md section 2).
 
     Returns:
         :class:`Run`. A diverging run (some w_i outside its robustness set) is a result

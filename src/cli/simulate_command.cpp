@@ -228,8 +228,8 @@ Action register_simulate(CLI::App& app) {
                      ->check(real_in(ranges::u_max));
   a->anti_windup_opt = cmd->add_option("--anti-windup", a->anti_windup,
                                        "anti-windup of the IMC law under --u-max (docs/flight-loop.md): none, or observer\n"
-                                       "(the observer part z_i1 is driven by the applied sat(u_i)); overrides\n"
-                                       "limits.anti_windup; continuous law only")
+                                       "(z_i' gains Lambda_i (sat(u_i) - u_i), Lambda_i placing eig(Gc - Lambda K) at the\n"
+                                       "controller poles); overrides limits.anti_windup; continuous law only")
                            ->type_name("NAME")
                            ->check(CLI::IsMember(enum_names<AntiWindup>()));
   add_progress_flags(*cmd, a->progress);

@@ -93,8 +93,9 @@ struct InitialValues {
 };
 
 /// How the internal-model controller reacts to a clipped input (model.md section 12;
-/// docs/flight-loop.md): none (z_i runs on as in section 5) or observer conditioning (the
-/// observer part z_i1 of z_i is driven by the applied input sat(u_i) instead of u_i).
+/// docs/flight-loop.md section 2): none (z_i runs on as in section 5) or the observer form
+/// z_i' = Gc_i z_i + Gin_i ehat_i + Lambda_i (sat(u_i) - u_i), Lambda_i placing
+/// eig(Gc_ia - Lambda_ia K_ia) at each axis's controller poles (loop/saturation.hpp).
 enum class AntiWindup { none, observer };
 
 inline constexpr std::array<EnumName<AntiWindup>, 2> kAntiWindupNames{
