@@ -119,7 +119,8 @@ TEST(SweepSamplePeriod, SimulatesTheSampledLoopAtEveryPeriod) {
   std::remove(out.c_str());
   ASSERT_EQ(csv.rows.size(), 2u);
   EXPECT_EQ(csv.header.at(7), "final_error");  // the contract's --simulate columns keep their place
-  EXPECT_EQ(csv.header.at(10), "spectral_radius");
+  EXPECT_EQ(csv.header.at(10), "saturated_fraction");  // the last --simulate column (0: no limits)
+  EXPECT_EQ(csv.header.at(11), "spectral_radius");
   for (std::size_t k = 0; k < 2; ++k) {
     SimulationOptions o;
     o.sample_period = csv.at(k, "value");
