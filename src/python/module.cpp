@@ -30,6 +30,7 @@
 #include "formpursuit/io/robust_report.hpp"
 #include "formpursuit/io/system_export.hpp"
 #include "formpursuit/model/generate.hpp"
+#include "formpursuit/model/ranges.hpp"
 #include "formpursuit/model/scenario.hpp"
 #include "formpursuit/run/analysis.hpp"
 #include "formpursuit/run/output_sink.hpp"
