@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include <algorithm>
@@ -273,8 +275,8 @@ TEST(Saturation, SummaryMetricsAndTheSampledClip) {
   const SimulationSummary s = simulate(scenario, o);
   EXPECT_EQ(s.integrator, "cvode-bdf-saturated");
   ASSERT_EQ(s.input_limits.size(), 4u);
-  EXPECT_GT(s.saturated_fraction, 0.0);
-  EXPECT_LE(s.saturated_fraction, 1.0);
+  EXPECT_GT(s.metrics.saturated_fraction, 0.0);
+  EXPECT_LE(s.metrics.saturated_fraction, 1.0);
   ASSERT_TRUE(s.last_saturation_time.has_value());
   EXPECT_GT(s.stats.restarts, 0);
   // The sampled law clips the held input: its applied input never exceeds the limit, and the run
@@ -284,12 +286,75 @@ TEST(Saturation, SummaryMetricsAndTheSampledClip) {
   SimulationOptions so = o;
   const SimulationSummary sampled = simulate(scenario, prepare_simulation(scenario, so), so, sink);
   EXPECT_EQ(sampled.integrator, "sampled-cvode-bdf");
-  EXPECT_GT(sampled.saturated_fraction, 0.0);
+  EXPECT_GT(sampled.metrics.saturated_fraction, 0.0);
   so.u_max.reset();
   const SimulationSummary free_run = simulate(scenario, so);
   EXPECT_NE(sampled.final_error, free_run.final_error);
-  EXPECT_EQ(free_run.saturated_fraction, 0.0);
+  EXPECT_EQ(free_run.metrics.saturated_fraction, 0.0);
   EXPECT_TRUE(free_run.input_limits.empty());
+}
+
+/// `run` throws a UsageError (exit 2) whose message contains `words`.
+template <class Run>
+void expect_usage_error(Run run, const std::string& words) {
+  try {
+    run();
+    ADD_FAILURE() << "no UsageError; expected one containing '" << words << "'";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+  }
+}
+
+// `--method auto` now takes the exact (structured) propagator up to 300 states: the paper
+// scenario (144 states) must still run the saturated CVODE loop when a limit is given, and
+// the sampled law must still take CVODE, not the exact sampled transition.
+TEST(Saturation, AutoNeverTakesAnExactPropagatorForASaturatedLoop) {
+  const Scenario scenario = paper_scenario();
+  SimulationOptions o = SimulationOptions::from_settings(scenario.simulation);
+  o.t_end = 1.0;
+  o.method = SimulationMethod::automatic;
+  EXPECT_EQ(simulate(scenario, o).integrator, "expm");  // the linear loop: exact under auto
+  o.u_max = 50.0;
+  EXPECT_EQ(simulate(scenario, o).integrator, "cvode-bdf-saturated");
+  o.sample_period = 0.01;
+  EXPECT_EQ(simulate(scenario, o).integrator, "sampled-cvode-bdf");
+  o.u_max.reset();
+  EXPECT_EQ(simulate(scenario, o).integrator, "sampled-exact");
+}
+
+// Limits were not built with switching topologies nor with lossy links / noise: refused (exit
+// 2), never silently run without the limit.
+TEST(Saturation, RefusedWithSwitchingLinksAndNoise) {
+  using nlohmann::json;
+  json j = json::parse(test::slurp(test::source_path("data/scenarios/paper-sec4.json")), nullptr, true, true);
+  j["switching"] = {{"graphs", json::array({{{"name", "only"}, {"edges", j["edges"]}}})},
+                    {"schedule", json::array({{{"t", 0}, {"graph", "only"}}})}};
+  j.erase("edges");
+  const Scenario switched = parse_scenario(j.dump(), "switched.json");
+  SimulationOptions o = SimulationOptions::from_settings(switched.simulation);
+  o.t_end = 1.0;
+  EXPECT_NO_THROW(simulate(switched, o));
+  o.u_max = 50.0;
+  expect_usage_error([&] { simulate(switched, o); }, "switching topology");
+  j["limits"] = {{"u_max", 50.0}};  // the file's limit alike
+  const Scenario switched_limited = parse_scenario(j.dump(), "switched.json");
+  o.u_max.reset();
+  expect_usage_error([&] { simulate(switched_limited, o); }, "switching topology");
+
+  const Scenario scenario = paper_scenario();
+  SimulationOptions p = SimulationOptions::from_settings(scenario.simulation);
+  p.t_end = 1.0;
+  p.sample_period = 0.01;
+  p.u_max = 50.0;
+  p.links = LinkSettings{};
+  p.links->loss = 0.1;
+  expect_usage_error([&] { simulate(scenario, p); }, "unreliable links or sensor noise");
+  p.links.reset();
+  p.noise = NoiseSettings{};
+  p.noise->sigma_p = 0.01;
+  expect_usage_error([&] { simulate(scenario, p); }, "unreliable links or sensor noise");
+  p.u_max = ranges::kInfinity;  // no limit: the noisy run is allowed
+  EXPECT_NO_THROW(simulate(scenario, p));
 }
 
 TEST(Saturation, SampledClipMatchesAHandPropagation) {
@@ -442,7 +507,7 @@ TEST(AntiWindup, UnsaturatedItIsTheLaw) {
   o.u_max = 1e4;
   o.anti_windup = AntiWindup::observer;
   const SimulationSummary s = simulate(scenario, prepare_simulation(scenario, o), o, aw_sink);
-  EXPECT_EQ(s.saturated_fraction, 0.0);
+  EXPECT_EQ(s.metrics.saturated_fraction, 0.0);
   EXPECT_FALSE(s.last_saturation_time.has_value());
   const Eigen::MatrixXd a = free_sink.values(), b = aw_sink.values();
   ASSERT_EQ(a.rows(), b.rows());

@@ -394,7 +394,11 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
              *, linear_solver: str = "klu", verify: bool = False,
              drones_out: Optional[Union[str, Iterable[int]]] = None, out: Optional[PathLike] = None,
              export_system: Optional[PathLike] = None, threads: int = 0, force: bool = False,
-             u_max: Optional[float] = None, anti_windup: Optional[str] = None) -> Run:
+             loss: Optional[float] = None, loss_policy: Optional[str] = None,
+             delay_samples: Optional[int] = None, link_seed: Optional[int] = None,
+             noise_p: Optional[float] = None, noise_v: Optional[float] = None,
+             noise_seed: Optional[int] = None, u_max: Optional[float] = None,
+             anti_windup: Optional[str] = None) -> Run:
     """Simulates the networked closed loop x' = A x (``formpursuit simulate``, model.md
     section 5) from t = 0 to t_end with outputs at 0, dt, 2 dt, ..., t_end. Options left at
     None take the scenario's ``simulation`` block (60 s, 0.05 s, 1e-10, 1e-10 for the paper).
@@ -404,8 +408,9 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
         t_end: final time in s.
         dt: output interval in s.
         rtol, atol: CVODE's relative and absolute tolerances.
-        method: ``"auto"`` (expm up to 100 states, bdf above; sampled: exact up to 1000),
-            ``"expm"`` (dense exact propagator), ``"bdf"`` or ``"adams"`` (CVODE).
+        method: ``"auto"`` (expm up to 300 states, bdf above; sampled: exact up to 1000),
+            ``"expm"`` (exact propagator on the loop's block structure), ``"bdf"`` or
+            ``"adams"`` (CVODE).
         controller: ``"robust"`` (the paper's IMC protocol) or ``"feedforward"`` (the
             non-robust baseline of model.md section 8; physical coordinates only).
         sample_period: the sampled-data law with period T in s (model.md section 9); any dt
@@ -425,6 +430,11 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
         force: run a design that is not certified (a failing nominal check of analyze);
             the run is then labelled UNCERTIFIED: ``summary["certified"]`` is False and
             ``summary["nominal_failures"]`` names the failing checks (the CLI's ``--force``).
+        loss, loss_policy, delay_samples, link_seed: unreliable links of the sampled law
+            (model.md section 11; the CLI's ``--loss``, ``--loss-policy`` ``"omit"|"hold"``,
+            ``--delay-samples``, ``--link-seed``), overriding the scenario's ``links`` block.
+        noise_p, noise_v, noise_seed: sensor noise of the sampled law in m and m/s (model.md
+            section 12; ``--noise-p``, ``--noise-v``, ``--noise-seed``), overriding ``noise``.
         u_max: every drone's actuator limit in m/s^2 per axis (the CLI's ``--u-max``;
             ``float("inf")`` switches the file's limits off); the drone receives sat(u_i)
             (docs/flight-loop.md). ``summary["saturated_fraction"]`` and
@@ -451,7 +461,8 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
     raw = _core.simulate(_handle(scenario), t_end, dt, rtol, atol, method, linear_solver, controller,
                          sample_period, coords, bool(verify), ids, _path(out),
                          None if export_system is None else _os.fspath(export_system), int(threads),
-                         bool(force), None if u_max is None else float(u_max), anti_windup)
+                         bool(force), loss, loss_policy, delay_samples, link_seed, noise_p, noise_v,
+                         noise_seed, None if u_max is None else float(u_max), anti_windup)
     return Run(raw)
 
 
@@ -554,11 +565,13 @@ class Sweep(_Table):
 
     Attributes:
         columns: ``value, abscissa_<id>..., network_abscissa, stable`` (+ ``final_error,
-            settling_time, peak_u`` with simulate; + the radii for ``param="T"``).
+            settling_time, peak_u, converged, rms_error`` with simulate; + the radii for ``param="T"``).
         values: the rows (float array; ``stable`` is 1.0 or 0.0).
         stable_points: how many values are stable.
         largest_stable_period: for ``param="T"``, the largest stable sample period (inf if
             none up to 100 s); else None.
+        rank, ranks: this process's rank and the number of ranks (0 and 1 unless an MPI
+            launcher started it: docs/python.md "MPI"); only rank 0 (``root``) holds the rows.
     """
 
     def __init__(self, raw: Dict[str, Any], param: str) -> None:
@@ -568,44 +581,38 @@ class Sweep(_Table):
         self.stable_points: int = raw["stable_points"]
         self.largest_stable_period: Optional[float] = raw["largest_stable_period"]
         self.resumed: int = raw["resumed"]
+        self.root: bool = raw["root"]
+        self.rank: int = raw["rank"]
+        self.ranks: int = raw["ranks"]
 
     def __repr__(self) -> str:
         return f"Sweep(param={self.param!r}, points={len(self.values)}, stable_points={self.stable_points})"
 
 
-def _sweep_range(values) -> Tuple[float, float, int]:
-    """(from, to, count) of values that are the sweep's own equally spaced ones."""
-    v = [float(x) for x in values]
-    if not v:
-        raise UsageError("sweep: values is empty")
-    n = len(v)
-    expected = [v[0] if n == 1 else v[-1] if k + 1 == n else v[0] + (v[-1] - v[0]) * k / (n - 1)
-                for k in range(n)]  # the library's formula, operation for operation
-    if any(a != b for a, b in zip(v, expected)):
-        raise UsageError("sweep: values must be the equally spaced values from the first to the last, "
-                         "as sweep(s, param, start, stop, count) makes them (the CLI's --from/--to/--count)")
-    return v[0], v[-1], n
-
-
 def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float] = None,
           count: Optional[int] = None, simulate: bool = False, out: Optional[PathLike] = None,
-          resume: bool = False) -> Sweep:
+          resume: bool = False, force: bool = False) -> Sweep:
     """Sweeps one parameter over ``count`` equally spaced values from ``start`` to ``stop``
     (both included; the CLI's --from, --to, --count) and evaluates at each every drone's
     abscissa of Abar_ci(w_i), the network abscissa and stable = (network abscissa < 0)
-    (``formpursuit sweep``). ``sweep(s, param, values)`` with a sequence of values takes the
-    range from them: they must be the equally spaced values (value k = first + (last - first)
-    k / (count - 1), exactly last for the last), e.g. ``np.arange(-3, 7)``.
+    (``formpursuit sweep``). ``sweep(s, param, values)`` with a sequence (a list, a NumPy
+    array) sweeps exactly those values, in their order: any finite numbers, not only a grid
+    (the CLI's --values). Value k of the grid is start + (stop - start) k / (count - 1),
+    exactly stop for the last.
 
     Args:
         scenario: the scenario (None: the paper scenario).
         param: ``"w_<id>"`` (one drone's w_i), ``"w"`` (every w_i), ``"mu_eta"``,
             ``"mu_theta"`` or ``"T"`` (the sample period: spectral radii of the sampled loop).
-        start, stop: the first and last value (or ``start`` = the sequence of values).
+        start, stop: the first and last value (or ``start`` = the sequence of values, 1 ..
+            1,000,000 of them).
         count: number of values, 1 .. 1,000,000.
-        simulate: also simulate every point (final_error, settling_time, peak_u).
+        simulate: also simulate every point (final_error, settling_time, peak_u, converged, rms_error).
         out: also append the CSV here as points finish.
         resume: complete an interrupted ``out`` instead of starting over.
+        force: with simulate, run a base design that is not certified (otherwise refused with
+            DesignError, as by :func:`simulate`) and simulate points whose design is not
+            certified (the CLI's --force).
 
     Returns:
         :class:`Sweep`.
@@ -614,12 +621,16 @@ def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float]
         UsageError, ScenarioError, DesignError; KeyboardInterrupt on Ctrl-C (``out`` then
         holds every finished row: complete it with resume=True).
     """
+    values: List[float] = []
     if stop is None and count is None and np.ndim(start) == 1:
-        start, stop, count = _sweep_range(start)
+        values = [float(x) for x in np.asarray(start, dtype=float)]
+        if not values:
+            raise UsageError("sweep: values is empty")
+        start, stop, count = values[0], values[-1], len(values)
     elif stop is None or count is None:
         raise TypeError("sweep: give start, stop and count, or one sequence of values")
     raw = _core.sweep(_handle(scenario), str(param), float(start), float(stop), int(count), bool(simulate),
-                      _path(out), bool(resume))
+                      _path(out), bool(resume), bool(force), values)
     return Sweep(raw, str(param))
 
 
@@ -628,23 +639,31 @@ class MonteCarlo(_Table):
 
     Attributes:
         columns: ``sample, w_<id>..., mu_eta, mu_theta, abscissa_<id>..., network_abscissa,
-            stable`` (+ ``final_error, settling_time, peak_u`` with simulate).
+            stable`` (+ ``final_error, settling_time, peak_u, converged, rms_error`` with simulate).
         values: the rows (float array; ``sample`` holds the index, ``stable`` 1.0 or 0.0).
         summary: P(stable) with its 95 % Wilson interval, the 5/50/95 % quantiles of the
-            network margin, the worst sample and its parameters (dict).
+            network margin, the worst sample and its parameters (dict); None on the ranks
+            other than 0 of an MPI run.
+        rank, ranks: this process's rank and the number of ranks (0 and 1 unless an MPI
+            launcher started it: docs/python.md "MPI"); only rank 0 (``root``) holds the rows.
     """
 
     def __init__(self, raw: Dict[str, Any]) -> None:
         self.columns = list(raw["columns"])
         self.values = raw["values"]
-        self.summary: Dict[str, Any] = raw["summary"]
+        self.summary: Optional[Dict[str, Any]] = raw["summary"]
+        self.root: bool = raw["root"]
+        self.rank: int = raw["rank"]
+        self.ranks: int = raw["ranks"]
 
     @property
-    def p_stable(self) -> float:
-        """The share of stable samples."""
-        return self.summary["p_stable"]
+    def p_stable(self) -> Optional[float]:
+        """The share of stable samples (None on the ranks other than 0 of an MPI run)."""
+        return self.summary["p_stable"] if self.summary is not None else None
 
     def __repr__(self) -> str:
+        if self.summary is None:
+            return f"MonteCarlo(rank={self.rank} of {self.ranks}: the rows are rank 0's)"
         s = self.summary
         return (f"MonteCarlo(samples={s['samples']}, p_stable={s['p_stable']:.6g}, "
                 f"wilson_interval=({s['wilson_interval'][0]:.6g}, {s['wilson_interval'][1]:.6g}))")
@@ -652,7 +671,9 @@ class MonteCarlo(_Table):
 
 def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist: Optional[str] = None,
                mu_eta_dist: Optional[str] = None, mu_theta_dist: Optional[str] = None, threads: int = 0,
-               simulate: bool = False, out: Optional[PathLike] = None, resume: bool = False) -> MonteCarlo:
+               simulate: bool = False, out: Optional[PathLike] = None, resume: bool = False,
+               force: bool = False, loss_dist: Optional[str] = None,
+               vary_seeds: bool = False) -> MonteCarlo:
     """Monte Carlo over the uncertain parameters (``formpursuit montecarlo``): per sample k
     draw each drone's w_i, mu_eta and mu_theta, evaluate every drone's abscissa, the network
     abscissa and stable. Row k depends only on (seed, k): the same rows for any thread count.
@@ -664,9 +685,17 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
         w_dist, mu_eta_dist, mu_theta_dist: DIST = ``"uniform:LO:HI"``, ``"normal:MEAN:SD"``
             or ``"fixed:V"``; None keeps the scenario's value.
         threads: worker threads (0, the default: every core).
-        simulate: also simulate every sample (slow): final_error, settling_time, peak_u.
+        simulate: also simulate every sample (slow): final_error, settling_time, peak_u, converged,
+            rms_error.
         out: also append the CSV here as rows finish (with its digest file FILE.digest).
         resume: complete an interrupted ``out`` instead of starting over.
+        force: with simulate, run a base design that is not certified (otherwise refused with
+            DesignError, as by :func:`simulate`) and simulate samples whose design is not
+            certified (the CLI's --force).
+        loss_dist: DIST of links.loss per sample (``"fixed:P"`` or ``"uniform:LO:HI"`` within
+            [0, 1]; the CLI's ``--loss-dist``); needs simulate and simulation.sample_period.
+        vary_seeds: sample k runs with link and noise seeds derived from (seed, k) (the CLI's
+            ``--vary-seeds``; with simulate).
 
     Returns:
         :class:`MonteCarlo`.
@@ -676,5 +705,6 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
         (``out`` then holds every finished row: complete it with resume=True).
     """
     raw = _core.montecarlo(_handle(scenario), int(samples), int(seed), w_dist or "", mu_eta_dist or "",
-                           mu_theta_dist or "", int(threads), bool(simulate), _path(out), bool(resume))
+                           mu_theta_dist or "", int(threads), bool(simulate), _path(out), bool(resume),
+                           bool(force), loss_dist or "", bool(vary_seeds))
     return MonteCarlo(raw)

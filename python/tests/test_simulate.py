@@ -32,7 +32,7 @@ def test_paper_bit_for_bit(cli, paper, tmp_path):
     # the summary lines are the CLI's but for the wall time and the CSV's name
     assert without_wall_time(run.summary_text).replace(str(out), str(csv)) == without_wall_time(stdout)
     s = run.summary
-    assert s["outputs"] == 1201 and s["t_end"] == 60.0 and s["integrator"] == "cvode-bdf"
+    assert s["outputs"] == 1201 and s["t_end"] == 60.0 and s["integrator"] == "expm"
     assert s["ids"] == [1, 2, 3, 4] and not s["diverged"] and not s["unstable"]
     assert s["csv_path"] == str(out) and s["csv_drones"] == 4
     assert s["final_error"] < 1e-5 and 0 < s["settling_time"] < 60
@@ -65,6 +65,10 @@ def test_shapes_dtypes_views_and_pandas(paper):
     (dict(u_max=50, t_end=5), ["--u-max", 50, "--t-end", 5]),
     (dict(u_max=50, anti_windup="observer", t_end=5), ["--u-max", 50, "--anti-windup", "observer", "--t-end", 5]),
     (dict(u_max=50, sample_period=0.01, t_end=3), ["--u-max", 50, "--sample-period", 0.01, "--t-end", 3]),
+    (dict(sample_period=0.01, t_end=2, loss=0.3, loss_policy="hold", delay_samples=2, link_seed=4,
+          noise_p=0.1, noise_v=0.05, noise_seed=3),
+     ["--sample-period", 0.01, "--t-end", 2, "--loss", 0.3, "--loss-policy", "hold", "--delay-samples", 2,
+      "--link-seed", 4, "--noise-p", 0.1, "--noise-v", 0.05, "--noise-seed", 3]),
 ])
 def test_options_like_the_cli(cli, paper, tmp_path, options, args):
     csv = tmp_path / "cli.csv"
@@ -105,3 +109,24 @@ def test_actuator_limit_summary(paper):
     assert free["input_limits"] == [] and free["saturated_fraction"] == 0 and free["last_saturation_time"] is None
     with pytest.raises(fp.UsageError):
         fp.simulate(paper, t_end=3, u_max=50, coords="error")
+
+
+def test_actuator_limit_refuses_links(paper):
+    # The lossy / noisy sampled law runs on the exact transition, which cannot clip u.
+    with pytest.raises(fp.UsageError, match="actuator limit"):
+        fp.simulate(paper, t_end=1, sample_period=0.01, loss=0.1, u_max=50)
+
+
+def test_run_metrics_in_the_summary(paper):
+    run = fp.simulate(paper, t_end=30, dt=0.5)
+    assert run.summary["converged"] is True
+    e = np.abs(run.e).max(axis=(1, 2))
+    half = e[len(e) // 2:]
+    assert abs(run.summary["rms_error"] - np.sqrt(np.mean(half ** 2))) <= 1e-12 * run.summary["rms_error"]
+
+
+def test_links_need_the_sampled_law(paper):
+    with pytest.raises(fp.UsageError):
+        fp.simulate(paper, t_end=1, loss=0.1)
+    with pytest.raises(fp.UsageError):
+        fp.simulate(paper, t_end=1, sample_period=0.01, loss=1.5)

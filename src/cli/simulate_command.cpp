@@ -19,6 +19,8 @@
 #include "formpursuit/ode/integrate.hpp"
 #include "formpursuit/core/output_file.hpp"
 #include "formpursuit/io/system_export.hpp"
+#include "formpursuit/run/simulate_request.hpp"
+#include "formpursuit/model/switch_seed.hpp"
 #include "formpursuit/run/simulation.hpp"
 
 namespace formpursuit::cli {
@@ -39,10 +41,19 @@ struct SimulateArguments {
   bool force{false};
   std::string u_max;        ///< --u-max (text: "inf" switches the limits off)
   std::string anti_windup;  ///< --anti-windup
+  // Unreliable links and sensor noise of the sampled law (override the file's blocks).
+  double loss{0.0}, noise_p{0.0}, noise_v{0.0};
+  std::string loss_policy{"omit"};
+  long delay_samples{0};
+  std::uint64_t link_seed{1}, noise_seed{1};
+  std::uint64_t switch_seed{1};
   ProgressFlags progress;
   // Which of the scenario's `simulation` settings the command line overrides.
   CLI::Option *t_end_opt{nullptr}, *dt_opt{nullptr}, *rtol_opt{nullptr}, *atol_opt{nullptr},
-      *sample_opt{nullptr}, *drones_opt{nullptr}, *export_opt{nullptr}, *u_max_opt{nullptr}, *anti_windup_opt{nullptr};
+      *sample_opt{nullptr}, *drones_opt{nullptr}, *export_opt{nullptr}, *switch_seed_opt{nullptr};
+  CLI::Option *loss_opt{nullptr}, *policy_opt{nullptr}, *delay_opt{nullptr}, *link_seed_opt{nullptr}, *noise_p_opt{nullptr},
+      *noise_v_opt{nullptr}, *noise_seed_opt{nullptr};
+  CLI::Option *u_max_opt{nullptr}, *anti_windup_opt{nullptr};
 };
 
 /// Drone ids are ints (the scenario file's limit, scenario-format.md).
@@ -70,40 +81,49 @@ std::vector<int> parse_drone_ids(const std::string& text) {
   return ids;
 }
 
+/// The command line as the library's SimulateRequest (run/simulate_request.hpp: the one
+/// builder of SimulationOptions, shared with the Python module).
 SimulationOptions make_options(const SimulateArguments& a, const Scenario& scenario) {
-  // Command-line values override the scenario's `simulation` block.
-  SimulationOptions o = SimulationOptions::from_settings(scenario.simulation);
-  if (a.t_end_opt->count()) o.t_end = a.t_end;
-  if (a.dt_opt->count()) o.dt = a.dt;
-  if (a.rtol_opt->count()) o.rtol = a.rtol;
-  if (a.atol_opt->count()) o.atol = a.atol;
-  o.method = parse_simulation_method(a.method).value_or(SimulationMethod::automatic);
-  o.linear_solver = *parse_enum<LinearSolverKind>(a.linear_solver);  // checked against the same table
-  if (o.linear_solver == LinearSolverKind::gmres && o.method == SimulationMethod::expm)
-    throw UsageError("--linear-solver gmres is CVODE's; --method expm has no linear solver (use bdf, adams or auto)");
-  o.coords = *parse_enum<Coordinates>(a.coords);
-  o.controller = *parse_enum<Controller>(a.controller);
-  o.verify = a.verify;
-  o.force = a.force;
-  if (a.drones_opt->count()) o.drones_out = parse_drone_ids(a.drones_out);
-  o.csv_path = a.out;
-  if (a.sample_opt->count() > 0) o.sample_period = a.sample_period;
-  if (a.u_max_opt->count() > 0) {
+  SimulateRequest r;
+  if (a.t_end_opt->count()) r.t_end = a.t_end;
+  if (a.dt_opt->count()) r.dt = a.dt;
+  if (a.rtol_opt->count()) r.rtol = a.rtol;
+  if (a.atol_opt->count()) r.atol = a.atol;
+  r.method = a.method;
+  r.linear_solver = a.linear_solver;
+  r.coords = a.coords;
+  r.controller = a.controller;
+  r.verify = a.verify;
+  r.force = a.force;
+  if (a.drones_opt->count()) r.drones_out = parse_drone_ids(a.drones_out);
+  r.out = a.out;
+  if (a.sample_opt->count() > 0) r.sample_period = a.sample_period;
+  r.export_system = a.export_opt->count() > 0;
+  if (a.loss_opt->count()) r.loss = a.loss;
+  if (a.policy_opt->count()) r.loss_policy = a.loss_policy;
+  if (a.delay_opt->count()) r.delay_samples = a.delay_samples;
+  if (a.link_seed_opt->count()) r.link_seed = a.link_seed;
+  if (a.noise_p_opt->count()) r.noise_p = a.noise_p;
+  if (a.noise_v_opt->count()) r.noise_v = a.noise_v;
+  if (a.noise_seed_opt->count()) r.noise_seed = a.noise_seed;
+  if (a.u_max_opt->count() > 0) {  // text: "inf" switches the limits off
     double u = 0.0;
     if (const auto why = option_text_violation(ranges::u_max, a.u_max, &u)) throw UsageError("--u-max: " + *why);
-    o.u_max = u;
+    r.u_max = u;
   }
-  if (a.anti_windup_opt->count() > 0) o.anti_windup = *parse_enum<AntiWindup>(a.anti_windup);
-  return o;
+  if (a.anti_windup_opt->count() > 0) r.anti_windup = a.anti_windup;
+  return simulation_options(scenario, r, OptionSpelling::command_line);
 }
 
 int run_simulate(const SimulateArguments& args) {
-  const Scenario scenario = load_scenario_or_default(args.scenario);
+  const Scenario loaded = load_scenario_or_default(args.scenario);
+  const Scenario scenario =
+      args.switch_seed_opt->count() > 0 ? with_switch_seed(loaded, args.switch_seed) : loaded;
   SimulationOptions options = make_options(args, scenario);
   std::optional<std::filesystem::path> export_dir;
   if (args.export_opt->count() > 0) {
-    if (options.sample_period)
-      throw UsageError("--export-system exports the continuous loop x' = A x; it does not combine with --sample-period");
+    if (scenario.switching)
+      throw UsageError("--export-system exports one constant loop x' = A x; a switching scenario has one per graph");
     export_dir = prepare_export_dir(args.export_dir);
   }
   ProgressReporter progress(args.progress.mode(), "simulate", "s");
@@ -167,8 +187,9 @@ Action register_simulate(CLI::App& app) {
                     ->check(real_in(ranges::atol));
   cmd->add_option("--method", a->method,
                   "integrator: bdf (CVODE BDF + Newton + KLU), adams (CVODE Adams-Moulton + Newton + KLU),\n"
-                  "expm (exact dense propagator expm(A dt), up to 3000 states), auto (expm up to 100\n"
-                  "states, where it is also the faster one, bdf above; with --sample-period: the exact\n"
+                  "expm (exact propagator expm(A dt) on the loop's block structure, up to 3000 states),\n"
+                  "auto (expm up to 300 states, where it is also the faster one, bdf above; with\n"
+                  "--sample-period: the exact\n"
                   "transition up to 1000 states, CVODE above)")
       ->type_name("METHOD")
       ->check(CLI::IsMember(enum_names<SimulationMethod>()))
@@ -213,6 +234,10 @@ Action register_simulate(CLI::App& app) {
                   "write the trajectory CSV here (t, then per drone p v u e eta rhat, then r0; %.17g);\n"
                   "without it only the summary is printed")
       ->type_name("FILE.csv");
+  a->switch_seed_opt = cmd->add_option("--switch-seed", a->switch_seed,
+                                       "seed of the scenario's random switching signal (switching.random.seed;\n"
+                                       "model.md section 10); only for a scenario with random switching")
+                           ->type_name("S");
   a->export_opt = cmd->add_option("--export-system", a->export_dir,
                                   "also write the run's closed loop into DIR (created if missing): A.mtx (Matrix Market,\n"
                                   "coordinate real general, 1-based, %.17g), x0.txt, times.txt (the output times) and,\n"
@@ -232,6 +257,34 @@ Action register_simulate(CLI::App& app) {
                                        "controller poles); overrides limits.anti_windup; continuous law only")
                            ->type_name("NAME")
                            ->check(CLI::IsMember(enum_names<AntiWindup>()));
+  a->loss_opt = cmd->add_option("--loss", a->loss,
+                                "sampled law: probability in [0, 1] that a link's message is lost at a sample (Bernoulli,\n"
+                                "U(seed, k, 1 + e, 0) < P for link e; model.md section 11); overrides links.loss")
+                    ->type_name("P")
+                    ->check(real_in(ranges::loss));
+  a->policy_opt = cmd->add_option("--loss-policy", a->loss_policy,
+                                  "on loss: omit (leave the neighbour's term out) or hold (use its last delivered message)")
+                      ->type_name("omit|hold")
+                      ->check(CLI::IsMember(enum_names<LossPolicy>()));
+  a->delay_opt = cmd->add_option("--delay-samples", a->delay_samples,
+                                 "every message arrives D samples late (0 .. 10000); overrides links.delay_samples")
+                     ->type_name("D")
+                     ->check(count_in(ranges::delay_samples));
+  a->link_seed_opt = cmd->add_option("--link-seed", a->link_seed, "seed of the link losses, 0 .. 2^64 - 1 (links.seed, default 1)")
+                         ->type_name("S")
+                         ->check(count_in(ranges::link_seed));
+  a->noise_p_opt = cmd->add_option("--noise-p", a->noise_p,
+                                   "sampled law: N(0, SIGMA^2) noise per axis and sample on every relative-position\n"
+                                   "measurement (p_j - p_i of each link, p_i - r0 of each seer), m; overrides noise.sigma_p")
+                       ->type_name("SIGMA")
+                       ->check(real_in(ranges::sigma_p));
+  a->noise_v_opt = cmd->add_option("--noise-v", a->noise_v,
+                                   "sampled law: N(0, SIGMA^2) noise per axis and sample on each drone's own velocity, m/s")
+                       ->type_name("SIGMA")
+                       ->check(real_in(ranges::sigma_v));
+  a->noise_seed_opt = cmd->add_option("--noise-seed", a->noise_seed, "seed of the sensor noise, 0 .. 2^64 - 1 (noise.seed, default 1)")
+                          ->type_name("S")
+                          ->check(count_in(ranges::noise_seed));
   add_progress_flags(*cmd, a->progress);
   cmd->add_flag("--force", a->force,
                 "run a design that is not certified (a failing nominal check of analyze: ARE residual,\n"

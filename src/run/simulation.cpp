@@ -15,8 +15,12 @@
 #include "formpursuit/loop/loop_factory.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
 #include "formpursuit/loop/saturation.hpp"
+#include "formpursuit/loop/unreliable_links.hpp"
+#include "formpursuit/loop/switched_sampled.hpp"
 #include "formpursuit/model/ranges.hpp"
+#include "formpursuit/model/switching.hpp"
 #include "formpursuit/numerics/spectral.hpp"
+#include "formpursuit/ode/structured_propagator.hpp"
 
 namespace formpursuit {
 namespace {
@@ -46,6 +50,62 @@ std::string vec3(const Eigen::Vector3d& v, int precision = 6) {
   return "(" + format_significant(v.x(), precision) + ", " + format_significant(v.y(), precision) + ", " + format_significant(v.z(), precision) + ")";
 }
 
+/// The run's links and noise: the options' (merged over the file's by the command line) or
+/// the scenario's blocks.
+const std::optional<LinkSettings>& run_links(const Scenario& scenario, const SimulationOptions& o) {
+  return o.links ? o.links : scenario.links;
+}
+const std::optional<NoiseSettings>& run_noise(const Scenario& scenario, const SimulationOptions& o) {
+  return o.noise ? o.noise : scenario.noise;
+}
+
+/// `links` / `noise` need the sampled law (extensions.md section 3): exit 3 naming the file's
+/// block, exit 2 naming the options when they came from the command line; and the exact
+/// sampled propagator, the one path that steps the per-sample realisation.
+void validate_unreliable(const Scenario& scenario, const SimulationOptions& o) {
+  const bool links = run_links(scenario, o).has_value(), noise = run_noise(scenario, o).has_value();
+  if (!links && !noise) return;
+  if (!o.sample_period) {
+    if (links && scenario.links && !o.links)
+      throw ScenarioError("links", "unreliable links act on the sampled-data law only: give simulation.sample_period "
+                                   "or --sample-period");
+    if (noise && scenario.noise && !o.noise)
+      throw ScenarioError("noise", "sensor noise acts on the sampled-data law only: give simulation.sample_period "
+                                   "or --sample-period");
+    throw UsageError(std::string(links ? "--loss / --loss-policy / --delay-samples / --link-seed" : "--noise-p / --noise-v / --noise-seed") +
+                     ": unreliable links and sensor noise act on the sampled-data law only; give --sample-period");
+  }
+  const char* what = links ? "unreliable links" : "sensor noise";
+  if (o.method == SimulationMethod::bdf || o.method == SimulationMethod::adams || o.linear_solver == LinearSolverKind::gmres)
+    throw UsageError(std::string("--method ") + std::string(enum_name(o.method)) + (o.linear_solver == LinearSolverKind::gmres ? " --linear-solver gmres" : "") +
+                     ": " + what + " are propagated sample by sample by the exact sampled transition only "
+                     "(--method expm or auto); the CVODE sampled integrator does not support them");
+  if (o.verify)
+    throw UsageError(std::string("--verify compares with the lossless exact propagation Ad^k x0; it does not combine with ") + what);
+  // Link indices with switching are those of the graphs' concatenated edge lists (model.md
+  // section 11); the lossy, delayed and noisy sampled law is not built per graph yet.
+  if (scenario.switching)
+    throw UsageError(std::string(what) + " with a switching topology are not supported yet (the sampled law with "
+                     "links and noise runs on one fixed graph); remove the `links` / `noise` block or the `switching` block");
+}
+
+/// Actuator limits (model.md section 12) were built for the fixed graph's continuous loop and
+/// its CVODE sampled loop only: with a switching topology, or with links / noise (propagated by
+/// the exact sampled transition, which cannot clip), the limit would be silently ignored, so
+/// the combination is refused (exit 2).
+/// @throws UsageError for a finite limit with `switching`, `links` or `noise`.
+void validate_limit_combinations(const Scenario& scenario, const SimulationOptions& o) {
+  if (!any_input_limit(drone_input_limits(scenario, o.u_max))) return;
+  const std::string why = "the actuator limit (limits.u_max / u_max / --u-max) ";
+  if (scenario.switching)
+    throw UsageError(why + "is not supported with a switching topology yet (the saturated loop runs on one fixed "
+                           "graph); remove the `switching` block or the limit (--u-max inf)");
+  if (run_links(scenario, o) || run_noise(scenario, o))
+    throw UsageError(why + "is not supported with unreliable links or sensor noise yet (they are propagated by the "
+                           "exact sampled transition, which cannot clip the input); remove the `links` / `noise` "
+                           "block (or options) or the limit (--u-max inf)");
+}
+
 void validate(const Scenario& scenario, const SimulationOptions& o) {
   // The ranges of the one table the scenario file is read by (model/ranges.hpp): the same
   // value gets the same words here (exit 2, the option) as in the file (exit 3, the JSON path).
@@ -58,6 +118,8 @@ void validate(const Scenario& scenario, const SimulationOptions& o) {
   check(ranges::atol, o.atol);
   if (const auto why = output_grid_violation(o.t_end, o.dt)) throw UsageError("--t-end / --dt: " + *why);
   if (o.u_max) check(ranges::u_max, *o.u_max);
+  validate_unreliable(scenario, o);
+  validate_limit_combinations(scenario, o);
   if (o.drones_out)
     for (int id : *o.drones_out)
       if (scenario.index_of(id) < 0) throw UsageError("--drones-out: no drone with id " + std::to_string(id) + " in the scenario");
@@ -103,12 +165,12 @@ std::unique_ptr<Integrator> make_main_integrator(const ClosedLoopSystem& system,
       if (system.dim() > o.dense_limit)
         throw UsageError("--method expm propagates densely; this system has " + std::to_string(system.dim()) +
                          " states (limit " + std::to_string(o.dense_limit) + "): use --method bdf");
-      return make_exact_integrator(system.A());
+      return make_structured_exact_integrator(system.A());
     case SimulationMethod::adams:
       return make_integrator(system, graph, o, IntegrationMethod::adams, !unstable);
     case SimulationMethod::automatic:  // exact and cheaper below the measured crossover (unless gmres was asked for)
       if (system.dim() <= o.auto_expm_states && o.linear_solver == LinearSolverKind::klu)
-        return make_exact_integrator(system.A());
+        return make_structured_exact_integrator(system.A());
       break;
     case SimulationMethod::bdf:
       break;
@@ -194,6 +256,34 @@ struct ErrorTracker {
   }
 };
 
+/// The exact switched propagation (one expm per distinct (graph, step)) at every output time.
+/// With a sample period: the exact sampled propagation with the graph sigma(kT) at sample k.
+Eigen::MatrixXd switched_reference(const Scenario& scenario, const NetworkCertificate& cert, const SwitchedLoop& loop,
+                                   const ClosedLoopSystem& system, const SimulationOptions& o,
+                                   const std::vector<double>& times) {
+  Eigen::MatrixXd ref(system.dim(), static_cast<Index>(times.size()));
+  const Switching& switching = *scenario.switching;
+  auto exact = o.sample_period
+                   ? make_switched_sampled_integrator(
+                         scenario, cert.design, loop, *o.sample_period,
+                         sampled_switched_intervals(switching, times.back(), *o.sample_period), true, CvodeOptions{})
+                   : make_switched_exact_integrator(loop.A, switched_intervals(switching, times.back()));
+  exact->integrate(system.initial_state(), times, [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
+    ref.col(static_cast<Index>(k)) = x;
+    return true;
+  });
+  return ref;
+}
+
+/// A switching scenario's run: the robust law in physical coordinates, continuous.
+void validate_switched(const SimulationOptions& o) {
+  if (o.coords != Coordinates::physical)
+    throw UsageError("--coords error needs one fixed graph (a fixed eta_c*); a switching scenario runs in physical "
+                     "coordinates only: use --coords physical");
+  if (o.controller != Controller::robust)
+    throw UsageError("--controller feedforward is not available with switching topologies; use --controller robust");
+}
+
 /// The exact reference (physical coordinates) at every output time, dim x n_times.
 Eigen::MatrixXd exact_reference(const ClosedLoopSystem& system, const std::vector<double>& times) {
   Eigen::MatrixXd ref(system.physical_layout().dim, static_cast<Index>(times.size()));
@@ -219,6 +309,7 @@ SimulationOptions SimulationOptions::from_settings(const SimulationSettings& s) 
   o.dt = s.dt;
   o.rtol = s.rtol;
   o.atol = s.atol;
+  o.sample_period = s.sample_period;
   return o;
 }
 
@@ -243,6 +334,10 @@ SimulationSummary summary_header(const Scenario& scenario, const NetworkCertific
   s.unstable = !is_hurwitz(s.network_abscissa);
   s.bias_predicted = cert.consensus_bias;
   for (const Drone& d : scenario.drones) s.ids.push_back(d.id);
+  if (o.sample_period) {
+    s.links = run_links(scenario, o);
+    s.noise = run_noise(scenario, o);
+  }
   s.nominal_failures = cert.nominal_failures();
   s.certified = s.nominal_failures.empty();
   if (std::vector<double> limits = drone_input_limits(scenario, o.u_max); any_input_limit(limits)) {
@@ -256,9 +351,17 @@ SimulationSummary summary_header(const Scenario& scenario, const NetworkCertific
 class Verifier {
  public:
   Verifier(const Scenario& scenario, const NetworkCertificate& cert, const ClosedLoopSystem& system,
-           const SimulationOptions& o, const std::vector<double>& times, bool unstable)
+           const SimulationOptions& o, const std::vector<double>& times, bool unstable,
+           const SwitchedLoop* switched = nullptr)
       : system_(system) {
     if (!o.verify) return;
+    if (switched) {  // the exact product of matrix exponentials over the switching intervals
+      if (system.dim() > o.dense_limit)
+        throw UsageError("--verify needs the dense exponentials of the " + std::to_string(system.dim()) +
+                         "-state system (limit " + std::to_string(o.dense_limit) + ")");
+      reference_ = switched_reference(scenario, cert, *switched, system, o, times);
+      return;
+    }
     if (o.sample_period) {
       reference_ = sampled_reference(scenario, cert, system, times, *o.sample_period);
       return;
@@ -308,7 +411,7 @@ class Verifier {
     const ClosedLoopSystem physical(scenario, cert.graph, cert.design, Coordinates::physical);
     physical_run_.emplace(physical.dim(), static_cast<Index>(times.size()));
     const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
-    auto integ = o.method == SimulationMethod::expm ? make_exact_integrator(physical.A())
+    auto integ = o.method == SimulationMethod::expm ? make_structured_exact_integrator(physical.A())
                                                      : make_integrator(physical, cert.graph, o, m, !unstable);
     physical_outputs_ = integ->integrate(physical.initial_state(), times,
                                          [&](std::size_t k, double, const Eigen::Ref<const VectorXd>& x) {
@@ -338,39 +441,126 @@ std::unique_ptr<Integrator> run_integrator(const Scenario& scenario, const Netwo
   s.sample_period = o.sample_period;
   s.sampled_spectral_radius = st.spectral_radius;
   s.unstable = !st.stable();
+  if (s.links || s.noise) {
+    if (system.dim() > (o.method == SimulationMethod::expm ? o.dense_limit : o.auto_sampled_exact_states))
+      throw UsageError(std::string(s.links ? "unreliable links" : "sensor noise") + " are propagated by the dense exact sampled transition; this system has " +
+                       std::to_string(system.dim()) + " states (limit " +
+                       std::to_string(o.method == SimulationMethod::expm ? o.dense_limit : o.auto_sampled_exact_states) +
+                       (o.method == SimulationMethod::expm ? ")" : " for auto; --method expm up to " + std::to_string(o.dense_limit) + ")"));
+    return make_unreliable_sampled_integrator(scenario, cert.design, system, *o.sample_period, s.links.value_or(LinkSettings{}),
+                                              s.noise.value_or(NoiseSettings{}));
+  }
   return make_sampled_main_integrator(scenario, cert, system, o, s.unstable, s.input_limits);
+}
+
+/// Switching instants in (0, t_end] (the intervals start at or before t_end).
+std::size_t switch_count(const std::vector<SwitchedInterval>& intervals) { return intervals.size() - 1; }
+
+/// The summary's switching facts: the signal, its switches, the periodic certificate (whose
+/// verdict replaces the reference graph's abscissa as "unstable") and the predicted bias.
+void switched_header(const Scenario& scenario, const SwitchedLoop& loop, const SimulationOptions& o, SimulationSummary& s) {
+  s.switching = loop.certificate.signal;
+  if (o.sample_period) {  // the sampled law: no closed-form certificate here (section 10 is continuous)
+    s.sample_period = o.sample_period;
+    s.switches = switch_count(sampled_switched_intervals(*scenario.switching, o.t_end, *o.sample_period));
+    s.bias_predicted_known = false;
+    return;
+  }
+  s.switches = switch_count(switched_intervals(*scenario.switching, o.t_end));
+  if (loop.certificate.periodic) {
+    s.switched_certificate = loop.certificate.periodic;
+    s.unstable = !loop.certificate.periodic->converges();
+  }
+  s.bias_predicted_known = loop.certificate.consensus_bias.has_value();
+  if (s.bias_predicted_known) s.bias_predicted = *loop.certificate.consensus_bias;
+}
+
+/// A switched run's integrator: the exact propagator (one expm per distinct (graph, step))
+/// where `auto` or `expm` would take it for the fixed loop, CVODE re-initialised at every
+/// switch otherwise.
+std::unique_ptr<Integrator> switched_run_integrator(const Scenario& scenario, const NetworkCertificate& cert,
+                                                    const ClosedLoopSystem& system, const SwitchedLoop& loop,
+                                                    const SimulationOptions& o, const SimulationSummary& s) {
+  if (o.method == SimulationMethod::expm && system.dim() > o.dense_limit)
+    throw UsageError("--method expm propagates densely; this system has " + std::to_string(system.dim()) +
+                     " states (limit " + std::to_string(o.dense_limit) + "): use --method bdf");
+  const bool exact = o.method == SimulationMethod::expm ||
+                     (o.method == SimulationMethod::automatic && system.dim() <= o.auto_expm_states &&
+                      o.linear_solver == LinearSolverKind::klu);
+  const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
+  if (o.sample_period) {
+    const double T = *o.sample_period;
+    const bool sampled_exact = o.method == SimulationMethod::expm ||
+                               (o.method == SimulationMethod::automatic && system.dim() <= o.auto_sampled_exact_states &&
+                                o.linear_solver == LinearSolverKind::klu);
+    return make_switched_sampled_integrator(scenario, cert.design, loop, T,
+                                            sampled_switched_intervals(*scenario.switching, o.t_end, T), sampled_exact,
+                                            cvode_options(system, cert.graph, o, m, !s.unstable));
+  }
+  return make_switched_loop_integrator(loop, system.layout(), switched_intervals(*scenario.switching, o.t_end), exact,
+                                       cvode_options(system, cert.graph, o, m, !s.unstable));
 }
 
 /// What the integration loop leaves behind besides the summary flags.
 struct RunRecord {
   ErrorTracker track;
   std::optional<SaturationTracker> saturation;  ///< with actuator limits
+  RunMetricsAccumulator metrics{0};
   Outputs last;
   IntegrationResult result;
 };
 
+/// The outputs the metrics and the verifier read, e and u, into `out` (its other fields are
+/// left as they are): the same products as ClosedLoopSystem::outputs, so the same bits.
+void metric_outputs(const ClosedLoopSystem& system, const Eigen::Ref<const VectorXd>& state, double t, Outputs& out) {
+  const OutputMatrices& m = system.physical_outputs();
+  if (system.coordinates() == Coordinates::physical) {
+    out.u.noalias() = m.u * state;
+    out.e.noalias() = m.e * state;
+    return;
+  }
+  const VectorXd x = system.to_physical(state, t);
+  out.u.noalias() = m.u * x;
+  const auto& drones = system.layout().drones;
+  out.e.resize(static_cast<Index>(3 * drones.size()));
+  for (std::size_t i = 0; i < drones.size(); ++i) out.e.segment<3>(static_cast<Index>(3 * i)) = state.segment<3>(drones[i].x);
+}
+
 /// Integrates over `times`: every output goes to the tracker, the sink and the verifier; the
-/// run stops on cancellation or at the divergence limit (flags in s).
+/// run stops on cancellation or at the divergence limit (flags in s). A sink that reads no rows
+/// (metrics only) gets rows of e and u alone; the full outputs are then computed once, of
+/// the last state (the consensus bias of the summary).
 RunRecord integrate_run(const ClosedLoopSystem& system, Integrator& integrator, const std::vector<double>& times,
                         const SimulationOptions& o, OutputSink& sink, Verifier& verifier, SimulationSummary& s) {
   RunRecord rec;
   if (!s.input_limits.empty()) rec.saturation.emplace(s.input_limits);
+  rec.metrics = RunMetricsAccumulator(times.size());
   const VectorXd xi0 = system.initial_state();
   const double divergence_limit = o.divergence_growth * std::max(1.0, xi0.lpNorm<Eigen::Infinity>());
+  const bool rows = sink.wants_rows();
+  Outputs light;
+  VectorXd last_state;
   rec.result = integrator.integrate(xi0, times, [&](std::size_t k, double t, const Eigen::Ref<const VectorXd>& state) {
-    Outputs out = system.outputs(state, t);
-    rec.track.add(k, t, out);
-    if (rec.saturation) rec.saturation->add(t, out.u);
+    if (!rows) {
+      metric_outputs(system, state, t, light);
+      last_state = state;
+    }
+    Outputs out = rows ? system.outputs(state, t) : Outputs{};
+    const Outputs& row = rows ? out : light;
+    rec.track.add(k, t, row);
+    rec.metrics.add(k, row);
+    if (rec.saturation) rec.saturation->add(t, row.u);
     s.t_reached = t;
-    sink.row(t, out);
-    verifier.add(k, t, state, out);
-    rec.last = std::move(out);
+    sink.row(t, row);
+    verifier.add(k, t, state, row);
+    if (rows) rec.last = std::move(out);
     if (o.progress) o.progress(t, times.back());
     if (o.cancelled && o.cancelled()) { s.interrupted = true; return false; }
     const double norm = state.lpNorm<Eigen::Infinity>();
     if (!(norm <= divergence_limit)) { s.diverged = true; return false; }
     return true;
   });
+  if (!rows && rec.result.outputs > 0) rec.last = system.outputs(last_state, s.t_reached);
   return rec;
 }
 
@@ -389,11 +579,10 @@ void record_metrics(const Scenario& scenario, const RunRecord& rec, const std::v
   s.peak_time = rec.track.peak_t;
   s.peak_u = rec.track.peak_u;
   s.settling_time = rec.track.settling(times).value_or(std::numeric_limits<double>::infinity());
-  if (rec.saturation) {
-    s.saturated_fraction = rec.saturation->fraction();
-    s.last_saturation_time = rec.saturation->last_time();
-  }
+  if (rec.saturation) s.last_saturation_time = rec.saturation->last_time();
   if (s.diverged || s.interrupted) s.settling_time = std::numeric_limits<double>::infinity();
+  s.metrics = rec.metrics.finish(!s.diverged && !s.interrupted);
+  if (rec.saturation) s.metrics.saturated_fraction = rec.saturation->fraction();
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
     const Index r = static_cast<Index>(3 * i);
     s.bias_found.push_back(rec.last.eta.segment<3>(r) - rec.last.p.segment<3>(r));
@@ -423,6 +612,11 @@ void validate_limits(const Scenario& scenario, const SimulationOptions& o) {
 /// The checks of a run's options that need the assembled loop, and the loop itself.
 ClosedLoopSystem assemble_run_loop(const Scenario& scenario, const NetworkCertificate& cert,
                                    const SimulationOptions& o) {
+  if (scenario.switching) {
+    ClosedLoopSystem system = assemble_loop(reference_scenario(scenario), cert.graph, cert.design, o.coords, o.controller);
+    if (o.sample_period) validate_sampled(o, system.dim());
+    return system;
+  }
   if (o.sample_period && o.coords == Coordinates::error)
     throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
   validate_limits(scenario, o);
@@ -440,18 +634,28 @@ PreparedSimulation prepare_simulation(const Scenario& scenario, NetworkCertifica
                                       const SimulationOptions& o) {
   const auto start = Clock::now();
   validate(scenario, o);
+  if (scenario.switching) validate_switched(o);
   if (!o.force) require_certified(certificate, kRefusal);
   ClosedLoopSystem system = assemble_run_loop(scenario, certificate, o);
-  return PreparedSimulation{std::move(certificate), std::move(system), seconds_since(start)};
+  PreparedSimulation p{std::move(certificate), std::move(system), 0.0, nullptr};
+  if (scenario.switching) p.switched = std::make_shared<const SwitchedLoop>(assemble_switched_loop(scenario, p.certificate, p.system));
+  p.preparation_seconds = seconds_since(start);
+  return p;
 }
 
 PreparedSimulation prepare_simulation(const Scenario& scenario, const SimulationOptions& o) {
   const auto start = Clock::now();
   validate(scenario, o);
-  NetworkCertificate cert = certify_network(scenario, o.threads);
+  if (scenario.switching) validate_switched(o);
+  // With switching the static stages run on the reference graph (model/switching.hpp).
+  NetworkCertificate cert = scenario.switching ? certify_network(reference_scenario(scenario), o.threads)
+                                               : certify_network(scenario, o.threads);
   if (!o.force) require_certified(cert, kRefusal);
   ClosedLoopSystem system = assemble_run_loop(scenario, cert, o);
-  return PreparedSimulation{std::move(cert), std::move(system), seconds_since(start)};
+  PreparedSimulation p{std::move(cert), std::move(system), 0.0, nullptr};
+  if (scenario.switching) p.switched = std::make_shared<const SwitchedLoop>(assemble_switched_loop(scenario, p.certificate, p.system));
+  p.preparation_seconds = seconds_since(start);
+  return p;
 }
 
 SimulationSummary simulate(const Scenario& scenario, const PreparedSimulation& prepared, const SimulationOptions& o,
@@ -463,9 +667,12 @@ SimulationSummary simulate(const Scenario& scenario, const PreparedSimulation& p
     throw std::invalid_argument("simulate: the prepared loop was assembled for other coordinates or another controller");
   const std::vector<double> times = output_times(o.t_end, o.dt);
   SimulationSummary s = summary_header(scenario, cert, system, o);
-  Verifier verifier(scenario, cert, system, o, times, s.unstable);
+  if (prepared.switched) switched_header(scenario, *prepared.switched, o, s);
+  Verifier verifier(scenario, cert, system, o, times, s.unstable, prepared.switched.get());
   sink.begin(scenario, csv_drone_indices(scenario, o));
-  std::unique_ptr<Integrator> integrator = run_integrator(scenario, cert, system, o, s);
+  std::unique_ptr<Integrator> integrator = prepared.switched
+                                               ? switched_run_integrator(scenario, cert, system, *prepared.switched, o, s)
+                                               : run_integrator(scenario, cert, system, o, s);
   s.integrator = integrator->name();
   const auto t_integrate = Clock::now();
   const RunRecord rec = integrate_run(system, *integrator, times, o, sink, verifier, s);
@@ -505,7 +712,33 @@ namespace {
 /// The integrator statistics line, in the integrator's own terms.
 void print_statistics(std::ostream& out, const SimulationSummary& s) {
   const auto& st = s.stats;
-  if (s.integrator == "sampled-exact") {
+  if (s.integrator == "switched-expm") {
+    out << "integrator statistics: switching intervals " << st.restarts << ", steps " << st.steps
+        << ", expm evaluations " << st.expm_evaluations << " (one per distinct (graph, step))\n";
+    return;
+  }
+  if (s.integrator == "switched-sampled-exact") {
+    out << "integrator statistics: switching intervals " << st.restarts << ", sample steps " << st.steps
+        << " (exact one-period transition per graph)\n";
+    return;
+  }
+  if (s.integrator.starts_with("switched-sampled-")) {
+    out << "integrator statistics: CVODE re-initialisations " << st.restarts << " (at every sample and switch), steps "
+        << st.steps << ", rhs evals " << st.rhs_evals << linear_solver_counts(s) << ", newton iterations "
+        << st.nonlinear_iterations << ", newton failures " << st.nonlinear_failures << ", error test failures "
+        << st.error_test_failures << ", last order " << st.last_order << ", last step "
+        << format_significant(st.last_step) << " s\n";
+    return;
+  }
+  if (s.integrator.starts_with("switched-")) {
+    out << "integrator statistics: switching intervals " << st.restarts << " (CVODE re-initialised at each), steps "
+        << st.steps << ", rhs evals " << st.rhs_evals << linear_solver_counts(s) << ", newton iterations "
+        << st.nonlinear_iterations << ", newton failures " << st.nonlinear_failures << ", error test failures "
+        << st.error_test_failures << ", last order " << st.last_order << ", last step "
+        << format_significant(st.last_step) << " s\n";
+    return;
+  }
+  if (s.integrator.starts_with("sampled-exact")) {
     out << "integrator statistics: sample steps " << st.steps << " (exact one-period transition, one expm";
     if (st.expm_evaluations > 1) out << "; " << st.expm_evaluations - 1 << " more for the rows between samples";
     out << ")\n";
@@ -531,7 +764,7 @@ void print_limits(std::ostream& out, const SimulationSummary& s) {
   out << "actuator limit: u_max " << format_significant(*lo);
   if (*hi != *lo) out << " .. " << format_significant(*hi);
   out << " m/s^2 per axis, anti-windup " << enum_name(s.anti_windup) << "; saturated fraction "
-      << format_significant(s.saturated_fraction) << " of outputs, last saturated "
+      << format_significant(s.metrics.saturated_fraction) << " of outputs, last saturated "
       << (s.last_saturation_time ? "at t = " + format_significant(*s.last_saturation_time) + " s" : std::string("never")) << "\n";
 }
 
@@ -564,17 +797,39 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
       << (std::isfinite(s.settling_time) ? format_significant(s.settling_time) + " s" : std::string("not settled")) << "\n";
   out << "peak |u|: " << format_significant(s.peak_u) << " m/s^2\n";
   if (!s.input_limits.empty()) print_limits(out, s);
-  out << "consensus bias predicted eta_c*: " << vec3(s.bias_predicted, 10) << " m\n";
+  out << "converged (max|e| final <= 1 % of initial): " << (s.metrics.converged ? "yes" : "no") << "\n";
+  out << "rms error (max|e| over the last half of the output times): "
+      << (std::isfinite(s.metrics.rms_error) ? format_significant(s.metrics.rms_error) + " m" : std::string("inf (the run stopped early)")) << "\n";
+  if (s.bias_predicted_known) out << "consensus bias predicted eta_c*: " << vec3(s.bias_predicted, 10) << " m\n";
+  else out << "consensus bias predicted eta_c*: none (no closed form for this switching signal)\n";
   if (s.bias_found.size() <= 10)
     for (std::size_t i = 0; i < s.bias_found.size(); ++i)
       out << "consensus bias found, drone " << s.ids[i] << " (eta - p at t = " << format_significant(s.t_reached) << "): "
           << vec3(s.bias_found[i], 10) << " m\n";
-  out << "consensus bias max deviation: " << format_significant(s.bias_deviation) << " m\n";
-  out << "network abscissa: " << format_significant(s.network_abscissa, 10) << (s.network_abscissa < 0.0 ? " stable" : " unstable")
+  if (s.bias_predicted_known) out << "consensus bias max deviation: " << format_significant(s.bias_deviation) << " m\n";
+  out << (s.switching.empty() ? "network abscissa: " : "network abscissa (reference graph): ") << format_significant(s.network_abscissa, 10) << (s.network_abscissa < 0.0 ? " stable" : " unstable")
       << "\n";
-  if (s.sample_period)
+  if (!s.switching.empty()) {
+    out << "switching: " << s.switching << "; " << s.switches << (s.switches == 1 ? " switch" : " switches")
+        << " up to t = " << format_significant(s.t_end) << " s\n";
+    if (s.switched_certificate) {
+      const PeriodicCertificate& c = *s.switched_certificate;
+      out << "switched certificate: rho_eta " << format_significant(c.rho_eta, 10) << ", rho_theta "
+          << format_significant(c.rho_theta, 10) << (c.converges() ? " converges" : " does not converge") << "\n";
+    }
+  }
+  if (s.sample_period && !s.sampled_spectral_radius)
+    out << "sample period: " << format_significant(*s.sample_period)
+        << " s (sampled-data law, model.md section 9; graph sigma(kT) at sample k: no single spectral radius)\n";
+  if (s.sample_period && s.sampled_spectral_radius)
     out << "sample period: " << format_significant(*s.sample_period) << " s (sampled-data law, model.md section 9), spectral radius "
         << format_significant(*s.sampled_spectral_radius, 10) << (*s.sampled_spectral_radius < 1.0 ? " stable" : " unstable") << "\n";
+  if (s.links)
+    out << "links: loss " << format_significant(s.links->loss) << " per link and sample (policy " << enum_name(s.links->policy)
+        << "), delay " << s.links->delay_samples << " samples, seed " << s.links->seed << " (model.md section 11)\n";
+  if (s.noise)
+    out << "noise: sigma_p " << format_significant(s.noise->sigma_p) << " m, sigma_v " << format_significant(s.noise->sigma_v)
+        << " m/s, seed " << s.noise->seed << " (model.md section 12)\n";
   if (s.diverged && s.integrator_failure.empty())
     out << "diverged: ||x||_inf grew a million-fold by t = " << format_significant(s.t_reached) << " s; integration stopped there\n";
   if (s.diverged && !s.integrator_failure.empty())

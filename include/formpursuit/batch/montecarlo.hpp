@@ -17,6 +17,7 @@
 #include "formpursuit/batch/simulation_metrics.hpp"
 #include "formpursuit/core/rng.hpp"
 #include "formpursuit/certify/robustness.hpp"
+#include "formpursuit/numerics/order_statistics.hpp"
 
 namespace formpursuit {
 
@@ -44,6 +45,12 @@ struct Distribution {
 inline constexpr std::uint64_t kMuEtaStream = 0;
 inline constexpr std::uint64_t kMuThetaStream = 1;
 inline constexpr std::uint64_t kFirstWStream = 2;
+/// With N drones: stream 2 + N draws links.loss (--loss-dist, counters 0 and 1); with
+/// --vary-seeds sample k's link seed is counter_bits(seed, k, 3 + N, 0) and its noise seed
+/// counter_bits(seed, k, 4 + N, 0) (docs/sampled-data.md section 8).
+inline std::uint64_t loss_stream(std::size_t drones) { return kFirstWStream + drones; }
+inline std::uint64_t link_seed_stream(std::size_t drones) { return kFirstWStream + drones + 1; }
+inline std::uint64_t noise_seed_stream(std::size_t drones) { return kFirstWStream + drones + 2; }
 
 struct MonteCarloSpec {
   std::uint64_t seed{1};
@@ -51,12 +58,24 @@ struct MonteCarloSpec {
   Distribution mu_eta;
   Distribution mu_theta;
   bool simulate{false};   ///< also simulate each sample (final_error, settling_time, peak_u)
+  /// With simulate: run a base design that is not certified, and simulate samples whose
+  /// design is not certified (require_certified_base, simulation_metrics).
+  bool force{false};
+  /// links.loss per sample (`--loss-dist`; fixed or uniform within [0, 1]); needs simulate and
+  /// the scenario's simulation.sample_period. Keep: the scenario's links as they are.
+  Distribution loss;
+  /// `--vary-seeds`: sample k runs with link and noise seeds derived from (seed, k); needs
+  /// simulate and a `links` or `noise` block (or --loss-dist).
+  bool vary_seeds{false};
 };
 
 struct SampleParameters {
   std::vector<double> w;  ///< like Scenario::drones
   double mu_eta{0.0};
   double mu_theta{0.0};
+  std::optional<double> loss;                ///< --loss-dist
+  std::optional<std::uint64_t> link_seed;    ///< --vary-seeds
+  std::optional<std::uint64_t> noise_seed;   ///< --vary-seeds
 };
 
 struct SampleResult {
@@ -71,7 +90,9 @@ struct SampleResult {
 /// construction: one instance serves every thread.
 class MonteCarloEvaluator {
  public:
-  /// @throws ScenarioError / DesignError from prepare_network_model.
+  /// @throws ScenarioError / DesignError from prepare_network_model; UsageError for force
+  ///         without simulate; with simulate and without force, DesignError if the base design
+  ///         is not certified (require_certified_base).
   MonteCarloEvaluator(const Scenario& scenario, MonteCarloSpec spec);
 
   SampleParameters parameters(std::uint64_t k) const;
@@ -106,7 +127,7 @@ struct WilsonInterval {
 WilsonInterval wilson_interval(std::uint64_t successes, std::uint64_t n, double z = 1.959963984540054);
 
 /// Quantile of sorted values by linear interpolation between order statistics (position
-/// p (n - 1), "type 7"); nan for no values.
+/// p (n - 1), "type 7"); nan for no values (quantile_from_sorted, numerics/order_statistics.hpp).
 double quantile(std::span<const double> sorted, double p);
 
 /// What one finished sample contributes to the summary.
@@ -129,17 +150,21 @@ struct MonteCarloSummary {
 };
 
 /// The summary built sample by sample, in index order: counts and the worst sample as they
-/// come, and only the margins kept (8 bytes a sample, for exact quantiles; --samples is
-/// bounded by kMaxSamples, so this is at most 800 MB).
+/// come, and the margins for exact quantiles in an OrderStatistics (numerics/
+/// order_statistics.hpp): in memory up to 65536 samples, beyond that in an unlinked scratch
+/// file (8 bytes a sample on disk, at most 800 MB at kMaxSamples) with a few MiB of memory
+/// whatever --samples is. The quantiles are the same bits as sorting every margin in memory.
 class SummaryAccumulator {
  public:
+  /// @throws std::runtime_error if the scratch file cannot be created or written.
   void add(const SampleOutcome& o);
-  /// The summary of the samples added so far (sorts the kept margins).
+  /// The summary of the samples added so far (selects the margins' order statistics).
+  /// @throws std::runtime_error if the scratch file cannot be read.
   MonteCarloSummary finish();
 
  private:
   MonteCarloSummary s_;
-  std::vector<double> margins_;
+  OrderStatistics margins_;
 };
 
 MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes);

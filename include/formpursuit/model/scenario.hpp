@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 #include <array>
 #include <complex>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -13,6 +14,7 @@
 
 #include "formpursuit/core/enum_names.hpp"
 #include "formpursuit/core/limits.hpp"
+#include "formpursuit/model/unreliable.hpp"
 
 namespace formpursuit {
 
@@ -118,7 +120,11 @@ struct SimulationSettings {
   double dt{0.05};
   double rtol{1e-10};
   double atol{1e-10};
+  /// `simulation.sample_period`: the sampled-data law's T (s); `--sample-period` overrides it.
+  std::optional<double> sample_period;
 };
+
+struct Switching;  // model/switching.hpp
 
 struct Scenario {
   std::string name;
@@ -133,6 +139,12 @@ struct Scenario {
   SimulationSettings simulation;
   ActuatorLimits limits;  ///< `limits` (absent: no limit)
   InnerLoop inner_loop;   ///< `inner_loop` (absent: no lag)
+  std::optional<LinkSettings> links;   ///< `links` (sampled law only; model/unreliable.hpp)
+  std::optional<NoiseSettings> noise;  ///< `noise` (sampled law only)
+  /// The optional `switching` block (model.md section 10, model/switching.hpp); null for a
+  /// fixed topology. Immutable and shared by copies. With it, `edges` may be empty (omitted in
+  /// the file): Switching::static_graph says whether the file gave a static graph.
+  std::shared_ptr<const Switching> switching;
 
   /// Index into `drones` of the drone with this id, or -1.
   int index_of(int id) const;

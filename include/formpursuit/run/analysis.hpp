@@ -9,8 +9,10 @@
 #include <vector>
 
 #include "formpursuit/certify/certification.hpp"
+#include "formpursuit/certify/switched.hpp"
 #include "formpursuit/loop/feedforward.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/loop/unreliable_links.hpp"
 #include "formpursuit/model/scenario.hpp"
 
 namespace formpursuit {
@@ -25,6 +27,10 @@ struct FeedforwardBaseline {
 struct SampledAnalysis {
   SampledStability stability;         ///< radii at T
   double largest_stable_period{0.0};  ///< s; +inf if none is found up to 100 s
+  /// With the scenario's `links` block: rho(T, d) of the delayed loop (d = links.delay_samples,
+  /// loss ignored: the radius is the lossless loop's) and the delay margin d_max(T).
+  std::optional<DelayMargin> delay;
+  bool delay_loss_ignored{false};  ///< links.loss > 0: the lossy loop is time-varying, no exact radius
 };
 
 struct AnalysisOptions {
@@ -36,11 +42,15 @@ struct Analysis {
   NetworkCertificate certificate;
   FeedforwardBaseline baseline;
   std::optional<SampledAnalysis> sampled;
+  /// A switching scenario's certificate (model.md section 10); `certificate` and `baseline`
+  /// are then those of the reference graph (model/switching.hpp reference_scenario).
+  std::optional<SwitchedCertificate> switched;
 };
 
 /// Runs `analyze`: certify_network, the feedforward baseline and the sampled analysis.
 /// @throws UsageError if the sample period is not a positive finite number (or below
 ///         kMinSamplePeriod, sampled_stability).
+/// @throws UsageError for a sample period with a switching scenario (not implemented).
 /// @throws ScenarioError, DesignError as certify_network.
 Analysis analyze(const Scenario& scenario, const AnalysisOptions& options = {});
 

@@ -13,6 +13,7 @@
 #include <functional>
 #include <iosfwd>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -20,14 +21,17 @@
 
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/loop/closed_loop_system.hpp"
+#include "formpursuit/loop/switched_loop.hpp"
 #include "formpursuit/ode/integrate.hpp"
 #include "formpursuit/model/scenario.hpp"
 #include "formpursuit/run/output_sink.hpp"
+#include "formpursuit/run/run_metrics.hpp"
 
 namespace formpursuit {
 
 /// `--method`: auto (expm for small systems, bdf above: SimulationOptions::auto_expm_states
-/// and auto_sampled_exact_states), expm (the dense exact propagator), bdf, adams (CVODE).
+/// and auto_sampled_exact_states), expm (the exact propagator: structured, ode/
+/// structured_propagator.hpp; sampled: dense), bdf, adams (CVODE).
 enum class SimulationMethod { automatic, expm, bdf, adams };
 
 /// "auto", "expm", "bdf", "adams".
@@ -59,13 +63,21 @@ struct SimulationOptions {
   /// bdf / adams: CVODE re-initialised at every sample (sparse, any size); expm: the dense
   /// exact one-period transition Ad (and expm(Ac tau) between samples).
   std::optional<double> sample_period;
+  /// Unreliable links and sensor noise of the sampled law (model.md sections 11-12;
+  /// loop/unreliable_links.hpp). nullopt = the scenario's `links` / `noise` block (if any);
+  /// the command line merges its --loss ... --noise-seed over the block into these. Either
+  /// needs sample_period (ScenarioError naming the file's block, UsageError for options) and
+  /// the exact sampled propagator (--method expm, or auto up to auto_sampled_exact_states).
+  std::optional<LinkSettings> links;
+  std::optional<NoiseSettings> noise;
   /// Compare with the exact solution expm(A t) x0 (physical coordinates) at every output;
   /// with sample_period, with the exact sampled propagation Ad^k x0 instead.
   bool verify{false};
-  /// `--method auto` on the continuous loop: the exact propagator (expm) up to this many
-  /// states, CVODE BDF above. The measured crossover (docs/performance.md section 5) is ~70
-  /// states at rtol 1e-8 and ~100 at the default 1e-10, where CVODE needs twice the steps.
-  Eigen::Index auto_expm_states{100};
+  /// `--method auto` on the continuous loop: the exact propagator (expm, the structured one)
+  /// up to this many states, CVODE BDF above. The measured crossover (docs/performance.md
+  /// section 11) is ~360 states (10 generated drones) at the default rtol 1e-10, where CVODE
+  /// needs twice the steps of 1e-8; the paper's 144 states run 6x faster exactly than by CVODE.
+  Eigen::Index auto_expm_states{300};
   /// `--method auto` with sample_period: the dense exact sampled transition up to this many
   /// states, CVODE re-initialised at every sample above (docs/sampled-data.md, measured).
   Eigen::Index auto_sampled_exact_states{1000};
@@ -100,7 +112,8 @@ struct SimulationOptions {
   /// `--anti-windup`: overrides the file's `limits.anti_windup`.
   std::optional<AntiWindup> anti_windup;
 
-  /// The scenario's `simulation` block as options (everything else at its default).
+  /// The scenario's `simulation` block as options (everything else at its default;
+  /// sample_period from `simulation.sample_period`).
   static SimulationOptions from_settings(const SimulationSettings& settings);
 };
 
@@ -136,6 +149,9 @@ struct SimulationSummary {
   /// diverged or was interrupted): the same convention as the sweep and Monte-Carlo columns.
   double settling_time{std::numeric_limits<double>::infinity()};
   double peak_u{0.0};               ///< max over time and drones of ||u_i||_inf
+  RunMetrics metrics;               ///< converged, rms_error (run/run_metrics.hpp)
+  std::optional<LinkSettings> links;   ///< the run's unreliable links (sampled law), if any
+  std::optional<NoiseSettings> noise;  ///< the run's sensor noise (sampled law), if any
   std::vector<int> ids;                 ///< drone ids (ascending), for bias_found
   std::vector<Eigen::Vector3d> bias_found;  ///< eta_i - p_i at the last output
   Eigen::Vector3d bias_predicted{Eigen::Vector3d::Zero()};  ///< eta_c*
@@ -157,13 +173,19 @@ struct SimulationSummary {
   bool certified{true};
   std::vector<std::string> nominal_failures;  ///< the failing nominal checks (empty when certified)
   /// Actuator limits (model.md section 12): every drone's u_max, empty when none is finite
-  /// (the run is then the linear loop, bit for bit).
+  /// (the run is then the linear loop, bit for bit). The share of output times at which some
+  /// axis's commanded |u_ia| >= u_max_i is metrics.saturated_fraction (0 without limits).
   std::vector<double> input_limits;
   AntiWindup anti_windup{AntiWindup::none};
-  /// Share of output times at which some axis's commanded |u_ia| >= u_max_i (0 without limits).
-  double saturated_fraction{0.0};
-  /// The last such output time; nullopt if none (or without limits).
+  /// The last output time at which some axis was saturated; nullopt if none (or without limits).
   std::optional<double> last_saturation_time;
+  /// Switching topologies (model.md section 10): Switching::describe(), empty for a fixed graph.
+  std::string switching;
+  std::size_t switches{0};  ///< switching instants in (0, t_end]
+  /// Periodic schedules: the exact certificate's radii and verdict (certify/switched.hpp).
+  std::optional<PeriodicCertificate> switched_certificate;
+  /// false when no eta_c* can be predicted (random switching, or a union without spanning tree).
+  bool bias_predicted_known{true};
 };
 
 /// The stages a run consumes, each computed once and handed on: the certificate (network
@@ -171,8 +193,11 @@ struct SimulationSummary {
 /// coordinates and law.
 struct PreparedSimulation {
   NetworkCertificate certificate;
+  /// The reference loop (model/switching.hpp reference_scenario: layout, outputs, x(0)); with
+  /// switching also `switched`, the loop on every graph, which the run integrates.
   ClosedLoopSystem system;
   double preparation_seconds{0.0};  ///< wall time of the stages computed here (part of the summary's)
+  std::shared_ptr<const SwitchedLoop> switched;  ///< null for a fixed graph
 };
 
 /// Validates the options, certifies (certify_network with options.threads) and assembles the loop.
