@@ -565,7 +565,8 @@ class Sweep(_Table):
 
     Attributes:
         columns: ``value, abscissa_<id>..., network_abscissa, stable`` (+ ``final_error,
-            settling_time, peak_u, converged, rms_error`` with simulate; + the radii for ``param="T"``).
+            settling_time, peak_u, converged, rms_error, saturated_fraction`` with simulate;
+            + the radii for ``param="T"``).
         values: the rows (float array; ``stable`` is 1.0 or 0.0).
         stable_points: how many values are stable.
         largest_stable_period: for ``param="T"``, the largest stable sample period (inf if
@@ -607,7 +608,8 @@ def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float]
         start, stop: the first and last value (or ``start`` = the sequence of values, 1 ..
             1,000,000 of them).
         count: number of values, 1 .. 1,000,000.
-        simulate: also simulate every point (final_error, settling_time, peak_u, converged, rms_error).
+        simulate: also simulate every point (final_error, settling_time, peak_u, converged,
+            rms_error, saturated_fraction).
         out: also append the CSV here as points finish.
         resume: complete an interrupted ``out`` instead of starting over.
         force: with simulate, run a base design that is not certified (otherwise refused with
@@ -639,7 +641,8 @@ class MonteCarlo(_Table):
 
     Attributes:
         columns: ``sample, w_<id>..., mu_eta, mu_theta, abscissa_<id>..., network_abscissa,
-            stable`` (+ ``final_error, settling_time, peak_u, converged, rms_error`` with simulate).
+            stable`` (+ ``final_error, settling_time, peak_u, converged, rms_error,
+            saturated_fraction`` with simulate).
         values: the rows (float array; ``sample`` holds the index, ``stable`` 1.0 or 0.0).
         summary: P(stable) with its 95 % Wilson interval, the 5/50/95 % quantiles of the
             network margin, the worst sample and its parameters (dict); None on the ranks
@@ -686,7 +689,7 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
             or ``"fixed:V"``; None keeps the scenario's value.
         threads: worker threads (0, the default: every core).
         simulate: also simulate every sample (slow): final_error, settling_time, peak_u, converged,
-            rms_error.
+            rms_error, saturated_fraction.
         out: also append the CSV here as rows finish (with its digest file FILE.digest).
         resume: complete an interrupted ``out`` instead of starting over.
         force: with simulate, run a base design that is not certified (otherwise refused with
