@@ -357,6 +357,14 @@ TEST(Saturation, RefusedWithSwitchingLinksAndNoise) {
   EXPECT_NO_THROW(simulate(scenario, p));
 }
 
+TEST(Saturation, CliRefusesALimitWithLinksOrNoise) {
+  for (const char* extra : {"--loss 0.1", "--noise-p 0.01"}) {
+    const auto r = test::run_cli(std::string("simulate --t-end 1 --sample-period 0.01 --u-max 50 ") + extra);
+    EXPECT_EQ(r.exit_code, 2) << extra << ": " << r.err;
+    EXPECT_NE(r.err.find("the actuator limit"), std::string::npos) << r.err;
+  }
+}
+
 TEST(Saturation, SampledClipMatchesAHandPropagation) {
   // One period by hand: the clipped held input is a constant forcing of the flow, so the
   // sampled-CVODE state after one period equals expm of the augmented hold generator applied
