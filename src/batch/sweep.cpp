@@ -11,7 +11,10 @@
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
 #include "formpursuit/loop/unreliable_links.hpp"
+#include "formpursuit/certify/switched.hpp"
 #include "formpursuit/model/ranges.hpp"
+#include "formpursuit/model/switch_variants.hpp"
+#include "formpursuit/model/switching.hpp"
 
 namespace formpursuit {
 namespace {
@@ -37,6 +40,8 @@ Parameters parameters_at(const SweepParameter& p, const Scenario& scenario, doub
     case SweepParameter::Kind::loss:
     case SweepParameter::Kind::delay:
     case SweepParameter::Kind::sigma_p: break;  // the sampled law's settings: see unreliable_point()
+    case SweepParameter::Kind::period:
+    case SweepParameter::Kind::dwell: break;  // the switching signal: see switching_point()
   }
   return pt;
 }
@@ -64,6 +69,24 @@ void validate_periods(const Scenario& scenario, const std::vector<double>& value
                        " s); every output must be a sampling instant: choose --from/--to/--count so that it does");
 }
 
+/// The scenario of value `v` of a switching parameter (period or dwell).
+Scenario switching_variant(const SweepParameter& p, const Scenario& scenario, double v) {
+  return p.kind == SweepParameter::Kind::period ? with_switch_period(scenario, v) : with_switch_dwell(scenario, v);
+}
+
+/// period, dwell: every value makes a valid signal (with_switch_period / with_switch_dwell
+/// check the kind of signal and value > 0); dwell only with simulate; with simulate every run
+/// within kMaxSwitchingIntervals (segments() throws the UsageError saying so).
+void validate_switching(const SweepSpec& s, const SweepParameter& p, const Scenario& scenario, const std::vector<double>& v) {
+  if (p.kind == SweepParameter::Kind::dwell && !s.simulate)
+    throw UsageError("--param dwell: random switching has no closed-form certificate (model.md section 10), so a point "
+                     "without a run has nothing to report; add --simulate (each point simulates its realised schedule)");
+  for (double x : v) {
+    const Scenario variant = switching_variant(p, scenario, x);
+    if (s.simulate) (void)variant.switching->segments(scenario.simulation.t_end);
+  }
+}
+
 /// Given values, checked: 1 .. kMaxSweepPoints of them, each finite (--values).
 std::vector<double> given_values(const SweepSpec& s, const SweepParameter& p, const Scenario& scenario) {
   if (s.values.size() > static_cast<std::size_t>(kMaxSweepPoints))
@@ -73,6 +96,7 @@ std::vector<double> given_values(const SweepSpec& s, const SweepParameter& p, co
     if (const auto why = range_violation(ranges::sweep_from, s.values[k]))
       throw UsageError("--values: value " + std::to_string(k + 1) + ": " + *why);
   if (p.kind == SweepParameter::Kind::sample_period) validate_periods(scenario, s.values, s.simulate);
+  if (p.switching()) validate_switching(s, p, scenario, s.values);
   return s.values;
 }
 
@@ -89,6 +113,7 @@ std::vector<double> sweep_values(const SweepSpec& s, const SweepParameter& p, co
                 : k + 1 == s.count ? s.to
                                    : s.from + (s.to - s.from) * k / (s.count - 1));
   if (p.kind == SweepParameter::Kind::sample_period) validate_periods(scenario, v, s.simulate);
+  if (p.switching()) validate_switching(s, p, scenario, v);
   if (p.unreliable()) {
     if (!scenario.simulation.sample_period)
       throw UsageError("--param " + s.param + ": a setting of the sampled-data law; the scenario needs simulation.sample_period");
@@ -158,6 +183,8 @@ SweepParameter SweepParameter::parse(const std::string& name, const Scenario& sc
   if (name == "loss") return {Kind::loss};
   if (name == "delay") return {Kind::delay};
   if (name == "sigma_p") return {Kind::sigma_p};
+  if (name == "period") return {Kind::period};
+  if (name == "dwell") return {Kind::dwell};
   if (name.rfind("w_", 0) == 0) {
     std::size_t used = 0;
     int id = 0;
@@ -173,15 +200,20 @@ SweepParameter SweepParameter::parse(const std::string& name, const Scenario& sc
     return {Kind::one_w, static_cast<std::size_t>(index)};
   }
   throw UsageError("--param " + name +
-                   ": unknown parameter; expected w_<id> (one drone), w (every drone), mu_eta, mu_theta, T, loss, delay, sigma_p");
+                   ": unknown parameter; expected w_<id> (one drone), w (every drone), mu_eta, mu_theta, T, loss, delay, sigma_p, "
+                   "period, dwell");
 }
 
 SweepEvaluator::SweepEvaluator(const Scenario& scenario, SweepSpec spec)
     : spec_(std::move(spec)),
       parameter_(SweepParameter::parse(spec_.param, scenario)),
       values_(sweep_values(spec_, parameter_, scenario)),
-      model_(prepare_network_model(scenario)) {
+      // period, dwell: the static stages on the reference graph, as a switched simulate does
+      // (rescaling a period or a dwell leaves the time-averaged graph unchanged).
+      model_(prepare_network_model(parameter_.switching() ? reference_scenario(scenario) : scenario)) {
+  if (parameter_.switching()) switching_scenario_ = scenario;
   if (has_radii()) certificate_ = certify_network(scenario);
+  if (has_switched()) certificate_ = certify_network(model_.scenario, model_.graph, model_.design, 1);
   require_certified_base(model_, spec_.simulate, spec_.force, "sweep");
 }
 
@@ -211,6 +243,26 @@ SweepPoint SweepEvaluator::evaluate(std::uint64_t k, const std::function<bool()>
     if (spec_.simulate) p.simulation = simulation_metrics(variant, model_, cancelled, std::nullopt, spec_.force);
     return p;
   }
+  if (parameter_.switching()) {
+    // The switching signal at this period or dwell: the per-drone abscissae are graph-free;
+    // period adds the exact periodic certificate, dwell keeps the reference graph's network abscissa.
+    const Scenario variant = switching_variant(parameter_, *switching_scenario_, p.value);
+    const NetworkAbscissa a = network_abscissa(model_, pt.w, pt.mu_eta, pt.mu_theta);
+    p.drone_abscissa = a.drones;
+    p.network_abscissa = a.network;
+    p.stable = a.stable();
+    if (has_switched()) {
+      const SwitchedCertificate c = certify_switching(variant, certificate_->design.riccati, certificate_->drones);
+      const PeriodicCertificate& pc = *c.periodic;
+      p.switched = SweepSwitched{pc.rho_eta, pc.rho_theta};
+      double network = std::max(pc.rate_eta, pc.rate_theta);
+      for (double d : a.drones) network = std::isnan(d) || std::isnan(network) ? NAN : std::max(network, d);
+      p.network_abscissa = network;
+      p.stable = pc.converges();
+    }
+    if (spec_.simulate) p.simulation = simulation_metrics(variant, cancelled, std::nullopt, spec_.force);
+    return p;
+  }
   if (sampled()) {
     sampled_point(sampled_stability(scenario, *certificate_, p.value), p);
   } else {
@@ -237,12 +289,13 @@ std::string SweepEvaluator::header() const {
     h += ",spectral_radius,consensus_radius,theta_radius";
     for (const auto& d : scenario.drones) h += ",radius_" + std::to_string(d.id);
   }
+  if (has_switched()) h += ",rho_eta,rho_theta";
   return h + "\n";
 }
 
 std::size_t SweepEvaluator::columns() const {
   const std::size_t n = model_.size();
-  return 3 + n + (spec_.simulate ? SimulationMetrics::columns() : 0) + (has_radii() ? 3 + n : 0);
+  return 3 + n + (spec_.simulate ? SimulationMetrics::columns() : 0) + (has_radii() ? 3 + n : 0) + (has_switched() ? 2 : 0);
 }
 
 std::vector<double> SweepEvaluator::numbers(const SweepPoint& p) const {
@@ -258,6 +311,7 @@ std::vector<double> SweepEvaluator::numbers(const SweepPoint& p) const {
     v.insert(v.end(), {p.radii->spectral, p.radii->consensus, p.radii->theta});
     v.insert(v.end(), p.radii->drones.begin(), p.radii->drones.end());
   }
+  if (p.switched) v.insert(v.end(), {p.switched->rho_eta, p.switched->rho_theta});
   return v;
 }
 
@@ -276,7 +330,9 @@ SweepPoint SweepEvaluator::point(std::span<const double> v) const {
   }
   if (has_radii())
     p.radii = SweepRadii{v[at], v[at + 1], v[at + 2],
-                         std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(at + 3), v.end())};
+                         std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(at + 3),
+                                             v.begin() + static_cast<std::ptrdiff_t>(at + 3 + n))};
+  if (has_switched()) p.switched = SweepSwitched{v[v.size() - 2], v[v.size() - 1]};
   return p;
 }
 

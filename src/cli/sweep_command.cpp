@@ -38,11 +38,12 @@ std::string right(const std::string& text, std::size_t width = 12) {
   return std::string(text.size() < width ? width - text.size() : 0, ' ') + text;
 }
 
-void print_table_header(const Scenario& scenario, bool simulate, bool sampled) {
+void print_table_header(const Scenario& scenario, bool simulate, bool sampled, bool switched) {
   std::cout << right(sampled ? "T" : "value");
   const std::string prefix = sampled ? "radius_" : "abscissa_";
   for (const auto& d : scenario.drones) std::cout << ' ' << right(prefix + std::to_string(d.id));
   if (sampled) std::cout << ' ' << right("theta") << ' ' << right("consensus");
+  if (switched) std::cout << ' ' << right("rho_eta") << ' ' << right("rho_theta");
   std::cout << ' ' << right(sampled ? "rho" : "network") << "  stable";
   if (simulate) std::cout << ' ' << right("final_error") << "  " << right("settling_time") << ' ' << right("peak_u");
   std::cout << '\n';
@@ -65,7 +66,14 @@ void print_preamble(const SweepEvaluator& ev, const SweepArguments& args) {
   if (ev.has_radii() && !ev.sampled())
     std::cout << args.param << ": the sampled law at the scenario's simulation.sample_period (docs/sampled-data.md\n"
                  "sections 5-7); rho = rho(T, d) of the delayed loop for delay, the lossless sampled loop's otherwise\n\n";
-  print_table_header(model.scenario, args.simulate, ev.has_radii());
+  if (ev.has_switched())
+    std::cout << "period: the switching schedule rescaled to period P, every interval in proportion (docs/simulation.md);\n"
+                 "rho_eta, rho_theta of the exact monodromy matrices over one period; network = the largest of the\n"
+                 "drones' abscissae and ln(rho_eta) / P, ln(rho_theta) / P; stable = the switched swarm converges\n\n";
+  if (ev.parameter().kind == SweepParameter::Kind::dwell)
+    std::cout << "dwell: the random switching signal's dwell time (same seed, same graph sequence); no certificate\n"
+                 "exists: network is the reference (mean) graph's, the same at every point; see the run's columns\n\n";
+  print_table_header(model.scenario, args.simulate, ev.has_radii(), ev.has_switched());
 }
 
 /// One line of the table: the abscissae (for T the radii), the network's and the metrics.
@@ -77,6 +85,7 @@ void print_point(const SweepPoint& p) {
   } else {
     for (double d : p.drone_abscissa) std::cout << ' ' << fmt(d);
   }
+  if (p.switched) std::cout << ' ' << fmt(p.switched->rho_eta) << ' ' << fmt(p.switched->rho_theta);
   std::cout << ' ' << fmt(p.radii ? p.radii->spectral : p.network_abscissa) << (p.stable ? "     yes" : "      NO");
   if (const auto& m = p.simulation) std::cout << ' ' << fmt(m->final_error) << "  " << fmt(m->settling_time) << ' ' << fmt(m->peak_u);
   std::cout << '\n';
@@ -175,6 +184,10 @@ constexpr const char* kDescription =
     "--param loss, delay (whole numbers of samples), sigma_p: the sampled law's links.loss,\n"
     "links.delay_samples, noise.sigma_p at the scenario's simulation.sample_period (required); the radii\n"
     "columns are appended as for T (rho(T, d) for delay).\n"
+    "--param period: a periodic switching schedule rescaled to this period, every switching time in\n"
+    "proportion; each point certifies it exactly (rho_eta, rho_theta appended; network = the largest of the\n"
+    "drones' abscissae and ln(rho) / P; stable = it converges). --param dwell: random switching's dwell time\n"
+    "(needs --simulate: no certificate exists). Both design on the switching scenario's reference graph.\n"
     "--out is appended and flushed point by point: after Ctrl-C (exit 130) the file holds every finished\n"
     "point and --resume completes it without repeating or losing a row (the header and the first and\n"
     "last row are checked against these options). Under mpirun -n P the points are split across the\n"
@@ -185,9 +198,11 @@ constexpr const char* kDescription =
     "  formpursuit sweep --param T --from 0.005 --to 0.035 --count 7\n"
     "  formpursuit sweep --param mu_theta --values 0.4,0.5,1,20\n"
     "  formpursuit sweep links.json --param loss --from 0 --to 0.5 --count 6 --simulate   (sampled law)\n"
+    "  formpursuit sweep joint.json --param period --from 1 --to 12 --count 12   (periodic switching)\n"
     "  formpursuit sweep --param w_3 --from -3 --to 6 --count 10 --simulate --out w3.csv --resume\n\n"
     "CSV: value,abscissa_<id>...,network_abscissa,stable[,final_error,settling_time,peak_u,converged,rms_error]\n"
     "[,spectral_radius,consensus_radius,theta_radius,radius_<id>... (--param T, loss, delay, sigma_p)]\n"
+    "[,rho_eta,rho_theta (--param period)]\n"
     "(stable is 1 or 0). See docs/robustness.md.";
 
 }  // namespace
@@ -196,7 +211,7 @@ Action register_sweep(CLI::App& app) {
   auto a = std::make_shared<SweepArguments>();
   CLI::App* cmd = app.add_subcommand("sweep", kDescription);
   add_scenario_option(*cmd, a->scenario);
-  cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta, T, loss, delay or sigma_p")->type_name("NAME")->required();
+  cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta, T, loss, delay, sigma_p, period or dwell")->type_name("NAME")->required();
   CLI::Option* from = cmd->add_option("--from", a->from, "first value")->type_name("A")->check(real_in(ranges::sweep_from));
   CLI::Option* to = cmd->add_option("--to", a->to, "last value")->type_name("B")->check(real_in(ranges::sweep_to));
   CLI::Option* count = cmd->add_option("--count,--points", a->count, "number of values, 1 .. 1000000 (kMaxSweepPoints)")->type_name("K")->check(count_in(ranges::sweep_count));

@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// Sweep: one parameter (w_<id>, w, mu_eta, mu_theta, or the sample period T) over equally
+/// Sweep: one parameter (w_<id>, w, mu_eta, mu_theta, the sample period T, the sampled law's
+/// loss, delay, sigma_p, or a switching signal's period or dwell) over equally
 /// spaced values (or the values a caller gives), with at each point every drone's abscissa, the network abscissa and
 /// stable = (network abscissa < 0), optionally a simulation; run as a batch (batch_run.hpp:
 /// the CSV appended as points finish, --resume, ranks), one point per chunk.
@@ -23,13 +24,18 @@ namespace formpursuit {
 struct SweepParameter {
   /// loss, delay, sigma_p: the sampled law's links.loss, links.delay_samples (whole numbers)
   /// and noise.sigma_p at the scenario's simulation.sample_period (docs/sampled-data.md 5-7).
-  enum class Kind { all_w, one_w, mu_eta, mu_theta, sample_period, loss, delay, sigma_p } kind{Kind::all_w};
+  /// period, dwell: the switching signal's time scale (model.md section 10; docs/simulation.md):
+  /// a periodic schedule rescaled to the value, every interval in proportion
+  /// (with_switch_period), or random switching's dwell time (with_switch_dwell).
+  enum class Kind { all_w, one_w, mu_eta, mu_theta, sample_period, loss, delay, sigma_p, period, dwell } kind{Kind::all_w};
   std::size_t drone{0};  ///< index into Scenario::drones for one_w
 
   /// loss, delay or sigma_p: a setting of the sampled law at the file's sample period.
   bool unreliable() const { return kind == Kind::loss || kind == Kind::delay || kind == Kind::sigma_p; }
+  /// period or dwell: a setting of the switching signal.
+  bool switching() const { return kind == Kind::period || kind == Kind::dwell; }
 
-  /// `w`, `w_<id>`, `mu_eta`, `mu_theta`, `T`, `loss`, `delay` or `sigma_p`.
+  /// `w`, `w_<id>`, `mu_eta`, `mu_theta`, `T`, `loss`, `delay`, `sigma_p`, `period` or `dwell`.
   /// @throws UsageError naming --param: unknown name, malformed id, or no drone with that id.
   static SweepParameter parse(const std::string& name, const Scenario& scenario);
 };
@@ -56,16 +62,26 @@ struct SweepRadii {
   std::vector<double> drones;
 };
 
+/// --param period: the exact certificate of the rescaled periodic schedule (certify/switched.hpp).
+struct SweepSwitched {
+  double rho_eta{0.0};    ///< largest |lambda| of M_eta other than the simple eigenvalue 1
+  double rho_theta{0.0};  ///< spectral radius of M_theta
+};
+
 /// One point of the sweep: the numbers of its CSV row.
 struct SweepPoint {
   double value{0.0};
   /// Each drone's abscissa of Abar_ci(w_i); for T the equivalent ln(radius) / T, so that
-  /// stable still means network < 0.
+  /// stable still means network < 0. For period the network abscissa is the largest of the
+  /// drones' and the rates ln(rho_eta) / P, ln(rho_theta) / P (stable = the periodic
+  /// certificate's verdict); for dwell (no certificate) the reference graph's (the mean of
+  /// the graphs, model/switching.hpp reference_edges), the same at every point.
   std::vector<double> drone_abscissa;
   double network_abscissa{0.0};
   bool stable{false};
   std::optional<SimulationMetrics> simulation;  ///< with simulate
   std::optional<SweepRadii> radii;              ///< --param T
+  std::optional<SweepSwitched> switched;        ///< --param period
 };
 
 /// Evaluates the points of a sweep; the design (and for T the certificate) is computed once.
@@ -74,7 +90,11 @@ class SweepEvaluator {
  public:
   /// Checks, in this order: the parameter, count >= 1, finite from and to (given values: 1 ..
   /// kMaxSweepPoints of them, each finite), and for T every period >= kMinSamplePeriod and,
-  /// with simulate, a divisor of the scenario's dt and t_end.
+  /// with simulate, a divisor of the scenario's dt and t_end; for period / dwell a periodic
+  /// schedule / random switching in the scenario, every value > 0, dwell only with simulate
+  /// (random switching has no certificate), and with simulate at most kMaxSwitchingIntervals
+  /// switching intervals per run. The switching parameters design on the reference graph
+  /// (reference_scenario; the same at every point: rescaling keeps the time average).
   /// @throws UsageError for those; ScenarioError / DesignError from the nominal design;
   ///         UsageError for force without simulate; with simulate and without force,
   ///         DesignError if the base design is not certified (require_certified_base).
@@ -87,9 +107,10 @@ class SweepEvaluator {
   /// Point k. `cancelled` is handed to the simulation (an interrupted one marks its metrics).
   SweepPoint evaluate(std::uint64_t k, const std::function<bool()>& cancelled = {}) const;
 
-  /// `value,abscissa_<id>...,network_abscissa,stable` (+ `final_error,settling_time,peak_u`
-  /// with simulate, + `spectral_radius,consensus_radius,theta_radius,radius_<id>...` for T),
-  /// with the newline.
+  /// `value,abscissa_<id>...,network_abscissa,stable` (+ `final_error,settling_time,peak_u,
+  /// converged,rms_error` with simulate, + `spectral_radius,consensus_radius,theta_radius,
+  /// radius_<id>...` for T, loss, delay, sigma_p, + `rho_eta,rho_theta` for period), with the
+  /// newline.
   std::string header() const;
   std::size_t columns() const;
   /// The row's numbers in column order (stable as 1 or 0).
@@ -104,6 +125,9 @@ class SweepEvaluator {
   /// network radius is rho(T, d) of the delayed loop (exact); for loss and sigma_p it is the
   /// lossless sampled loop's (noise does not move it; with loss there is no exact radius).
   bool has_radii() const { return sampled() || parameter_.unreliable(); }
+  /// The rows carry the periodic certificate's rho_eta, rho_theta: --param period.
+  bool has_switched() const { return parameter_.kind == SweepParameter::Kind::period; }
+  const SweepParameter& parameter() const { return parameter_; }
   const SweepSpec& spec() const { return spec_; }
   const NetworkModel& model() const { return model_; }
   /// --param T: the largest stable sample period (+inf if none up to 100 s is found).
@@ -115,7 +139,8 @@ class SweepEvaluator {
   SweepParameter parameter_;
   std::vector<double> values_;
   NetworkModel model_;
-  std::optional<NetworkCertificate> certificate_;  ///< --param T
+  std::optional<NetworkCertificate> certificate_;  ///< --param T, loss, delay, sigma_p; period (the reference graph's)
+  std::optional<Scenario> switching_scenario_;     ///< period, dwell: the scenario as given (model_ is its reference)
 };
 
 /// The sweep as a batch of one point per chunk: the rows as text, their numbers as values; a
