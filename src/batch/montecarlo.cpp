@@ -235,10 +235,17 @@ void SummaryAccumulator::add(const SampleOutcome& o) {
   if (!s_.worst || o.network_abscissa > s_.worst_abscissa) s_.worst = o.index, s_.worst_abscissa = o.network_abscissa;
 }
 
+void SummaryAccumulator::add_run(bool converged) {
+  ++s_.runs;
+  s_.converged += converged;
+}
+
 MonteCarloSummary SummaryAccumulator::finish() {
   MonteCarloSummary s = s_;
   s.p_stable = s.samples ? static_cast<double>(s.stable) / static_cast<double>(s.samples) : kNaN;
   s.interval = wilson_interval(s.stable, s.samples);
+  s.p_converged = s.runs ? static_cast<double>(s.converged) / static_cast<double>(s.runs) : kNaN;
+  s.converged_interval = wilson_interval(s.converged, s.runs);
   const double ps[3] = {0.05, 0.50, 0.95};
   const std::vector<double> q = margins_.quantiles(ps);
   s.margin_q05 = q[0];
@@ -263,7 +270,13 @@ MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes) {
 
 namespace {
 
-constexpr std::size_t kValuesPerSample = 2;  // network abscissa, stable
+/// The numbers a chunk carries per sample: network abscissa, stable, and with simulate converged.
+std::size_t values_per_sample(const MonteCarloEvaluator& ev) { return ev.spec().simulate ? 3 : 2; }
+
+/// The CSV column of `converged` (simulate): the simulation metrics follow stable, and converged
+/// is the first of RunMetrics's after final_error, settling_time, peak_u.
+std::size_t converged_column(const MonteCarloEvaluator& ev) { return ev.network_column() + 2 + 3; }
+static_assert(kRunMetricNames[0] == "converged");
 
 Chunk evaluate_samples(const MonteCarloEvaluator& ev, std::uint64_t first, std::uint64_t last,
                        const std::function<bool()>& cancelled) {
@@ -278,6 +291,7 @@ Chunk evaluate_samples(const MonteCarloEvaluator& ev, std::uint64_t first, std::
     c.text += ev.row(r);
     c.values.push_back(r.abscissa.network);
     c.values.push_back(r.abscissa.stable() ? 1.0 : 0.0);
+    if (r.simulation) c.values.push_back(!r.simulation->rejected && r.simulation->run.converged ? 1.0 : 0.0);
     ++c.count;
   }
   return c;
@@ -285,7 +299,15 @@ Chunk evaluate_samples(const MonteCarloEvaluator& ev, std::uint64_t first, std::
 
 std::string parse_sample_row(const MonteCarloEvaluator& ev, std::uint64_t k, std::string_view line,
                              std::vector<double>& values) {
-  return check_sample_row(ev.columns(), ev.network_column(), k, line, values);
+  std::string why = check_sample_row(ev.columns(), ev.network_column(), k, line, values);
+  if (!why.empty() || !ev.spec().simulate) return why;
+  const std::string_view converged = csv_fields(line)[converged_column(ev)];
+  if (converged != "0" && converged != "1" && converged != "nan") {
+    values.resize(values.size() - 2);
+    return "the converged column must be 0, 1 or nan";
+  }
+  values.push_back(converged == "1" ? 1.0 : 0.0);  // nan: the design check rejected the sample
+  return {};
 }
 
 }  // namespace
@@ -318,10 +340,13 @@ MonteCarloRun run_montecarlo(const MonteCarloEvaluator& ev, const MonteCarloRunO
   b.progress = o.progress;
   b.transport = o.transport;
   MonteCarloRun run;
-  run.batch = run_batch(montecarlo_job(ev, o.samples), b, [&summary, &o](const Chunk& c) {
+  const std::size_t per = values_per_sample(ev);
+  run.batch = run_batch(montecarlo_job(ev, o.samples), b, [&summary, &o, per](const Chunk& c) {
     if (o.on_chunk) o.on_chunk(c);
-    for (std::uint64_t i = 0; i < c.count; ++i)
-      summary.add({c.first + i, c.values[kValuesPerSample * i], c.values[kValuesPerSample * i + 1] != 0.0});
+    for (std::uint64_t i = 0; i < c.count; ++i) {
+      summary.add({c.first + i, c.values[per * i], c.values[per * i + 1] != 0.0});
+      if (per == 3) summary.add_run(c.values[per * i + 2] != 0.0);
+    }
   });
   run.complete = run.batch.root && run.batch.rows() == o.samples;
   if (run.complete) run.summary = summary.finish();

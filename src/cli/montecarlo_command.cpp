@@ -70,8 +70,12 @@ void print_statistics(const MonteCarloEvaluator& ev, const MonteCarloSummary& s)
             << '\n';
   std::cout << "P(stable) = " << format_significant(s.p_stable) << " (" << s.stable << " of " << s.samples
             << "), 95 % Wilson interval [" << format_significant(s.interval.lo) << ", "
-            << format_significant(s.interval.hi) << "]\n"
-            << "network margin (-network abscissa) quantiles: 5 % " << format_significant(s.margin_q05) << ", 50 % "
+            << format_significant(s.interval.hi) << "]\n";
+  if (s.runs > 0)
+    std::cout << "P(converged) = " << format_significant(s.p_converged) << " (" << s.converged << " of " << s.runs
+              << " runs: max|e|(t_end) <= 1 % of max|e|(0)), 95 % Wilson interval [" << format_significant(s.converged_interval.lo)
+              << ", " << format_significant(s.converged_interval.hi) << "]\n";
+  std::cout << "network margin (-network abscissa) quantiles: 5 % " << format_significant(s.margin_q05) << ", 50 % "
             << format_significant(s.margin_q50) << ", 95 % " << format_significant(s.margin_q95) << '\n';
   if (s.nan_samples) std::printf("samples with a nan abscissa (counted unstable): %llu\n", static_cast<unsigned long long>(s.nan_samples));
   if (s.worst) {
@@ -155,7 +159,8 @@ constexpr const char* kDescription =
     "or losing a row (the header and the first and last row are checked against these options, every\n"
     "row against the digest file FILE.digest written beside it).\n"
     "The summary gives P(stable) with a 95 % Wilson interval, the 5/50/95 % quantiles of the network\n"
-    "margin -network_abscissa, the worst sample and the rate in samples/s.\n"
+    "margin -network_abscissa, the worst sample and the rate in samples/s; with --simulate also\n"
+    "P(converged) (the runs' converged column) with its 95 % Wilson interval.\n"
     "--simulate refuses a base design that is not certified (analyze exit 4) with exit 4, as simulate\n"
     "does, unless --force.\n\n"
     "Examples:\n"

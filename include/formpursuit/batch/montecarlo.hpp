@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -147,6 +148,14 @@ struct MonteCarloSummary {
   std::uint64_t nan_samples{0};
   std::optional<std::uint64_t> worst;  ///< index of the largest network abscissa
   double worst_abscissa{0.0};
+  /// With --simulate (run metrics, extensions.md section 4): the simulated samples, those with
+  /// converged = 1 (model.md section 11: max|e|(t_end) <= 1 % of max|e|(0); a sample the design
+  /// check rejected, converged nan, counts as not converged), p_converged = converged / runs and
+  /// its 95 % Wilson interval. runs = 0 without --simulate (p_converged nan, interval [0, 1]).
+  std::uint64_t runs{0};
+  std::uint64_t converged{0};
+  double p_converged{std::numeric_limits<double>::quiet_NaN()};
+  WilsonInterval converged_interval;
 };
 
 /// The summary built sample by sample, in index order: counts and the worst sample as they
@@ -158,6 +167,8 @@ class SummaryAccumulator {
  public:
   /// @throws std::runtime_error if the scratch file cannot be created or written.
   void add(const SampleOutcome& o);
+  /// A simulated sample's `converged` (--simulate), in the same index order as add().
+  void add_run(bool converged);
   /// The summary of the samples added so far (selects the margins' order statistics).
   /// @throws std::runtime_error if the scratch file cannot be read.
   MonteCarloSummary finish();
@@ -174,7 +185,8 @@ void check_sample_count(std::uint64_t samples);
 
 /// The Monte-Carlo batch over samples [0, samples) (engine.hpp, batch_run.hpp): chunks of 256
 /// samples (1 with simulate: a simulated sample takes ~0.1 s, so rows keep flowing), the
-/// CSV rows as text and per sample the numbers (network abscissa, stable 1 or 0) as values; a
+/// CSV rows as text and per sample the numbers (network abscissa, stable 1 or 0, and with
+/// simulate converged 1 or 0) as values; a
 /// resumed row must have the columns, the sample number in sequence and a 0/1 stable column,
 /// and the first and last resumed rows are recomputed unless simulate.
 BatchJob montecarlo_job(const MonteCarloEvaluator& evaluator, std::uint64_t samples);

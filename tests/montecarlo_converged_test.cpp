@@ -1,0 +1,114 @@
+// P(converged) in the montecarlo summary (extensions.md section 4, model.md section 11): the
+// runs' converged column counted, with its 95 % Wilson interval, after a resume too.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+#include <string>
+
+#include <unistd.h>
+
+#include "formpursuit/batch/montecarlo.hpp"
+#include "formpursuit/batch/resume_file.hpp"
+#include "test_util.hpp"
+
+namespace formpursuit {
+namespace {
+
+constexpr double kZ = 1.959963984540054;  // the 97.5 % normal quantile wilson_interval uses
+
+TEST(MonteCarloConverged, SummaryCountsTheRunsWithTheirWilsonInterval) {
+  SummaryAccumulator acc;
+  for (std::uint64_t k = 0; k < 4; ++k) {
+    acc.add({k, -0.1, true});
+    acc.add_run(true);
+  }
+  const MonteCarloSummary all = acc.finish();
+  EXPECT_EQ(all.runs, 4u);
+  EXPECT_EQ(all.converged, 4u);
+  EXPECT_EQ(all.p_converged, 1.0);
+  // Closed form for k = n: centre - half = n / (n + z^2) (the square root is z / (2n) / (1 + z^2/n)),
+  // hi = 1. Rounding: a few ulps of the interval's arithmetic, hence 1e-15.
+  EXPECT_NEAR(all.converged_interval.lo, 4.0 / (4.0 + kZ * kZ), 1e-15);
+  EXPECT_EQ(all.converged_interval.hi, 1.0);
+  // 1 of 4: p = 1/4, the general formula, by hand.
+  SummaryAccumulator some;
+  for (std::uint64_t k = 0; k < 4; ++k) {
+    some.add({k, -0.1, true});
+    some.add_run(k == 2);
+  }
+  const MonteCarloSummary s = some.finish();
+  const double n = 4, p = 0.25, z2 = kZ * kZ, d = 1 + z2 / n;
+  const double centre = (p + z2 / (2 * n)) / d, half = kZ * std::sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / d;
+  EXPECT_EQ(s.converged, 1u);
+  EXPECT_EQ(s.p_converged, 0.25);
+  EXPECT_NEAR(s.converged_interval.lo, centre - half, 1e-15);
+  EXPECT_NEAR(s.converged_interval.hi, centre + half, 1e-15);
+  // Without runs: nan and [0, 1].
+  SummaryAccumulator none;
+  none.add({0, -0.1, true});
+  const MonteCarloSummary z = none.finish();
+  EXPECT_EQ(z.runs, 0u);
+  EXPECT_TRUE(std::isnan(z.p_converged));
+}
+
+std::string tmp(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("formpursuit-mcconv-" + std::to_string(::getpid()) + "-" + name))
+      .string();
+}
+
+/// The converged column of a montecarlo CSV: (converged, rows).
+std::pair<int, int> count_converged(const std::string& csv) {
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  const auto header = csv_fields(line);
+  std::size_t column = 0;
+  while (header[column] != "converged") ++column;
+  int converged = 0, rows = 0;
+  while (std::getline(in, line)) {
+    ++rows;
+    converged += csv_fields(line)[column] == "1";
+  }
+  return {converged, rows};
+}
+
+TEST(MonteCarloConvergedCli, TextSummaryMatchesTheColumnAndSurvivesAResume) {
+  // The paper scenario with w_i drawn partly outside the robustness sets: a mix of converging
+  // and diverging runs.
+  const std::string args = "montecarlo --samples 8 --seed 2 --w-dist uniform:-3:9 --simulate --threads 2";
+  const std::string full = tmp("full.csv"), cut = tmp("cut.csv");
+  const auto r = test::run_cli(args + " --out " + full);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto [converged, rows] = count_converged(test::slurp(full));
+  ASSERT_EQ(rows, 8);
+  EXPECT_GT(converged, 0);
+  EXPECT_LT(converged, 8);
+  const double p = converged / 8.0;
+  std::ostringstream line;
+  line << "P(converged) = " << p << " (" << converged << " of 8 runs";
+  EXPECT_NE(r.out.find(line.str()), std::string::npos) << r.out;
+  const std::size_t at = r.out.find("P(converged)");
+  ASSERT_NE(at, std::string::npos);
+  const std::string summary_line = r.out.substr(at, r.out.find('\n', at) - at);
+  // Resumed after four rows: the resumed rows' converged column is read back.
+  const std::string text = test::slurp(full);
+  std::size_t end = 0;
+  for (int k = 0; k < 5; ++k) end = text.find('\n', end) + 1;
+  std::filesystem::copy_file(full, cut, std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy_file(full + ".digest", cut + ".digest", std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::resize_file(cut, end);
+  const auto resumed = test::run_cli(args + " --resume --out " + cut);
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.out.find(summary_line), std::string::npos) << resumed.out;
+  EXPECT_EQ(test::slurp(cut), text);
+  // Without --simulate: no P(converged) line.
+  const auto plain = test::run_cli("montecarlo --samples 8 --seed 2 --w-dist uniform:-3:9");
+  EXPECT_EQ(plain.out.find("P(converged)"), std::string::npos) << plain.out;
+  for (const std::string& f : {full, cut, full + ".digest", cut + ".digest"}) std::filesystem::remove(f);
+}
+
+}  // namespace
+}  // namespace formpursuit
