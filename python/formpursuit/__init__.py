@@ -397,7 +397,7 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
              loss: Optional[float] = None, loss_policy: Optional[str] = None,
              delay_samples: Optional[int] = None, link_seed: Optional[int] = None,
              noise_p: Optional[float] = None, noise_v: Optional[float] = None,
-             noise_seed: Optional[int] = None) -> Run:
+             noise_seed: Optional[int] = None, switch_seed: Optional[int] = None) -> Run:
     """Simulates the networked closed loop x' = A x (``formpursuit simulate``, model.md
     section 5) from t = 0 to t_end with outputs at 0, dt, 2 dt, ..., t_end. Options left at
     None take the scenario's ``simulation`` block (60 s, 0.05 s, 1e-10, 1e-10 for the paper).
@@ -434,6 +434,9 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
             ``--delay-samples``, ``--link-seed``), overriding the scenario's ``links`` block.
         noise_p, noise_v, noise_seed: sensor noise of the sampled law in m and m/s (model.md
             section 12; ``--noise-p``, ``--noise-v``, ``--noise-seed``), overriding ``noise``.
+        switch_seed: the seed of a random switching signal (model.md section 10; the CLI's
+            ``--switch-seed``), overriding ``switching.random.seed``; a UsageError unless the
+            scenario has random switching.
 
     Returns:
         :class:`Run`. A diverging run (some w_i outside its robustness set) is a result
@@ -455,7 +458,7 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
                          sample_period, coords, bool(verify), ids, _path(out),
                          None if export_system is None else _os.fspath(export_system), int(threads),
                          bool(force), loss, loss_policy, delay_samples, link_seed, noise_p, noise_v,
-                         noise_seed)
+                         noise_seed, switch_seed)
     return Run(raw)
 
 
@@ -635,8 +638,10 @@ class MonteCarlo(_Table):
             stable`` (+ ``final_error, settling_time, peak_u, converged, rms_error`` with simulate).
         values: the rows (float array; ``sample`` holds the index, ``stable`` 1.0 or 0.0).
         summary: P(stable) with its 95 % Wilson interval, the 5/50/95 % quantiles of the
-            network margin, the worst sample and its parameters (dict); None on the ranks
-            other than 0 of an MPI run.
+            network margin, the worst sample and its parameters (dict); with simulate also
+            ``runs``, ``converged``, ``p_converged`` and ``converged_wilson_interval`` (the
+            runs' P(converged), model.md section 11; None without simulate, ``runs`` 0);
+            None on the ranks other than 0 of an MPI run.
         rank, ranks: this process's rank and the number of ranks (0 and 1 unless an MPI
             launcher started it: docs/python.md "MPI"); only rank 0 (``root``) holds the rows.
     """
@@ -653,6 +658,11 @@ class MonteCarlo(_Table):
     def p_stable(self) -> Optional[float]:
         """The share of stable samples (None on the ranks other than 0 of an MPI run)."""
         return self.summary["p_stable"] if self.summary is not None else None
+
+    @property
+    def p_converged(self) -> Optional[float]:
+        """The share of converged runs (with simulate; None without, or on ranks other than 0)."""
+        return self.summary["p_converged"] if self.summary is not None else None
 
     def __repr__(self) -> str:
         if self.summary is None:

@@ -22,6 +22,7 @@
 #include "formpursuit/batch/launcher.hpp"
 #include "formpursuit/batch/montecarlo.hpp"
 #include "formpursuit/batch/sweep.hpp"
+#include "formpursuit/model/switch_seed.hpp"
 #include "formpursuit/core/enum_names.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/interrupt.hpp"
@@ -311,8 +312,9 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
                       std::optional<double> loss, std::optional<std::string> loss_policy,
                       std::optional<long> delay_samples, std::optional<std::uint64_t> link_seed,
                       std::optional<double> noise_p, std::optional<double> noise_v,
-                      std::optional<std::uint64_t> noise_seed) {
-  const Scenario& scenario = *h.scenario;
+                      std::optional<std::uint64_t> noise_seed, std::optional<std::uint64_t> switch_seed) {
+  // switch_seed overrides switching.random.seed, as the CLI's --switch-seed (model/switch_seed.hpp).
+  const Scenario scenario = switch_seed ? with_switch_seed(*h.scenario, *switch_seed, "switch_seed") : *h.scenario;
   // The library's one options builder (run/simulate_request.hpp), as the CLI's make_options.
   SimulateRequest request;
   request.t_end = t_end;
@@ -537,6 +539,12 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
   summary["stable"] = s.stable;
   summary["p_stable"] = s.p_stable;
   summary["wilson_interval"] = py::make_tuple(s.interval.lo, s.interval.hi);
+  // With simulate: P(converged) of the runs and its Wilson interval; None without.
+  summary["runs"] = s.runs;
+  summary["converged"] = s.runs ? py::object(py::int_(s.converged)) : py::none();
+  summary["p_converged"] = s.runs ? py::object(py::float_(s.p_converged)) : py::none();
+  summary["converged_wilson_interval"] =
+      s.runs ? py::object(py::make_tuple(s.converged_interval.lo, s.converged_interval.hi)) : py::none();
   summary["margin_q05"] = s.margin_q05;
   summary["margin_q50"] = s.margin_q50;
   summary["margin_q95"] = s.margin_q95;
@@ -647,7 +655,7 @@ PYBIND11_MODULE(_core, m) {
         py::arg("atol"), py::arg("method"), py::arg("linear_solver"), py::arg("controller"), py::arg("sample_period"),
         py::arg("coords"), py::arg("verify"), py::arg("drones_out"), py::arg("out"), py::arg("export_dir"),
         py::arg("threads"), py::arg("force"), py::arg("loss"), py::arg("loss_policy"), py::arg("delay_samples"),
-        py::arg("link_seed"), py::arg("noise_p"), py::arg("noise_v"), py::arg("noise_seed"));
+        py::arg("link_seed"), py::arg("noise_p"), py::arg("noise_v"), py::arg("noise_seed"), py::arg("switch_seed"));
 
   py::class_<RobustHandle>(m, "RobustHandle", "robust's analysis (wrapped by formpursuit.Robust).")
       .def("text",
