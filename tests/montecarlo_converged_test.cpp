@@ -76,9 +76,9 @@ std::pair<int, int> count_converged(const std::string& csv) {
 }
 
 TEST(MonteCarloConvergedCli, TextSummaryMatchesTheColumnAndSurvivesAResume) {
-  // The paper scenario with w_i drawn partly outside the robustness sets: a mix of converging
-  // and diverging runs.
-  const std::string args = "montecarlo --samples 8 --seed 2 --w-dist uniform:-3:9 --simulate --threads 2";
+  // The paper scenario with w_i ~ N(0.5, 1), partly outside the robustness sets: a mix of converging
+  // and non-converging runs (seed 2: 6 of 8 converge).
+  const std::string args = "montecarlo --samples 8 --seed 2 --w-dist normal:0.5:1 --simulate --threads 2";
   const std::string full = tmp("full.csv"), cut = tmp("cut.csv");
   const auto r = test::run_cli(args + " --out " + full);
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -105,7 +105,7 @@ TEST(MonteCarloConvergedCli, TextSummaryMatchesTheColumnAndSurvivesAResume) {
   EXPECT_NE(resumed.out.find(summary_line), std::string::npos) << resumed.out;
   EXPECT_EQ(test::slurp(cut), text);
   // Without --simulate: no P(converged) line.
-  const auto plain = test::run_cli("montecarlo --samples 8 --seed 2 --w-dist uniform:-3:9");
+  const auto plain = test::run_cli("montecarlo --samples 8 --seed 2 --w-dist normal:0.5:1");
   EXPECT_EQ(plain.out.find("P(converged)"), std::string::npos) << plain.out;
   for (const std::string& f : {full, cut, full + ".digest", cut + ".digest"}) std::filesystem::remove(f);
 }
