@@ -170,3 +170,18 @@ def test_montecarlo_loss_and_seeds_like_the_cli(cli, paper, tmp_path):
     columns, values = read_csv(out)
     assert columns == r.columns
     assert same(r.values[:, :-2], values[:, :-2])
+
+
+def test_montecarlo_p_converged_like_the_cli(cli, paper, tmp_path):
+    out = tmp_path / "cli.csv"
+    text = cli("montecarlo", "--samples", 6, "--seed", 2, "--w-dist", "normal:0.5:1", "--simulate", "--out", out).decode()
+    r = fp.montecarlo(paper, 6, seed=2, w_dist="normal:0.5:1", simulate=True)
+    columns, values = read_csv(out)
+    converged = int(values[:, columns.index("converged")].sum())
+    s = r.summary
+    assert s["runs"] == 6 and s["converged"] == converged and r.p_converged == converged / 6
+    lo, hi = s["converged_wilson_interval"]
+    assert f"P(converged) = {r.p_converged:.6g} ({converged} of 6 runs" in text
+    assert f"95 % Wilson interval [{lo:.6g}, {hi:.6g}]" in text
+    plain = fp.montecarlo(paper, 6, seed=2, w_dist="normal:0.5:1")
+    assert plain.summary["runs"] == 0 and plain.p_converged is None
