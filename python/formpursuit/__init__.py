@@ -599,7 +599,11 @@ def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float]
     Args:
         scenario: the scenario (None: the paper scenario).
         param: ``"w_<id>"`` (one drone's w_i), ``"w"`` (every w_i), ``"mu_eta"``,
-            ``"mu_theta"`` or ``"T"`` (the sample period: spectral radii of the sampled loop).
+            ``"mu_theta"``, ``"T"`` (the sample period: spectral radii of the sampled loop),
+            ``"loss"``, ``"delay"``, ``"sigma_p"`` (the sampled law's links and noise),
+            ``"period"`` (a periodic switching schedule rescaled to each period, every
+            interval in proportion: columns ``rho_eta``, ``rho_theta`` appended) or
+            ``"dwell"`` (random switching's dwell time; needs simulate).
         start, stop: the first and last value (or ``start`` = the sequence of values, 1 ..
             1,000,000 of them).
         count: number of values, 1 .. 1,000,000.
