@@ -121,7 +121,8 @@ TEST(SweepSamplePeriod, SimulatesTheSampledLoopAtEveryPeriod) {
   EXPECT_EQ(csv.header.at(7), "final_error");  // the contract's --simulate columns keep their place
   EXPECT_EQ(csv.header.at(10), "converged");  // the run metrics (run/run_metrics.hpp) follow them
   EXPECT_EQ(csv.header.at(11), "rms_error");
-  EXPECT_EQ(csv.header.at(12), "spectral_radius");
+  EXPECT_EQ(csv.header.at(12), "saturated_fraction");  // the last run metric (0: no limits)
+  EXPECT_EQ(csv.header.at(13), "spectral_radius");
   for (std::size_t k = 0; k < 2; ++k) {
     SimulationOptions o;
     o.sample_period = csv.at(k, "value");

@@ -508,7 +508,7 @@ TEST(UnreliableLinks, SweepOverDelayLossAndSigma) {
   paper.simulation.t_end = 2.0;
   const SweepEvaluator loss(paper, SweepSpec{"loss", 0.0, 0.5, 2, true});
   const std::string header = loss.header();
-  EXPECT_NE(header.find(",final_error,settling_time,peak_u,converged,rms_error,spectral_radius"), std::string::npos) << header;
+  EXPECT_NE(header.find(",final_error,settling_time,peak_u,converged,rms_error,saturated_fraction,spectral_radius"), std::string::npos) << header;
   const SweepPoint p0 = loss.evaluate(0), p1 = loss.evaluate(1);
   SimulationOptions o = SimulationOptions::from_settings(paper.simulation);
   const SimulationSummary lossless = simulate(paper, o);
@@ -552,7 +552,7 @@ TEST(UnreliableLinks, MonteCarloVariesLinkSeedsAndLoss) {
     EXPECT_EQ(r.simulation->final_error, simulate(one, SimulationOptions::from_settings(one.simulation)).final_error);
   }
   const std::string header = ev.header();
-  EXPECT_NE(header.find(",rms_error,loss,link_seed,noise_seed\n"), std::string::npos) << header;
+  EXPECT_NE(header.find(",rms_error,saturated_fraction,loss,link_seed,noise_seed\n"), std::string::npos) << header;
   EXPECT_EQ(std::count(header.begin(), header.end(), ','), static_cast<long>(ev.columns() - 1));
   spec.loss = Distribution::parse("normal:0.1:0.01", "--loss-dist");
   EXPECT_THROW(MonteCarloEvaluator(s, spec), UsageError);

@@ -397,7 +397,8 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
              loss: Optional[float] = None, loss_policy: Optional[str] = None,
              delay_samples: Optional[int] = None, link_seed: Optional[int] = None,
              noise_p: Optional[float] = None, noise_v: Optional[float] = None,
-             noise_seed: Optional[int] = None) -> Run:
+             noise_seed: Optional[int] = None, u_max: Optional[float] = None,
+             anti_windup: Optional[str] = None, switch_seed: Optional[int] = None) -> Run:
     """Simulates the networked closed loop x' = A x (``formpursuit simulate``, model.md
     section 5) from t = 0 to t_end with outputs at 0, dt, 2 dt, ..., t_end. Options left at
     None take the scenario's ``simulation`` block (60 s, 0.05 s, 1e-10, 1e-10 for the paper).
@@ -434,6 +435,15 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
             ``--delay-samples``, ``--link-seed``), overriding the scenario's ``links`` block.
         noise_p, noise_v, noise_seed: sensor noise of the sampled law in m and m/s (model.md
             section 12; ``--noise-p``, ``--noise-v``, ``--noise-seed``), overriding ``noise``.
+        u_max: every drone's actuator limit in m/s^2 per axis (the CLI's ``--u-max``;
+            ``float("inf")`` switches the file's limits off); the drone receives sat(u_i)
+            (docs/flight-loop.md). ``summary["saturated_fraction"]`` and
+            ``summary["last_saturation_time"]`` report it.
+        anti_windup: ``"none"`` or ``"observer"`` (the CLI's ``--anti-windup``: the
+            controller gains Lambda_i (sat(u_i) - u_i), docs/flight-loop.md section 2).
+        switch_seed: the seed of a random switching signal (model.md section 10; the CLI's
+            ``--switch-seed``), overriding ``switching.random.seed``; a UsageError unless the
+            scenario has random switching.
 
     Returns:
         :class:`Run`. A diverging run (some w_i outside its robustness set) is a result
@@ -455,7 +465,8 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
                          sample_period, coords, bool(verify), ids, _path(out),
                          None if export_system is None else _os.fspath(export_system), int(threads),
                          bool(force), loss, loss_policy, delay_samples, link_seed, noise_p, noise_v,
-                         noise_seed)
+                         noise_seed, None if u_max is None else float(u_max), anti_windup,
+                         switch_seed)
     return Run(raw)
 
 
@@ -558,7 +569,8 @@ class Sweep(_Table):
 
     Attributes:
         columns: ``value, abscissa_<id>..., network_abscissa, stable`` (+ ``final_error,
-            settling_time, peak_u, converged, rms_error`` with simulate; + the radii for ``param="T"``).
+            settling_time, peak_u, converged, rms_error, saturated_fraction`` with simulate;
+            + the radii for ``param="T"``).
         values: the rows (float array; ``stable`` is 1.0 or 0.0).
         stable_points: how many values are stable.
         largest_stable_period: for ``param="T"``, the largest stable sample period (inf if
@@ -596,11 +608,16 @@ def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float]
     Args:
         scenario: the scenario (None: the paper scenario).
         param: ``"w_<id>"`` (one drone's w_i), ``"w"`` (every w_i), ``"mu_eta"``,
-            ``"mu_theta"`` or ``"T"`` (the sample period: spectral radii of the sampled loop).
+            ``"mu_theta"``, ``"T"`` (the sample period: spectral radii of the sampled loop),
+            ``"loss"``, ``"delay"``, ``"sigma_p"`` (the sampled law's links and noise),
+            ``"period"`` (a periodic switching schedule rescaled to each period, every
+            interval in proportion: columns ``rho_eta``, ``rho_theta`` appended) or
+            ``"dwell"`` (random switching's dwell time; needs simulate).
         start, stop: the first and last value (or ``start`` = the sequence of values, 1 ..
             1,000,000 of them).
         count: number of values, 1 .. 1,000,000.
-        simulate: also simulate every point (final_error, settling_time, peak_u, converged, rms_error).
+        simulate: also simulate every point (final_error, settling_time, peak_u, converged,
+            rms_error, saturated_fraction).
         out: also append the CSV here as points finish.
         resume: complete an interrupted ``out`` instead of starting over.
         force: with simulate, run a base design that is not certified (otherwise refused with
@@ -632,11 +649,14 @@ class MonteCarlo(_Table):
 
     Attributes:
         columns: ``sample, w_<id>..., mu_eta, mu_theta, abscissa_<id>..., network_abscissa,
-            stable`` (+ ``final_error, settling_time, peak_u, converged, rms_error`` with simulate).
+            stable`` (+ ``final_error, settling_time, peak_u, converged, rms_error,
+            saturated_fraction`` with simulate).
         values: the rows (float array; ``sample`` holds the index, ``stable`` 1.0 or 0.0).
         summary: P(stable) with its 95 % Wilson interval, the 5/50/95 % quantiles of the
-            network margin, the worst sample and its parameters (dict); None on the ranks
-            other than 0 of an MPI run.
+            network margin, the worst sample and its parameters (dict); with simulate also
+            ``runs``, ``converged``, ``p_converged`` and ``converged_wilson_interval`` (the
+            runs' P(converged), model.md section 11; None without simulate, ``runs`` 0);
+            None on the ranks other than 0 of an MPI run.
         rank, ranks: this process's rank and the number of ranks (0 and 1 unless an MPI
             launcher started it: docs/python.md "MPI"); only rank 0 (``root``) holds the rows.
     """
@@ -653,6 +673,11 @@ class MonteCarlo(_Table):
     def p_stable(self) -> Optional[float]:
         """The share of stable samples (None on the ranks other than 0 of an MPI run)."""
         return self.summary["p_stable"] if self.summary is not None else None
+
+    @property
+    def p_converged(self) -> Optional[float]:
+        """The share of converged runs (with simulate; None without, or on ranks other than 0)."""
+        return self.summary["p_converged"] if self.summary is not None else None
 
     def __repr__(self) -> str:
         if self.summary is None:
@@ -679,7 +704,7 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
             or ``"fixed:V"``; None keeps the scenario's value.
         threads: worker threads (0, the default: every core).
         simulate: also simulate every sample (slow): final_error, settling_time, peak_u, converged,
-            rms_error.
+            rms_error, saturated_fraction.
         out: also append the CSV here as rows finish (with its digest file FILE.digest).
         resume: complete an interrupted ``out`` instead of starting over.
         force: with simulate, run a base design that is not certified (otherwise refused with

@@ -63,6 +63,7 @@ SimulationMetrics SimulationMetrics::from_values(const double* v) {
   m.rejected = std::isnan(v[3]);
   m.run.converged = v[3] == 1.0;
   m.run.rms_error = m.rejected ? 0.0 : v[4];
+  m.run.saturated_fraction = m.rejected ? 0.0 : v[5];
   return m;
 }
 

@@ -39,6 +39,8 @@ struct SimulateArguments {
   std::string out;
   std::string export_dir;
   bool force{false};
+  std::string u_max;        ///< --u-max (text: "inf" switches the limits off)
+  std::string anti_windup;  ///< --anti-windup
   // Unreliable links and sensor noise of the sampled law (override the file's blocks).
   double loss{0.0}, noise_p{0.0}, noise_v{0.0};
   std::string loss_policy{"omit"};
@@ -51,6 +53,7 @@ struct SimulateArguments {
       *sample_opt{nullptr}, *drones_opt{nullptr}, *export_opt{nullptr}, *switch_seed_opt{nullptr};
   CLI::Option *loss_opt{nullptr}, *policy_opt{nullptr}, *delay_opt{nullptr}, *link_seed_opt{nullptr}, *noise_p_opt{nullptr},
       *noise_v_opt{nullptr}, *noise_seed_opt{nullptr};
+  CLI::Option *u_max_opt{nullptr}, *anti_windup_opt{nullptr};
 };
 
 /// Drone ids are ints (the scenario file's limit, scenario-format.md).
@@ -103,6 +106,12 @@ SimulationOptions make_options(const SimulateArguments& a, const Scenario& scena
   if (a.noise_p_opt->count()) r.noise_p = a.noise_p;
   if (a.noise_v_opt->count()) r.noise_v = a.noise_v;
   if (a.noise_seed_opt->count()) r.noise_seed = a.noise_seed;
+  if (a.u_max_opt->count() > 0) {  // text: "inf" switches the limits off
+    double u = 0.0;
+    if (const auto why = option_text_violation(ranges::u_max, a.u_max, &u)) throw UsageError("--u-max: " + *why);
+    r.u_max = u;
+  }
+  if (a.anti_windup_opt->count() > 0) r.anti_windup = a.anti_windup;
   return simulation_options(scenario, r, OptionSpelling::command_line);
 }
 
@@ -235,6 +244,19 @@ Action register_simulate(CLI::App& app) {
                                   "up to 3000 states, reference.txt (expm(A t_k) x0, one row per time); not with\n"
                                   "--sample-period")
                       ->type_name("DIR");
+  a->u_max_opt = cmd->add_option("--u-max", a->u_max,
+                                 "actuator limit in m/s^2 per axis, every drone (model.md section 12): the drone\n"
+                                 "receives sat(u_i); overrides the file's limits.u_max and drones' u_max; inf: off.\n"
+                                 "Continuous runs: CVODE with root functions at the kinks |u_ia| = u_max (physical\n"
+                                 "coordinates, not --method expm); --sample-period: the held u(k) is clipped")
+                     ->type_name("A")
+                     ->check(real_in(ranges::u_max));
+  a->anti_windup_opt = cmd->add_option("--anti-windup", a->anti_windup,
+                                       "anti-windup of the IMC law under --u-max (docs/flight-loop.md): none, or observer\n"
+                                       "(z_i' gains Lambda_i (sat(u_i) - u_i), Lambda_i placing eig(Gc - Lambda K) at the\n"
+                                       "controller poles); overrides limits.anti_windup; continuous law only")
+                           ->type_name("NAME")
+                           ->check(CLI::IsMember(enum_names<AntiWindup>()));
   a->loss_opt = cmd->add_option("--loss", a->loss,
                                 "sampled law: probability in [0, 1] that a link's message is lost at a sample (Bernoulli,\n"
                                 "U(seed, k, 1 + e, 0) < P for link e; model.md section 11); overrides links.loss")

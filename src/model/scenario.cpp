@@ -153,6 +153,13 @@ double read_in_range(const Field& f, const RealRange& range) {
   return x;
 }
 
+/// An actuator limit (ranges::u_max): a number > 0, or the string "inf" (JSON has no
+/// infinity; the command line's spelling) for none.
+double read_u_max(const Field& f) {
+  if (f.value.is_string() && f.value.get<std::string>() == "inf") return ranges::kInfinity;
+  return read_in_range(f, ranges::u_max);
+}
+
 /// An integer in [min, INT_MAX]; 3.0 counts as an integer since JSON has one number type.
 int read_int(const Field& f, int min, std::string_view expected) {
   const json& j = f.value;
@@ -417,7 +424,7 @@ DesignSpec complete_design(const DroneDesignBlock& block, const DesignSpec& glob
 }
 
 Drone read_drone(const Field& f, int file_index, std::vector<DroneDesignBlock>& designs) {
-  const Keys keys = {"id", "k_nominal", "w", "sees_target", "p0", "v0", "formation", "design"};
+  const Keys keys = {"id", "k_nominal", "w", "sees_target", "p0", "v0", "formation", "design", "u_max"};
   if (!f.value.is_object()) f.fail("expected a drone object, got " + describe(f.value));
   // The id goes into every later path ("drones[2] (id 3).formation.Phi"), so it is read
   // first; without one, an unknown key (perhaps a misspelt "id") is the better report.
@@ -437,6 +444,7 @@ Drone read_drone(const Field& f, int file_index, std::vector<DroneDesignBlock>& 
     d.formation.phi = Eigen::MatrixXd(3, 0);  // r_f = 0: a rigid pursuit
   }
   if (const auto design = o.get("design")) designs.push_back(read_drone_design(*design, d.id));
+  if (const auto u_max = o.get("u_max")) d.u_max = read_u_max(*u_max);
   return d;
 }
 
@@ -558,6 +566,21 @@ SimulationSettings read_simulation(const Field& f) {
     throw ScenarioError(join(f.path, "t_end"), *why);
   }
   return s;
+}
+
+/// `limits`: {"u_max": m/s^2 or "inf", "anti_windup": "none" | "observer"} (model.md section 12).
+ActuatorLimits read_limits(const Field& f) {
+  const Object o = read_object(f, {"u_max", "anti_windup"});
+  ActuatorLimits l;
+  if (const auto u = o.get("u_max")) l.u_max = read_u_max(*u);
+  if (const auto aw = o.get("anti_windup")) {
+    const std::string expected = "one of " + enum_choices<AntiWindup>(", ");
+    if (!aw->value.is_string()) aw->fail("expected " + expected + ", got " + describe(aw->value));
+    const auto scheme = parse_enum<AntiWindup>(aw->value.get<std::string>());
+    if (!scheme) aw->fail("expected " + expected + ", got " + describe(aw->value));
+    l.anti_windup = *scheme;
+  }
+  return l;
 }
 
 /// A seed: a whole number 0 .. 2^64 - 1 (as the command line's seeds; 3.0 counts as 3 up to 2^53).
@@ -780,7 +803,7 @@ Scenario parse_scenario(std::string_view text, const std::string& source) {
   if (!root.is_object())
     throw ScenarioError("", source + ": expected a JSON object at the top level, got " + describe(root));
   const Object o = read_object(
-      Field{root, ""}, {"name", "target", "drones", "edges", "gains", "design", "initial", "simulation", "links", "noise", "switching"});
+      Field{root, ""}, {"name", "target", "drones", "edges", "gains", "design", "initial", "simulation", "links", "noise", "switching", "limits"});
   Scenario s;
   const auto name = o.get("name");
   s.name = name ? read_name(*name) : default_name(source);
@@ -801,6 +824,7 @@ Scenario parse_scenario(std::string_view text, const std::string& source) {
   if (const auto simulation = o.get("simulation")) s.simulation = read_simulation(*simulation);
   if (const auto links = o.get("links")) s.links = read_links(*links);
   if (const auto noise = o.get("noise")) s.noise = read_noise(*noise);
+  if (const auto limits = o.get("limits")) s.limits = read_limits(*limits);
   return s;
 }
 

@@ -83,6 +83,9 @@ SimulationOptions simulation_options(const Scenario& scenario, const SimulateReq
     throw UsageError(option_name("export_system", spelling) + " exports the continuous loop x' = A x; it does not combine with " +
                      option_name("sample_period", spelling));
   apply_unreliable(scenario, r, spelling, o);
+  check_range("u_max", ranges::u_max, r.u_max, spelling);
+  o.u_max = r.u_max;  // nullopt: the file's limits
+  if (r.anti_windup) o.anti_windup = choice<AntiWindup>(*r.anti_windup, "anti_windup", spelling);
   return o;
 }
 

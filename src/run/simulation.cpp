@@ -14,6 +14,7 @@
 #include "formpursuit/loop/feedforward.hpp"
 #include "formpursuit/loop/loop_factory.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/loop/saturation.hpp"
 #include "formpursuit/loop/unreliable_links.hpp"
 #include "formpursuit/loop/switched_sampled.hpp"
 #include "formpursuit/model/ranges.hpp"
@@ -88,6 +89,23 @@ void validate_unreliable(const Scenario& scenario, const SimulationOptions& o) {
                      "links and noise runs on one fixed graph); remove the `links` / `noise` block or the `switching` block");
 }
 
+/// Actuator limits (model.md section 12) were built for the fixed graph's continuous loop and
+/// its CVODE sampled loop only: with a switching topology, or with links / noise (propagated by
+/// the exact sampled transition, which cannot clip), the limit would be silently ignored, so
+/// the combination is refused (exit 2).
+/// @throws UsageError for a finite limit with `switching`, `links` or `noise`.
+void validate_limit_combinations(const Scenario& scenario, const SimulationOptions& o) {
+  if (!any_input_limit(drone_input_limits(scenario, o.u_max))) return;
+  const std::string why = "the actuator limit (limits.u_max / u_max / --u-max) ";
+  if (scenario.switching)
+    throw UsageError(why + "is not supported with a switching topology yet (the saturated loop runs on one fixed "
+                           "graph); remove the `switching` block or the limit (--u-max inf)");
+  if (run_links(scenario, o) || run_noise(scenario, o))
+    throw UsageError(why + "is not supported with unreliable links or sensor noise yet (they are propagated by the "
+                           "exact sampled transition, which cannot clip the input); remove the `links` / `noise` "
+                           "block (or options) or the limit (--u-max inf)");
+}
+
 void validate(const Scenario& scenario, const SimulationOptions& o) {
   // The ranges of the one table the scenario file is read by (model/ranges.hpp): the same
   // value gets the same words here (exit 2, the option) as in the file (exit 3, the JSON path).
@@ -99,7 +117,9 @@ void validate(const Scenario& scenario, const SimulationOptions& o) {
   check(ranges::rtol, o.rtol);
   check(ranges::atol, o.atol);
   if (const auto why = output_grid_violation(o.t_end, o.dt)) throw UsageError("--t-end / --dt: " + *why);
+  if (o.u_max) check(ranges::u_max, *o.u_max);
   validate_unreliable(scenario, o);
+  validate_limit_combinations(scenario, o);
   if (o.drones_out)
     for (int id : *o.drones_out)
       if (scenario.index_of(id) < 0) throw UsageError("--drones-out: no drone with id " + std::to_string(id) + " in the scenario");
@@ -182,15 +202,21 @@ void validate_sampled(const SimulationOptions& o, Index dim) {
 /// the dense exact transition (expm).
 std::unique_ptr<Integrator> make_sampled_main_integrator(const Scenario& scenario, const NetworkCertificate& cert,
                                                          const ClosedLoopSystem& system, const SimulationOptions& o,
-                                                         bool unstable) {
+                                                         bool unstable, const std::vector<double>& input_limits) {
   const double T = *o.sample_period;
-  const bool exact = o.method == SimulationMethod::expm ||
-                     (o.method == SimulationMethod::automatic && system.dim() <= o.auto_sampled_exact_states &&
-                      o.linear_solver == LinearSolverKind::klu);
+  // The clipped held input is not linear: only CVODE (re-initialised at every sample) runs it.
+  const bool exact = input_limits.empty() &&
+                     (o.method == SimulationMethod::expm ||
+                      (o.method == SimulationMethod::automatic && system.dim() <= o.auto_sampled_exact_states &&
+                       o.linear_solver == LinearSolverKind::klu));
   if (exact)
     return make_sampled_integrator(sampled_transition(scenario, cert.graph, cert.design, system, T), sampled_hold_generator(system), T);
   const IntegrationMethod m = o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf;
-  return make_sampled_cvode_integrator(scenario, cert.design, system, T, cvode_options(system, cert.graph, o, m, !unstable));
+  if (input_limits.empty())
+    return make_sampled_cvode_integrator(scenario, cert.design, system, T, cvode_options(system, cert.graph, o, m, !unstable));
+  SampledLinearSystem sampled = sampled_system(scenario, cert.design, system, T);
+  sampled.saturation = saturation_channels(system, cert.design, input_limits, AntiWindup::none);
+  return make_sampled_cvode_integrator(std::move(sampled), cvode_options(system, cert.graph, o, m, !unstable));
 }
 
 /// The exact sampled propagation s(k+1) = Ad s(k) at every output time (expm(Ac tau) s(k)
@@ -314,6 +340,10 @@ SimulationSummary summary_header(const Scenario& scenario, const NetworkCertific
   }
   s.nominal_failures = cert.nominal_failures();
   s.certified = s.nominal_failures.empty();
+  if (std::vector<double> limits = drone_input_limits(scenario, o.u_max); any_input_limit(limits)) {
+    s.input_limits = std::move(limits);
+    s.anti_windup = o.anti_windup.value_or(scenario.limits.anti_windup);
+  }
   return s;
 }
 
@@ -403,6 +433,9 @@ class Verifier {
 std::unique_ptr<Integrator> run_integrator(const Scenario& scenario, const NetworkCertificate& cert,
                                            const ClosedLoopSystem& system, const SimulationOptions& o,
                                            SimulationSummary& s) {
+  if (!s.input_limits.empty() && !o.sample_period)  // actuator limits: the piecewise-linear loop
+    return make_saturated_cvode_integrator(saturated_system(system, cert.design, s.input_limits, s.anti_windup),
+                                           cvode_options(system, cert.graph, o, o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf, !s.unstable));
   if (!o.sample_period) return make_main_integrator(system, cert.graph, o, s.unstable);
   const SampledStability st = sampled_stability(scenario, cert, *o.sample_period);
   s.sample_period = o.sample_period;
@@ -417,7 +450,7 @@ std::unique_ptr<Integrator> run_integrator(const Scenario& scenario, const Netwo
     return make_unreliable_sampled_integrator(scenario, cert.design, system, *o.sample_period, s.links.value_or(LinkSettings{}),
                                               s.noise.value_or(NoiseSettings{}));
   }
-  return make_sampled_main_integrator(scenario, cert, system, o, s.unstable);
+  return make_sampled_main_integrator(scenario, cert, system, o, s.unstable, s.input_limits);
 }
 
 /// Switching instants in (0, t_end] (the intervals start at or before t_end).
@@ -471,6 +504,7 @@ std::unique_ptr<Integrator> switched_run_integrator(const Scenario& scenario, co
 /// What the integration loop leaves behind besides the summary flags.
 struct RunRecord {
   ErrorTracker track;
+  std::optional<SaturationTracker> saturation;  ///< with actuator limits
   RunMetricsAccumulator metrics{0};
   Outputs last;
   IntegrationResult result;
@@ -499,6 +533,7 @@ void metric_outputs(const ClosedLoopSystem& system, const Eigen::Ref<const Vecto
 RunRecord integrate_run(const ClosedLoopSystem& system, Integrator& integrator, const std::vector<double>& times,
                         const SimulationOptions& o, OutputSink& sink, Verifier& verifier, SimulationSummary& s) {
   RunRecord rec;
+  if (!s.input_limits.empty()) rec.saturation.emplace(s.input_limits);
   rec.metrics = RunMetricsAccumulator(times.size());
   const VectorXd xi0 = system.initial_state();
   const double divergence_limit = o.divergence_growth * std::max(1.0, xi0.lpNorm<Eigen::Infinity>());
@@ -514,6 +549,7 @@ RunRecord integrate_run(const ClosedLoopSystem& system, Integrator& integrator, 
     const Outputs& row = rows ? out : light;
     rec.track.add(k, t, row);
     rec.metrics.add(k, row);
+    if (rec.saturation) rec.saturation->add(t, row.u);
     s.t_reached = t;
     sink.row(t, row);
     verifier.add(k, t, state, row);
@@ -543,13 +579,34 @@ void record_metrics(const Scenario& scenario, const RunRecord& rec, const std::v
   s.peak_time = rec.track.peak_t;
   s.peak_u = rec.track.peak_u;
   s.settling_time = rec.track.settling(times).value_or(std::numeric_limits<double>::infinity());
+  if (rec.saturation) s.last_saturation_time = rec.saturation->last_time();
   if (s.diverged || s.interrupted) s.settling_time = std::numeric_limits<double>::infinity();
   s.metrics = rec.metrics.finish(!s.diverged && !s.interrupted);
+  if (rec.saturation) s.metrics.saturated_fraction = rec.saturation->fraction();
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
     const Index r = static_cast<Index>(3 * i);
     s.bias_found.push_back(rec.last.eta.segment<3>(r) - rec.last.p.segment<3>(r));
     s.bias_deviation = std::max(s.bias_deviation, (s.bias_found.back() - s.bias_predicted).lpNorm<Eigen::Infinity>());
   }
+}
+
+/// Actuator limits (model.md section 12) make the loop nonlinear: what cannot run it says so.
+void validate_limits(const Scenario& scenario, const SimulationOptions& o) {
+  if (!any_input_limit(drone_input_limits(scenario, o.u_max))) return;
+  const std::string why = "the actuator limit (limits.u_max / u_max / --u-max) makes the loop nonlinear; ";
+  if (o.coords == Coordinates::error)
+    throw UsageError(why + "error coordinates need the linear loop: use --coords physical (or --u-max inf)");
+  if (o.method == SimulationMethod::expm)
+    throw UsageError(why + "the exact propagator (--method expm) needs the linear loop: use --method auto, bdf or adams (or --u-max inf)");
+  if (o.linear_solver == LinearSolverKind::gmres)
+    throw UsageError(why + "--linear-solver gmres is not supported with it: use --linear-solver klu");
+  if (o.verify)
+    throw UsageError(why + "--verify compares with the exact linear solution: it cannot be combined with a limit");
+  const AntiWindup aw = o.anti_windup.value_or(scenario.limits.anti_windup);
+  if (aw != AntiWindup::none && o.controller != Controller::robust)
+    throw UsageError("--anti-windup " + std::string(enum_name(aw)) + " acts on the robust law's z_i; it cannot be combined with --controller feedforward");
+  if (aw != AntiWindup::none && o.sample_period)
+    throw UsageError("--anti-windup " + std::string(enum_name(aw)) + " is implemented for the continuous law only; drop --sample-period or use --anti-windup none");
 }
 
 /// The checks of a run's options that need the assembled loop, and the loop itself.
@@ -562,6 +619,7 @@ ClosedLoopSystem assemble_run_loop(const Scenario& scenario, const NetworkCertif
   }
   if (o.sample_period && o.coords == Coordinates::error)
     throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
+  validate_limits(scenario, o);
   ClosedLoopSystem system = assemble_loop(scenario, cert.graph, cert.design, o.coords, o.controller);
   if (o.sample_period) validate_sampled(o, system.dim());
   return system;
@@ -700,6 +758,16 @@ void print_statistics(std::ostream& out, const SimulationSummary& s) {
   }
 }
 
+/// The actuator-limit line (model.md section 12): only with a finite limit.
+void print_limits(std::ostream& out, const SimulationSummary& s) {
+  const auto [lo, hi] = std::minmax_element(s.input_limits.begin(), s.input_limits.end());
+  out << "actuator limit: u_max " << format_significant(*lo);
+  if (*hi != *lo) out << " .. " << format_significant(*hi);
+  out << " m/s^2 per axis, anti-windup " << enum_name(s.anti_windup) << "; saturated fraction "
+      << format_significant(s.metrics.saturated_fraction) << " of outputs, last saturated "
+      << (s.last_saturation_time ? "at t = " + format_significant(*s.last_saturation_time) + " s" : std::string("never")) << "\n";
+}
+
 /// The --verify lines.
 void print_verification(std::ostream& out, const SimulationSummary& s) {
   const auto& v = *s.verification;
@@ -728,6 +796,7 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
   out << "settling time (1 % of initial max|e|): "
       << (std::isfinite(s.settling_time) ? format_significant(s.settling_time) + " s" : std::string("not settled")) << "\n";
   out << "peak |u|: " << format_significant(s.peak_u) << " m/s^2\n";
+  if (!s.input_limits.empty()) print_limits(out, s);
   out << "converged (max|e| final <= 1 % of initial): " << (s.metrics.converged ? "yes" : "no") << "\n";
   out << "rms error (max|e| over the last half of the output times): "
       << (std::isfinite(s.metrics.rms_error) ? format_significant(s.metrics.rms_error) + " m" : std::string("inf (the run stopped early)")) << "\n";

@@ -26,7 +26,7 @@ struct SimulationMetrics {
   /// The CSV columns of `--simulate`, in order: final_error, settling_time, peak_u, then
   /// RunMetrics's (kRunMetricNames); all nan when rejected.
   std::vector<double> values() const;
-  /// ",final_error,settling_time,peak_u,converged,rms_error": the header's part.
+  /// ",final_error,settling_time,peak_u,converged,rms_error,saturated_fraction": the header's part.
   static std::string header();
   /// The number of values().
   static std::size_t columns();

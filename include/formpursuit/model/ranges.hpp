@@ -58,6 +58,9 @@ inline constexpr RealRange atol{"simulation.atol", "--atol", 0.0, true, kInfinit
 inline constexpr RealRange sample_period{"simulation.sample_period", "--sample-period", 1e-9, false, kInfinity, true, false,
                                          "the sample period is in s, at least 1e-9 s"};
 
+/// Actuator limit (model.md section 12): `limits.u_max`, a drone's `u_max`, `--u-max`; inf: none.
+inline constexpr RealRange u_max{"limits.u_max", "--u-max", 0.0, true, kInfinity, false, true,
+                                 "the actuator limit is in m/s^2 per axis, > 0 (inf: no limit)"};
 // The `links` and `noise` blocks of the sampled law (model/unreliable.hpp) and their options.
 inline constexpr RealRange loss{"links.loss", "--loss", 0.0, false, 1.0, false, false,
                                 "the loss probability per link and sample is in [0, 1]"};
@@ -85,7 +88,7 @@ inline constexpr RealRange sweep_from{"", "--from", -kInfinity, true, kInfinity,
 inline constexpr RealRange sweep_to{"", "--to", -kInfinity, true, kInfinity, true, false, ""};
 
 /// Every real-valued setting, for the docs and the tests.
-inline constexpr std::array<const RealRange*, 17> kAll{&t_end,     &dt,     &rtol,       &atol,    &sample_period,
+inline constexpr std::array<const RealRange*, 18> kAll{&t_end,     &dt,     &rtol,       &atol,    &sample_period, &u_max,
                                                       &loss,      &sigma_p, &sigma_v,
                                                       &k_nominal, &w,      &weight,     &mu_eta,  &mu_theta,
                                                       &w_min,     &w_max,  &sweep_from, &sweep_to};

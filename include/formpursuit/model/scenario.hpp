@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "formpursuit/core/enum_names.hpp"
 #include "formpursuit/core/limits.hpp"
 #include "formpursuit/model/unreliable.hpp"
 
@@ -54,6 +55,11 @@ struct Drone {
   Eigen::Vector3d v0{Eigen::Vector3d::Zero()};
   Formation formation;
   std::optional<DesignSpec> design;  ///< overrides Scenario::design when present
+  /// Actuator limit of this drone, m/s^2 per axis (model.md section 12); overrides
+  /// Scenario::limits.u_max. +inf: no limit.
+  std::optional<double> u_max;
+  /// Inner-loop lag of this drone, s (model.md section 12); overrides Scenario::inner_loop.tau.
+  std::optional<double> tau;
   /// `drones[k] (id i)`, the JSON path prefix used in error messages.
   std::string json_path() const;
 };
@@ -88,6 +94,27 @@ struct InitialValues {
   Eigen::VectorXd value(std::size_t index, Eigen::Index size) const;
 };
 
+/// How the internal-model controller reacts to a clipped input (model.md section 12;
+/// docs/flight-loop.md section 2): none (z_i runs on as in section 5) or the observer form
+/// z_i' = Gc_i z_i + Gin_i ehat_i + Lambda_i (sat(u_i) - u_i), Lambda_i placing
+/// eig(Gc_ia - Lambda_ia K_ia) at each axis's controller poles (loop/saturation.hpp).
+enum class AntiWindup { none, observer };
+
+inline constexpr std::array<EnumName<AntiWindup>, 2> kAntiWindupNames{
+    {{AntiWindup::none, "none"}, {AntiWindup::observer, "observer"}}};
+constexpr const auto& enum_table(AntiWindup) { return kAntiWindupNames; }
+
+/// The scenario's `limits` block: actuator limits (model.md section 12).
+struct ActuatorLimits {
+  double u_max{__builtin_huge_val()};  ///< m/s^2 per axis, every drone without its own; +inf: none
+  AntiWindup anti_windup{AntiWindup::none};
+};
+
+/// The scenario's `inner_loop` block: the lag tau a' = sat(u) - a (model.md section 12).
+struct InnerLoop {
+  double tau{0.0};  ///< s, every drone without its own; 0: no lag
+};
+
 struct SimulationSettings {
   double t_end{60.0};
   double dt{0.05};
@@ -110,6 +137,8 @@ struct Scenario {
   InitialValues theta;  ///< theta_i(0), 3(n+1) entries per drone
   InitialValues z;      ///< z_i(0), 6 + 3 m_i entries per drone
   SimulationSettings simulation;
+  ActuatorLimits limits;  ///< `limits` (absent: no limit)
+  InnerLoop inner_loop;   ///< `inner_loop` (absent: no lag)
   std::optional<LinkSettings> links;   ///< `links` (sampled law only; model/unreliable.hpp)
   std::optional<NoiseSettings> noise;  ///< `noise` (sampled law only)
   /// The optional `switching` block (model.md section 10, model/switching.hpp); null for a

@@ -11,7 +11,10 @@
 ///               max|e|(t_end) <= 1 % of max|e|(0)  (model.md section 11: the settling threshold);
 ///   rms_error = sqrt( mean over the last half of the output times of max|e|(t_k)^2 ), the rows
 ///               k = floor(n / 2), ..., n - 1 of the n planned output times (+inf if the run
-///               stopped before t_end).
+///               stopped before t_end);
+///   saturated_fraction = the share of the output times at which some axis's commanded
+///               |u_ia| >= u_max_i (model.md section 12, loop/saturation.hpp's SaturationTracker,
+///               set by the run from its tracker); 0 without actuator limits.
 
 #include <array>
 #include <cstddef>
@@ -23,14 +26,15 @@ namespace formpursuit {
 
 struct RunMetrics {
   bool converged{false};
-  double rms_error{0.0};  ///< m
+  double rms_error{0.0};           ///< m
+  double saturated_fraction{0.0};  ///< in [0, 1]; 0 without actuator limits
 
   /// The CSV column values, in kRunMetricNames order (converged as 1 / 0).
-  std::array<double, 2> values() const { return {converged ? 1.0 : 0.0, rms_error}; }
+  std::array<double, 3> values() const { return {converged ? 1.0 : 0.0, rms_error, saturated_fraction}; }
 };
 
 /// The column names of RunMetrics::values() (sweep and montecarlo --simulate, after peak_u).
-inline constexpr std::array<std::string_view, 2> kRunMetricNames{"converged", "rms_error"};
+inline constexpr std::array<std::string_view, 3> kRunMetricNames{"converged", "rms_error", "saturated_fraction"};
 
 /// Collects RunMetrics from the output rows of a run with `planned` output times.
 class RunMetricsAccumulator {

@@ -38,6 +38,11 @@ struct SimulateRequest {
   std::optional<std::uint64_t> link_seed;
   std::optional<double> noise_p, noise_v;
   std::optional<std::uint64_t> noise_seed;
+  /// Actuator limits (model.md section 12, loop/saturation.hpp): u_max overrides the file's
+  /// limits.u_max and every drone's u_max (m/s^2 per axis; +inf: no limit); anti_windup
+  /// overrides limits.anti_windup, by its core/enum_names spelling.
+  std::optional<double> u_max;
+  std::optional<std::string> anti_windup;
 };
 
 /// How a refusal names the options: the command line's `--linear-solver gmres`, or the Python
@@ -50,7 +55,8 @@ enum class OptionSpelling { command_line, python };
 ///         linear_solver, then coords and controller: "method: expected one of ..., got 'x'");
 ///         linear_solver gmres with method expm (CVODE's linear solver, and expm has none);
 ///         export_system with a sample_period (the export is the continuous loop); loss,
-///         noise_p, noise_v or delay_samples outside the range table's bounds.
+///         noise_p, noise_v or delay_samples outside the range table's bounds; u_max outside
+///         ranges::u_max (> 0, inf allowed); anti_windup not one of the schemes.
 SimulationOptions simulation_options(const Scenario& scenario, const SimulateRequest& request,
                                      OptionSpelling spelling = OptionSpelling::command_line);
 
