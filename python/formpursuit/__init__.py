@@ -398,7 +398,7 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
              delay_samples: Optional[int] = None, link_seed: Optional[int] = None,
              noise_p: Optional[float] = None, noise_v: Optional[float] = None,
              noise_seed: Optional[int] = None, u_max: Optional[float] = None,
-             anti_windup: Optional[str] = None) -> Run:
+             anti_windup: Optional[str] = None, tau: Optional[float] = None) -> Run:
     """Simulates the networked closed loop x' = A x (``formpursuit simulate``, model.md
     section 5) from t = 0 to t_end with outputs at 0, dt, 2 dt, ..., t_end. Options left at
     None take the scenario's ``simulation`` block (60 s, 0.05 s, 1e-10, 1e-10 for the paper).
@@ -441,6 +441,10 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
             ``summary["last_saturation_time"]`` report it.
         anti_windup: ``"none"`` or ``"observer"`` (the CLI's ``--anti-windup``: the
             controller gains Lambda_i (sat(u_i) - u_i), docs/flight-loop.md section 2).
+        tau: every drone's inner-loop lag in s (the CLI's ``--tau``, model.md section 12):
+            tau a_i' = sat(u_i) - a_i, v_i' = -k_i v_i + a_i, overriding the scenario's
+            ``inner_loop.tau`` and drones' ``tau``; ``0`` switches the lag off
+            (docs/flight-loop.md section 4).
 
     Returns:
         :class:`Run`. A diverging run (some w_i outside its robustness set) is a result
@@ -462,7 +466,8 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
                          sample_period, coords, bool(verify), ids, _path(out),
                          None if export_system is None else _os.fspath(export_system), int(threads),
                          bool(force), loss, loss_policy, delay_samples, link_seed, noise_p, noise_v,
-                         noise_seed, None if u_max is None else float(u_max), anti_windup)
+                         noise_seed, None if u_max is None else float(u_max), anti_windup,
+                         None if tau is None else float(tau))
     return Run(raw)
 
 

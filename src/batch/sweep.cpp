@@ -11,6 +11,7 @@
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
 #include "formpursuit/loop/unreliable_links.hpp"
+#include "formpursuit/model/lag.hpp"
 #include "formpursuit/model/ranges.hpp"
 
 namespace formpursuit {
@@ -37,6 +38,7 @@ Parameters parameters_at(const SweepParameter& p, const Scenario& scenario, doub
     case SweepParameter::Kind::loss:
     case SweepParameter::Kind::delay:
     case SweepParameter::Kind::sigma_p: break;  // the sampled law's settings: see unreliable_point()
+    case SweepParameter::Kind::tau: break;      // the lag: see lag_point()
   }
   return pt;
 }
@@ -89,6 +91,9 @@ std::vector<double> sweep_values(const SweepSpec& s, const SweepParameter& p, co
                 : k + 1 == s.count ? s.to
                                    : s.from + (s.to - s.from) * k / (s.count - 1));
   if (p.kind == SweepParameter::Kind::sample_period) validate_periods(scenario, v, s.simulate);
+  if (p.kind == SweepParameter::Kind::tau)
+    for (double x : v)
+      if (const auto why = range_violation(ranges::tau, x)) throw UsageError("--param tau: " + *why);
   if (p.unreliable()) {
     if (!scenario.simulation.sample_period)
       throw UsageError("--param " + s.param + ": a setting of the sampled-data law; the scenario needs simulation.sample_period");
@@ -158,6 +163,7 @@ SweepParameter SweepParameter::parse(const std::string& name, const Scenario& sc
   if (name == "loss") return {Kind::loss};
   if (name == "delay") return {Kind::delay};
   if (name == "sigma_p") return {Kind::sigma_p};
+  if (name == "tau") return {Kind::tau};
   if (name.rfind("w_", 0) == 0) {
     std::size_t used = 0;
     int id = 0;
@@ -173,7 +179,7 @@ SweepParameter SweepParameter::parse(const std::string& name, const Scenario& sc
     return {Kind::one_w, static_cast<std::size_t>(index)};
   }
   throw UsageError("--param " + name +
-                   ": unknown parameter; expected w_<id> (one drone), w (every drone), mu_eta, mu_theta, T, loss, delay, sigma_p");
+                   ": unknown parameter; expected w_<id> (one drone), w (every drone), mu_eta, mu_theta, T, loss, delay, sigma_p, tau");
 }
 
 SweepEvaluator::SweepEvaluator(const Scenario& scenario, SweepSpec spec)
@@ -208,6 +214,21 @@ SweepPoint SweepEvaluator::evaluate(std::uint64_t k, const std::function<bool()>
       }
     }
     sampled_point(st, p);
+    if (spec_.simulate) p.simulation = simulation_metrics(variant, model_, cancelled, std::nullopt, spec_.force);
+    return p;
+  }
+  if (parameter_.kind == SweepParameter::Kind::tau) {
+    // Every drone's lag = the point's tau: Abar_ci(w_i, tau) per drone (certify/robustness.hpp).
+    const Scenario variant = with_lag(scenario, p.value);
+    std::vector<double> drones;
+    for (std::size_t i = 0; i < scenario.drones.size(); ++i)
+      drones.push_back(drone_abscissa_evaluator(model_.design.drones[i], scenario.drones[i].k_nominal, p.value)
+                           .abscissa(scenario.drones[i].w));
+    const NetworkAbscissa a = combine_network_abscissa(std::move(drones), model_theta_error_abscissa(model_, pt.mu_theta),
+                                                       model_consensus_abscissa(model_, pt.mu_eta));
+    p.drone_abscissa = a.drones;
+    p.network_abscissa = a.network;
+    p.stable = a.stable();
     if (spec_.simulate) p.simulation = simulation_metrics(variant, model_, cancelled, std::nullopt, spec_.force);
     return p;
   }

@@ -12,6 +12,8 @@
 #include <thread>
 
 #include "formpursuit/design/closed_loop.hpp"
+#include "formpursuit/design/lag.hpp"
+#include "formpursuit/model/lag.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/numerics/affine_family.hpp"
@@ -161,19 +163,21 @@ std::vector<double> positive_crossings(const Eigen::VectorXd& f, Complex lambda)
 
 }  // namespace
 
-RegulatorSolution solve_regulator(const DroneDesign& design, double k_nominal, double w) {
-  const Eigen::MatrixXd A = Abar_c(design, k_nominal, w);
+RegulatorSolution solve_regulator(const DroneDesign& design, double k_nominal, double w, double tau) {
+  const Eigen::MatrixXd A = Abar_c_lag(design, k_nominal, w, tau);
+  const int nz = design.controller_dim();
   const Eigen::MatrixXd& U = design.leader.Ups_i;
   const auto d = U.rows();
   Eigen::MatrixXd R = Eigen::MatrixXd::Zero(A.rows(), d);
-  R.bottomRows(design.controller_dim()) = design.Gin * design.leader.Pi_i;
+  R.middleRows(6, nz) = design.Gin * design.leader.Pi_i;
   const SylvesterSolution S = solve_sylvester(A, U, R);
   RegulatorSolution sol;
   // sigma(Abar) and sigma(Ups_i) must be disjoint; closer than 1e-10 (relative to the
   // matrix scale) the solution is meaningless: report it as not solvable.
   sol.solvable = S.separation > 1e-10 * std::max(1.0, A.norm());
   sol.X = S.S.topRows(6);
-  sol.Z = S.S.bottomRows(design.controller_dim());
+  sol.Z = S.S.middleRows(6, nz);
+  sol.Xa = S.S.bottomRows(A.rows() - 6 - nz);
   sol.residual = S.residual;
   sol.output_residual = (drone_C() * sol.X - design.leader.Pi_i).norm();
   return sol;
@@ -183,12 +187,13 @@ DroneCertificate certify_drone(const Scenario& scenario, const DroneDesign& desi
   const Drone& drone = scenario.drones[index];
   DroneCertificate c;
   c.id = drone.id;
+  c.tau = drone_lag(scenario, index);
   c.eigenvalues_nominal = sorted_eigenvalues(Abar_c(design, drone.k_nominal, 0.0));
-  c.eigenvalues = sorted_eigenvalues(Abar_c(design, drone.k_nominal, drone.w));
+  c.eigenvalues = sorted_eigenvalues(Abar_c_lag(design, drone.k_nominal, drone.w, c.tau));
   c.abscissa_nominal = spectral_abscissa(c.eigenvalues_nominal);
   c.abscissa = spectral_abscissa(c.eigenvalues);
   c.placement_error = placement_error(c.eigenvalues_nominal, design);
-  c.regulator = solve_regulator(design, drone.k_nominal, drone.w);
+  c.regulator = solve_regulator(design, drone.k_nominal, drone.w, c.tau);
   return c;
 }
 

@@ -10,6 +10,8 @@
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/model/switching.hpp"
 #include "formpursuit/design/closed_loop.hpp"
+#include "formpursuit/design/lag.hpp"
+#include "formpursuit/model/lag.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/numerics/spectral.hpp"
 
@@ -101,10 +103,11 @@ double abscissa_noise(const AbscissaEvaluator& ev, double w) {
 
 // ---------------------------------------------------------------------------------------
 
-std::vector<Index> axis_indices(int m, int axis) {
+std::vector<Index> axis_indices(int m, int axis, bool lag) {
   if (axis < 0 || axis > 2 || m < 0) throw std::invalid_argument("axis_indices: axis must be 0, 1 or 2 and m >= 0");
   std::vector<Index> idx{axis, 3 + axis, 6 + axis, 9 + axis};
   for (int j = 0; j < m; ++j) idx.push_back(12 + axis * m + j);
+  if (lag) idx.push_back(12 + 3 * m + axis);
   return idx;
 }
 
@@ -116,13 +119,16 @@ MatrixXd principal_submatrix(const Eigen::Ref<const MatrixXd>& M, const std::vec
   return S;
 }
 
-std::vector<AffineFamily> drone_axis_blocks(const DroneDesign& design, double k_nominal) {
-  const MatrixXd A0 = Abar_c(design, k_nominal, 0.0);
-  const MatrixXd E = Abar_c_derivative(design);
-  const int m = design.imodel.m;
+std::vector<AffineFamily> drone_axis_blocks(const DroneDesign& design, double k_nominal, double tau) {
+  if (tau == 0.0) return split_axis_blocks(Abar_c(design, k_nominal, 0.0), Abar_c_derivative(design), design.imodel.m, false);
+  return split_axis_blocks(Abar_c_lag(design, k_nominal, 0.0, tau), Abar_c_lag_derivative(design, tau), design.imodel.m,
+                           true);
+}
+
+std::vector<AffineFamily> split_axis_blocks(const MatrixXd& A0, const MatrixXd& E, int m, bool lag) {
   std::vector<int> axis_of(static_cast<std::size_t>(A0.rows()), -1);
   for (int a = 0; a < 3; ++a)
-    for (Index i : axis_indices(m, a)) axis_of[static_cast<std::size_t>(i)] = a;
+    for (Index i : axis_indices(m, a, lag)) axis_of[static_cast<std::size_t>(i)] = a;
   for (Index i = 0; i < A0.rows(); ++i)
     for (Index j = 0; j < A0.cols(); ++j)
       if (axis_of[static_cast<std::size_t>(i)] != axis_of[static_cast<std::size_t>(j)] &&
@@ -130,14 +136,14 @@ std::vector<AffineFamily> drone_axis_blocks(const DroneDesign& design, double k_
         return {AffineFamily{A0, E}};  // coupled axes: one block (correct, only slower)
   std::vector<AffineFamily> blocks;
   for (int a = 0; a < 3; ++a) {
-    const auto idx = axis_indices(m, a);
+    const auto idx = axis_indices(m, a, lag);
     blocks.push_back({principal_submatrix(A0, idx), principal_submatrix(E, idx)});
   }
   return blocks;
 }
 
-AbscissaEvaluator drone_abscissa_evaluator(const DroneDesign& design, double k_nominal) {
-  return AbscissaEvaluator(drone_axis_blocks(design, k_nominal));
+AbscissaEvaluator drone_abscissa_evaluator(const DroneDesign& design, double k_nominal, double tau) {
+  return AbscissaEvaluator(drone_axis_blocks(design, k_nominal, tau));
 }
 
 bool RobustnessSet::contains(double w) const {
@@ -250,8 +256,13 @@ NetworkModel assemble_network_model(const Scenario& scenario, GraphAnalysis grap
   model.graph = std::move(graph);
   model.design = std::move(design);
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
-    model.drones.push_back(drone_abscissa_evaluator(model.design.drones[i], scenario.drones[i].k_nominal));
-    require_nominal_hurwitz(scenario.drones[i], model.drones.back().abscissa(0.0));
+    const double tau = drone_lag(scenario, i);
+    model.drones.push_back(drone_abscissa_evaluator(model.design.drones[i], scenario.drones[i].k_nominal, tau));
+    // The nominal guarantee is the lag-free Abar_ci(0)'s (model.md section 6).
+    require_nominal_hurwitz(scenario.drones[i],
+                            tau == 0.0 ? model.drones.back().abscissa(0.0)
+                                       : drone_abscissa_evaluator(model.design.drones[i], scenario.drones[i].k_nominal)
+                                             .abscissa(0.0));
   }
   model.mu_theta_bound = 1.0 / model.graph.delta_L1;
   return model;

@@ -54,6 +54,8 @@ struct SimulateArguments {
   CLI::Option *loss_opt{nullptr}, *policy_opt{nullptr}, *delay_opt{nullptr}, *link_seed_opt{nullptr}, *noise_p_opt{nullptr},
       *noise_v_opt{nullptr}, *noise_seed_opt{nullptr};
   CLI::Option *u_max_opt{nullptr}, *anti_windup_opt{nullptr};
+  double tau{0.0};  ///< --tau
+  CLI::Option* tau_opt{nullptr};
 };
 
 /// Drone ids are ints (the scenario file's limit, scenario-format.md).
@@ -112,6 +114,7 @@ SimulationOptions make_options(const SimulateArguments& a, const Scenario& scena
     r.u_max = u;
   }
   if (a.anti_windup_opt->count() > 0) r.anti_windup = a.anti_windup;
+  if (a.tau_opt->count() > 0) r.tau = a.tau;
   return simulation_options(scenario, r, OptionSpelling::command_line);
 }
 
@@ -257,6 +260,12 @@ Action register_simulate(CLI::App& app) {
                                        "controller poles); overrides limits.anti_windup; continuous law only")
                            ->type_name("NAME")
                            ->check(CLI::IsMember(enum_names<AntiWindup>()));
+  a->tau_opt = cmd->add_option("--tau", a->tau,
+                               "inner-loop lag in s, every drone (model.md section 12): tau a_i' = sat(u_i) - a_i,\n"
+                               "v_i' = -k_i v_i + a_i (3 more states per drone); overrides the file's inner_loop.tau\n"
+                               "and drones' tau; 0: off")
+                   ->type_name("S")
+                   ->check(real_in(ranges::tau));
   a->loss_opt = cmd->add_option("--loss", a->loss,
                                 "sampled law: probability in [0, 1] that a link's message is lost at a sample (Bernoulli,\n"
                                 "U(seed, k, 1 + e, 0) < P for link e; model.md section 11); overrides links.loss")

@@ -175,6 +175,8 @@ constexpr const char* kDescription =
     "--param loss, delay (whole numbers of samples), sigma_p: the sampled law's links.loss,\n"
     "links.delay_samples, noise.sigma_p at the scenario's simulation.sample_period (required); the radii\n"
     "columns are appended as for T (rho(T, d) for delay).\n"
+    "--param tau: every drone's inner-loop lag in s (>= 0; model.md section 12); the abscissae are those\n"
+    "of Abar_ci(w_i, tau), --simulate runs the lagged loop.\n"
     "--out is appended and flushed point by point: after Ctrl-C (exit 130) the file holds every finished\n"
     "point and --resume completes it without repeating or losing a row (the header and the first and\n"
     "last row are checked against these options). Under mpirun -n P the points are split across the\n"
@@ -196,7 +198,7 @@ Action register_sweep(CLI::App& app) {
   auto a = std::make_shared<SweepArguments>();
   CLI::App* cmd = app.add_subcommand("sweep", kDescription);
   add_scenario_option(*cmd, a->scenario);
-  cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta, T, loss, delay or sigma_p")->type_name("NAME")->required();
+  cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta, T, loss, delay, sigma_p or tau")->type_name("NAME")->required();
   CLI::Option* from = cmd->add_option("--from", a->from, "first value")->type_name("A")->check(real_in(ranges::sweep_from));
   CLI::Option* to = cmd->add_option("--to", a->to, "last value")->type_name("B")->check(real_in(ranges::sweep_to));
   CLI::Option* count = cmd->add_option("--count,--points", a->count, "number of values, 1 .. 1000000 (kMaxSweepPoints)")->type_name("K")->check(count_in(ranges::sweep_count));

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "io/lag_report.hpp"
 #include "io/switched_report.hpp"
 
 namespace formpursuit {
@@ -156,8 +157,12 @@ void write_drone(std::ostream& out, int& failures, const Scenario& s, const Netw
   check(out, failures, "Abar_ci(0) eigenvalues = requested poles", format_significant(cert.placement_error),
         placement_ok(cert), "(max relative error)");
   check(out, failures, "Abar_ci(0) Hurwitz (abscissa)", format_significant(cert.abscissa_nominal), cert.abscissa_nominal < 0.0);
-  check(out, failures, "Abar_ci(w_i) Hurwitz (abscissa)", format_significant(cert.abscissa), cert.robust(),
-        cert.robust() ? "w_i in W_i" : "w_i outside the robustness set W_i: the loop diverges");
+  if (cert.tau > 0.0)  // with an inner-loop lag the local loop is Abar_ci(w_i, tau_i) (model.md section 12)
+    check(out, failures, "Abar_ci(w_i, tau_i) Hurwitz (abscissa)", format_significant(cert.abscissa), cert.robust(),
+          cert.robust() ? "w_i in W_i(tau_i)" : "w_i outside W_i(tau_i): the loop diverges");
+  else
+    check(out, failures, "Abar_ci(w_i) Hurwitz (abscissa)", format_significant(cert.abscissa), cert.robust(),
+          cert.robust() ? "w_i in W_i" : "w_i outside the robustness set W_i: the loop diverges");
   const auto& reg = cert.regulator;
   check(out, failures, "regulator equations residual", format_significant(reg.residual),
         regulator_residual_ok(cert, d));
@@ -319,6 +324,7 @@ json report_json(const Scenario& s, const Analysis& a) {
   if (a.sampled) j["sampled"] = sampled_json(*a.sampled);
   if (a.sampled && a.sampled->delay) j["delay_margin"] = delay_json(*a.sampled);
   if (a.switched) add_switched_json(j, s, *a.switched);
+  if (!a.lag.empty()) add_lag_json(j, s, a.lag);
   return j;
 }
 
@@ -328,6 +334,7 @@ void write_report_text(std::ostream& out, const Scenario& s, const Analysis& a) 
   if (a.sampled) write_sampled_text(out, *a.sampled);
   if (a.sampled && a.sampled->delay) write_delay_text(out, *a.sampled);
   if (a.switched) write_switched_text(out, s, *a.switched);
+  if (!a.lag.empty()) write_lag_text(out, s, a.lag);
 }
 
 }  // namespace formpursuit

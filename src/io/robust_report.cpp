@@ -5,6 +5,7 @@
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/core/limits.hpp"
+#include "formpursuit/model/lag.hpp"
 #include "formpursuit/model/ranges.hpp"
 
 namespace formpursuit {
@@ -39,7 +40,10 @@ void write_robust_text(std::ostream& out, const Scenario& scenario, const Robust
       << " drones, w searched in [" << format_significant(analysis.options.w_min) << ", "
       << format_significant(analysis.options.w_max) << "]\n"
       << "W_i = { w : Abar_ci(w) Hurwitz } with true damping k_i = k_i* + w; margin = max of -abscissa on "
-         "the interval\n\n";
+         "the interval\n";
+  if (any_lag(scenario))  // the evaluators are of Abar_ci(w, tau_i) (certify/robustness.hpp)
+    out << "with the inner-loop lag tau_i (model.md section 12): W_i = W_i(tau_i) = { w : Abar_ci(w, tau_i) Hurwitz }\n";
+  out << "\n";
   for (std::size_t i = 0; i < analysis.sets.size(); ++i)
     print_drone(out, scenario.drones[i], analysis.model.drones[i], analysis.sets[i]);
 }

@@ -8,6 +8,8 @@
 
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/design/closed_loop.hpp"
+#include "formpursuit/design/lag.hpp"
+#include "formpursuit/model/lag.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/model/exosystem.hpp"
 #include "loop/assembly.hpp"
@@ -51,7 +53,14 @@ SparseMatrixCSR assemble_physical(const Scenario& scenario, const GraphAnalysis&
     const Formation& f = scenario.drones[i].formation;
     // Drone (eq. 1-2) with the TRUE damping, u_i = K_i z_i.
     t.add_block(o.x, o.x, drone_A(true_damping(scenario.drones[i])));
-    t.add_block(o.x, o.z, Bd * dd.K);
+    if (o.a < 0) {
+      t.add_block(o.x, o.z, Bd * dd.K);
+    } else {  // inner-loop lag (design/lag.hpp): v_i' = ... + a_i, tau a_i' = K_i z_i - a_i
+      const double tau = drone_lag(scenario, i);
+      t.add_identity(o.x + 3, o.a, 3, 1.0);
+      t.add_block(o.a, o.z, dd.K, 1.0 / tau);
+      t.add_identity(o.a, o.a, 3, -1.0 / tau);
+    }
     // eta_i' = v_i + ... (network part below).
     t.add_identity(o.eta, o.x + 3, 3, 1.0);
     // theta_i' = Ups theta_i + ... (blind).
@@ -94,7 +103,7 @@ SparseMatrixCSR assemble_error(const Scenario& scenario, const GraphAnalysis& gr
     const DroneDesign& dd = design.drones[i];
     const Drone& drone = scenario.drones[i];
     // delta_bar_i' = Abar_ci delta_bar_i (+ the blind coupling below).
-    t.add_block(o.x, o.x, Abar_c(dd, drone.k_nominal, drone.w));
+    t.add_block(o.x, o.x, Abar_c_lag(dd, drone.k_nominal, drone.w, drone_lag(scenario, i)));  // col(x, z[, a])
     if (blind[i]) {
       t.add_block(o.theta, o.theta, Ups);
       // [0; Gin] (eta_tilde_i - Pi theta_tilde_i): the estimators' errors drive z_bar_i.
@@ -157,7 +166,7 @@ ErrorCoordinateMap::ErrorCoordinateMap(const Scenario& scenario, const GraphAnal
   for (std::size_t i = 0; i < N; ++i) {
     const Drone& d = scenario.drones[i];
     formations_.push_back(d.formation);
-    RegulatorSolution reg = solve_regulator(design.drones[i], d.k_nominal, d.w);
+    RegulatorSolution reg = solve_regulator(design.drones[i], d.k_nominal, d.w, drone_lag(scenario, i));
     if (!reg.solvable) {
       std::ostringstream msg;
       msg << d.json_path() << ": error coordinates need the regulator equations (model.md eq. 33) "
@@ -167,6 +176,7 @@ ErrorCoordinateMap::ErrorCoordinateMap(const Scenario& scenario, const GraphAnal
     }
     X_.push_back(std::move(reg.X));
     Z_.push_back(std::move(reg.Z));
+    Xa_.push_back(std::move(reg.Xa));
     // Group drones whose Phi is identical (the common case: one formation law for all).
     bool grouped = false;
     for (auto& g : phi_groups_)
@@ -190,6 +200,7 @@ VectorXd ErrorCoordinateMap::to_error(const Eigen::Ref<const VectorXd>& x) const
     if (oe.theta >= 0) xi.segment(oe.theta, P.v0_dim) = x.segment(op.theta, P.v0_dim) - vhat0;
     xi.segment(oe.x, 6) = x.segment(op.x, 6) - X_[i] * varpi;
     xi.segment(oe.z, oe.z_dim) = x.segment(op.z, op.z_dim) - Z_[i] * varpi;
+    if (oe.a >= 0) xi.segment<3>(oe.a) = x.segment<3>(op.a) - Xa_[i] * varpi;
   }
   return xi;
 }
@@ -219,6 +230,7 @@ VectorXd ErrorCoordinateMap::to_physical(const Eigen::Ref<const VectorXd>& xi, d
     const VectorXd varpi = stack_virtual_leader(x.segment(op.h, op.h_dim), v0);
     x.segment(op.x, 6) = xi.segment(oe.x, 6) + X_[i] * varpi;
     x.segment(op.z, op.z_dim) = xi.segment(oe.z, oe.z_dim) + Z_[i] * varpi;
+    if (op.a >= 0) x.segment<3>(op.a) = xi.segment<3>(oe.a) + Xa_[i] * varpi;
     x.segment<3>(op.eta) = xi.segment<3>(oe.eta) + x.segment<3>(op.x) + bias_;
     if (op.theta >= 0) x.segment(op.theta, P.v0_dim) = xi.segment(oe.theta, P.v0_dim) + vhat0;
   }

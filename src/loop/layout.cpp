@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "formpursuit/model/lag.hpp"
+
 namespace formpursuit {
 
 using Eigen::Index;
@@ -32,6 +34,7 @@ std::vector<int> state_groups(const StateLayout& layout, const GraphAnalysis& gr
     mark(o.theta, layout.v0_dim, d);
     mark(o.z, o.z_dim, d);
     mark(o.h, o.h_dim, d);
+    mark(o.a, 3, d);
   }
   return group;
 }
@@ -53,6 +56,8 @@ StateLayout StateLayout::physical(const Scenario& scenario, const GraphAnalysis&
     s.drones[i].z_dim = design.drones.at(i).controller_dim();
     off += s.drones[i].z_dim;
   }
+  for (std::size_t i = 0; i < N; ++i)
+    if (drone_lag(scenario, i) > 0.0) { s.drones[i].a = off; off += 3; }
   append_exosystem_states(s, scenario, off);
   return s;
 }
@@ -74,6 +79,7 @@ StateLayout StateLayout::error(const Scenario& scenario, const GraphAnalysis& gr
     d.x = off;           // delta_bar_i = col(x_bar_i, z_bar_i): contiguous, Abar_ci's order
     d.z = off + 6;
     off += 6 + d.z_dim;
+    if (drone_lag(scenario, i) > 0.0) { d.a = off; off += 3; }  // delta_bar_i = col(x_bar, z_bar, a_bar)
   }
   s.dim = off;
   return s;

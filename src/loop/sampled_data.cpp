@@ -13,6 +13,7 @@
 #include "formpursuit/design/design.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/model/exosystem.hpp"
+#include "formpursuit/model/lag.hpp"
 #include "formpursuit/model/ranges.hpp"
 #include "formpursuit/numerics/spectral.hpp"
 
@@ -191,11 +192,28 @@ SampledStability sampled_stability(const Scenario& scenario, const NetworkCertif
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
     const Drone& drone = scenario.drones[i];
     const DroneDesign& dd = cert.design.drones[i];
-    const auto [Phi_x, Gamma] = zoh(drone_A(drone.k_nominal + drone.w), drone_B(), T);
     const DiscreteController c = discretise_controller(dd, T);
     const Index nz = dd.controller_dim();
-    MatrixXd M(6 + nz, 6 + nz);
-    M << Phi_x, Gamma * dd.K, c.Gin_d * drone_C(), c.Gc_d;
+    const double tau = drone_lag(scenario, i);
+    MatrixXd M;
+    if (tau == 0.0) {
+      const auto [Phi_x, Gamma] = zoh(drone_A(drone.k_nominal + drone.w), drone_B(), T);
+      M.resize(6 + nz, 6 + nz);
+      M << Phi_x, Gamma * dd.K, c.Gin_d * drone_C(), c.Gc_d;
+    } else {
+      // With a lag the continuous part is col(x_i, a_i) driven by the held z_i:
+      // [x; a]' = [[A_i, B_i], [0, -I/tau]] [x; a] + [0; K_i / tau] z(k).
+      MatrixXd Ac = MatrixXd::Zero(9, 9), Bc = MatrixXd::Zero(9, nz);
+      Ac.topLeftCorner(6, 6) = drone_A(drone.k_nominal + drone.w);
+      Ac.block(0, 6, 6, 3) = drone_B();
+      Ac.block(6, 6, 3, 3) = -MatrixXd::Identity(3, 3) / tau;
+      Bc.bottomRows(3) = dd.K / tau;
+      const auto [Phi_xa, Gamma] = zoh(Ac, Bc, T);
+      MatrixXd Cxa = MatrixXd::Zero(3, 9);
+      Cxa.leftCols(6) = drone_C();
+      M.resize(9 + nz, 9 + nz);
+      M << Phi_xa, Gamma, c.Gin_d * Cxa, c.Gc_d;
+    }
     r.drone_radius.push_back(spectral_radius(M));
     r.spectral_radius = std::max(r.spectral_radius, r.drone_radius.back());
   }

@@ -65,7 +65,10 @@ std::vector<SaturationChannel> saturation_channels(const ClosedLoopSystem& syste
       c.limit = limits[i];
       for (SparseMatrixCSR::InnerIterator it(U, static_cast<Eigen::Index>(3 * i) + a); it; ++it)
         if (it.value() != 0.0) c.gain.emplace_back(it.col(), it.value());
-      c.input.emplace_back(o.x + 3 + a, 1.0);                                // v_ia' gets sat(u) - u
+      if (o.a < 0)
+        c.input.emplace_back(o.x + 3 + a, 1.0);  // v_ia' gets sat(u) - u
+      else  // with a lag its input is sat(u): a_ia' gets (sat(u) - u) / tau, 1 / tau = -A(a_ia, a_ia)
+        c.input.emplace_back(o.a + a, -system.A().coeff(o.a + a, o.a + a));
       if (scheme == AntiWindup::observer)  // and z_i, through Lambda_ia
         for (Eigen::Index j = 0; j < Lambda.rows(); ++j)
           if (Lambda(j, a) != 0.0) c.input.emplace_back(o.z + j, Lambda(j, a));

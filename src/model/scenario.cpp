@@ -424,7 +424,7 @@ DesignSpec complete_design(const DroneDesignBlock& block, const DesignSpec& glob
 }
 
 Drone read_drone(const Field& f, int file_index, std::vector<DroneDesignBlock>& designs) {
-  const Keys keys = {"id", "k_nominal", "w", "sees_target", "p0", "v0", "formation", "design", "u_max"};
+  const Keys keys = {"id", "k_nominal", "w", "sees_target", "p0", "v0", "formation", "design", "u_max", "tau"};
   if (!f.value.is_object()) f.fail("expected a drone object, got " + describe(f.value));
   // The id goes into every later path ("drones[2] (id 3).formation.Phi"), so it is read
   // first; without one, an unknown key (perhaps a misspelt "id") is the better report.
@@ -445,6 +445,7 @@ Drone read_drone(const Field& f, int file_index, std::vector<DroneDesignBlock>& 
   }
   if (const auto design = o.get("design")) designs.push_back(read_drone_design(*design, d.id));
   if (const auto u_max = o.get("u_max")) d.u_max = read_u_max(*u_max);
+  if (const auto tau = o.get("tau")) d.tau = read_in_range(*tau, ranges::tau);
   return d;
 }
 
@@ -580,6 +581,14 @@ ActuatorLimits read_limits(const Field& f) {
     if (!scheme) aw->fail("expected " + expected + ", got " + describe(aw->value));
     l.anti_windup = *scheme;
   }
+  return l;
+}
+
+/// `inner_loop`: {"tau": s >= 0} (model.md section 12; 0: no lag).
+InnerLoop read_inner_loop(const Field& f) {
+  const Object o = read_object(f, {"tau"});
+  InnerLoop l;
+  if (const auto tau = o.get("tau")) l.tau = read_in_range(*tau, ranges::tau);
   return l;
 }
 
@@ -803,7 +812,7 @@ Scenario parse_scenario(std::string_view text, const std::string& source) {
   if (!root.is_object())
     throw ScenarioError("", source + ": expected a JSON object at the top level, got " + describe(root));
   const Object o = read_object(
-      Field{root, ""}, {"name", "target", "drones", "edges", "gains", "design", "initial", "simulation", "links", "noise", "switching", "limits"});
+      Field{root, ""}, {"name", "target", "drones", "edges", "gains", "design", "initial", "simulation", "links", "noise", "switching", "limits", "inner_loop"});
   Scenario s;
   const auto name = o.get("name");
   s.name = name ? read_name(*name) : default_name(source);
@@ -825,6 +834,7 @@ Scenario parse_scenario(std::string_view text, const std::string& source) {
   if (const auto links = o.get("links")) s.links = read_links(*links);
   if (const auto noise = o.get("noise")) s.noise = read_noise(*noise);
   if (const auto limits = o.get("limits")) s.limits = read_limits(*limits);
+  if (const auto inner = o.get("inner_loop")) s.inner_loop = read_inner_loop(*inner);
   return s;
 }
 

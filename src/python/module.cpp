@@ -316,7 +316,7 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
                       std::optional<long> delay_samples, std::optional<std::uint64_t> link_seed,
                       std::optional<double> noise_p, std::optional<double> noise_v,
                       std::optional<std::uint64_t> noise_seed, std::optional<double> u_max,
-                      std::optional<std::string> anti_windup) {
+                      std::optional<std::string> anti_windup, std::optional<double> tau) {
   const Scenario& scenario = *h.scenario;
   // The library's one options builder (run/simulate_request.hpp), as the CLI's make_options.
   SimulateRequest request;
@@ -344,6 +344,7 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
   request.noise_seed = noise_seed;
   request.u_max = u_max;  // the CLI's --u-max: the same range table (inf: off)
   request.anti_windup = anti_windup;
+  request.tau = tau;  // the CLI's --tau: the same range table (0: off)
   SimulationOptions o = simulation_options(scenario, request, OptionSpelling::python);
 
   const Cancellation cancel;
@@ -655,7 +656,7 @@ PYBIND11_MODULE(_core, m) {
         py::arg("coords"), py::arg("verify"), py::arg("drones_out"), py::arg("out"), py::arg("export_dir"),
         py::arg("threads"), py::arg("force"), py::arg("loss"), py::arg("loss_policy"), py::arg("delay_samples"),
         py::arg("link_seed"), py::arg("noise_p"), py::arg("noise_v"), py::arg("noise_seed"), py::arg("u_max"),
-        py::arg("anti_windup"));
+        py::arg("anti_windup"), py::arg("tau"));
 
   py::class_<RobustHandle>(m, "RobustHandle", "robust's analysis (wrapped by formpursuit.Robust).")
       .def("text",

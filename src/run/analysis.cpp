@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/model/lag.hpp"
 #include "formpursuit/model/ranges.hpp"
 #include "formpursuit/model/switching.hpp"
 
@@ -20,7 +21,8 @@ Analysis analyze(const Scenario& scenario, const AnalysisOptions& options) {
     a.switched = certify_switching(scenario, a.certificate.design.riccati, a.certificate.drones);
     return a;
   }
-  Analysis a{certify_network(scenario, options.threads), {}, std::nullopt, std::nullopt};
+  Analysis a{certify_network(scenario, options.threads), {}, std::nullopt, std::nullopt, {}};
+  if (any_lag(scenario)) a.lag = certify_lag(scenario, a.certificate);
   a.baseline.drones = feedforward_steady_errors(scenario, a.certificate.design);
   a.baseline.abscissa = feedforward_abscissa(scenario, a.certificate);
   if (options.sample_period)

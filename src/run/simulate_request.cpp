@@ -86,6 +86,8 @@ SimulationOptions simulation_options(const Scenario& scenario, const SimulateReq
   check_range("u_max", ranges::u_max, r.u_max, spelling);
   o.u_max = r.u_max;  // nullopt: the file's limits
   if (r.anti_windup) o.anti_windup = choice<AntiWindup>(*r.anti_windup, "anti_windup", spelling);
+  check_range("tau", ranges::tau, r.tau, spelling);
+  o.tau = r.tau;  // nullopt: the file's inner_loop
   return o;
 }
 

@@ -17,6 +17,7 @@
 #include "formpursuit/loop/saturation.hpp"
 #include "formpursuit/loop/unreliable_links.hpp"
 #include "formpursuit/loop/switched_sampled.hpp"
+#include "formpursuit/model/lag.hpp"
 #include "formpursuit/model/ranges.hpp"
 #include "formpursuit/model/switching.hpp"
 #include "formpursuit/numerics/spectral.hpp"
@@ -94,6 +95,23 @@ void validate_unreliable(const Scenario& scenario, const SimulationOptions& o) {
 /// the exact sampled transition, which cannot clip), the limit would be silently ignored, so
 /// the combination is refused (exit 2).
 /// @throws UsageError for a finite limit with `switching`, `links` or `noise`.
+/// The scenario a run integrates: the file's with --tau (SimulationOptions::tau) applied.
+/// @throws UsageError for a tau outside ranges::tau.
+Scenario run_scenario(const Scenario& file_scenario, const SimulationOptions& o) {
+  if (o.tau)
+    if (const auto why = range_violation(ranges::tau, *o.tau)) throw UsageError("--tau: " + *why);
+  return with_lag(file_scenario, o.tau);
+}
+
+/// The inner-loop lag (model.md section 12) is built for the fixed graph's robust loop: with a
+/// switching topology the per-graph loops would drop it, so the combination is refused.
+/// @throws UsageError for a lag with `switching`.
+void validate_lag_combinations(const Scenario& scenario) {
+  if (any_lag(scenario) && scenario.switching)
+    throw UsageError("the inner-loop lag (inner_loop.tau / tau / --tau) is not supported with a switching topology "
+                     "yet; remove the `switching` block or the lag (--tau 0)");
+}
+
 void validate_limit_combinations(const Scenario& scenario, const SimulationOptions& o) {
   if (!any_input_limit(drone_input_limits(scenario, o.u_max))) return;
   const std::string why = "the actuator limit (limits.u_max / u_max / --u-max) ";
@@ -120,6 +138,7 @@ void validate(const Scenario& scenario, const SimulationOptions& o) {
   if (o.u_max) check(ranges::u_max, *o.u_max);
   validate_unreliable(scenario, o);
   validate_limit_combinations(scenario, o);
+  validate_lag_combinations(scenario);
   if (o.drones_out)
     for (int id : *o.drones_out)
       if (scenario.index_of(id) < 0) throw UsageError("--drones-out: no drone with id " + std::to_string(id) + " in the scenario");
@@ -344,6 +363,7 @@ SimulationSummary summary_header(const Scenario& scenario, const NetworkCertific
     s.input_limits = std::move(limits);
     s.anti_windup = o.anti_windup.value_or(scenario.limits.anti_windup);
   }
+  if (any_lag(scenario)) s.lags = drone_lags(scenario);
   return s;
 }
 
@@ -630,9 +650,13 @@ ClosedLoopSystem assemble_run_loop(const Scenario& scenario, const NetworkCertif
 /// What simulate says when it refuses an uncertified design.
 constexpr const char* kRefusal = "simulate refuses to run it; --force runs it anyway, labelled UNCERTIFIED";
 
-PreparedSimulation prepare_simulation(const Scenario& scenario, NetworkCertificate certificate,
+PreparedSimulation prepare_simulation(const Scenario& file_scenario, NetworkCertificate certificate,
                                       const SimulationOptions& o) {
   const auto start = Clock::now();
+  const Scenario scenario = run_scenario(file_scenario, o);  // --tau: every drone's lag
+  // The lag changes the per-drone certificate (Abar_ci(w_i, tau_i)), not the graph or the design.
+  if (o.tau && drone_lags(scenario) != drone_lags(file_scenario))
+    certificate = certify_network(scenario, certificate.graph, certificate.design, o.threads);
   validate(scenario, o);
   if (scenario.switching) validate_switched(o);
   if (!o.force) require_certified(certificate, kRefusal);
@@ -643,8 +667,9 @@ PreparedSimulation prepare_simulation(const Scenario& scenario, NetworkCertifica
   return p;
 }
 
-PreparedSimulation prepare_simulation(const Scenario& scenario, const SimulationOptions& o) {
+PreparedSimulation prepare_simulation(const Scenario& file_scenario, const SimulationOptions& o) {
   const auto start = Clock::now();
+  const Scenario scenario = run_scenario(file_scenario, o);  // --tau: every drone's lag
   validate(scenario, o);
   if (scenario.switching) validate_switched(o);
   // With switching the static stages run on the reference graph (model/switching.hpp).
@@ -658,9 +683,10 @@ PreparedSimulation prepare_simulation(const Scenario& scenario, const Simulation
   return p;
 }
 
-SimulationSummary simulate(const Scenario& scenario, const PreparedSimulation& prepared, const SimulationOptions& o,
+SimulationSummary simulate(const Scenario& file_scenario, const PreparedSimulation& prepared, const SimulationOptions& o,
                            OutputSink& sink) {
   const auto start = Clock::now();
+  const Scenario scenario = run_scenario(file_scenario, o);  // as prepare_simulation assembled it
   const NetworkCertificate& cert = prepared.certificate;
   const ClosedLoopSystem& system = prepared.system;
   if (system.coordinates() != o.coords || system.controller() != o.controller)
@@ -797,6 +823,12 @@ void print_summary(std::ostream& out, const SimulationSummary& s) {
       << (std::isfinite(s.settling_time) ? format_significant(s.settling_time) + " s" : std::string("not settled")) << "\n";
   out << "peak |u|: " << format_significant(s.peak_u) << " m/s^2\n";
   if (!s.input_limits.empty()) print_limits(out, s);
+  if (!s.lags.empty()) {
+    const auto [lo, hi] = std::minmax_element(s.lags.begin(), s.lags.end());
+    out << "inner-loop lag: tau " << format_significant(*lo);
+    if (*hi != *lo) out << " .. " << format_significant(*hi);
+    out << " s (model.md section 12; u_i is the commanded input, the drone receives a_i)\n";
+  }
   out << "converged (max|e| final <= 1 % of initial): " << (s.metrics.converged ? "yes" : "no") << "\n";
   out << "rms error (max|e| over the last half of the output times): "
       << (std::isfinite(s.metrics.rms_error) ? format_significant(s.metrics.rms_error) + " m" : std::string("inf (the run stopped early)")) << "\n";

@@ -23,13 +23,15 @@ namespace formpursuit {
 struct SweepParameter {
   /// loss, delay, sigma_p: the sampled law's links.loss, links.delay_samples (whole numbers)
   /// and noise.sigma_p at the scenario's simulation.sample_period (docs/sampled-data.md 5-7).
-  enum class Kind { all_w, one_w, mu_eta, mu_theta, sample_period, loss, delay, sigma_p } kind{Kind::all_w};
+  /// tau: every drone's inner-loop lag (model.md section 12); a point's drone abscissae are
+  /// those of Abar_ci(w_i, tau) (design/lag.hpp).
+  enum class Kind { all_w, one_w, mu_eta, mu_theta, sample_period, loss, delay, sigma_p, tau } kind{Kind::all_w};
   std::size_t drone{0};  ///< index into Scenario::drones for one_w
 
   /// loss, delay or sigma_p: a setting of the sampled law at the file's sample period.
   bool unreliable() const { return kind == Kind::loss || kind == Kind::delay || kind == Kind::sigma_p; }
 
-  /// `w`, `w_<id>`, `mu_eta`, `mu_theta`, `T`, `loss`, `delay` or `sigma_p`.
+  /// `w`, `w_<id>`, `mu_eta`, `mu_theta`, `T`, `loss`, `delay`, `sigma_p` or `tau`.
   /// @throws UsageError naming --param: unknown name, malformed id, or no drone with that id.
   static SweepParameter parse(const std::string& name, const Scenario& scenario);
 };

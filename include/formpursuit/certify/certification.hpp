@@ -15,22 +15,27 @@
 
 namespace formpursuit {
 
-/// Solution of the regulator equations Abar [X; Z] - [X; Z] Ups_i = [0; Gin Pi_i].
+/// Solution of the regulator equations Abar [X; Z] - [X; Z] Ups_i = [0; Gin Pi_i]; with an
+/// inner-loop lag (design/lag.hpp) Abar = Abar_ci(w, tau) and the unknown is [X; Z; Xa], the
+/// a rows' right-hand side being 0 (a_i = Xa varpi_i in the steady state).
 struct RegulatorSolution {
   Eigen::MatrixXd X;            ///< 6 x d
   Eigen::MatrixXd Z;            ///< (6 + 3m) x d
+  Eigen::MatrixXd Xa;           ///< 3 x d with a lag, 0 x d without
   double residual{0.0};         ///< Frobenius norm of the Sylvester residual
   double output_residual{0.0};  ///< ||C X - Pi_i||_F
   bool solvable{true};          ///< false when sigma(Abar) meets sigma(Ups_i)
 };
 
-/// Solves the regulator equations for drone design `design` at damping k* + w.
-RegulatorSolution solve_regulator(const DroneDesign& design, double k_nominal, double w);
+/// Solves the regulator equations for drone design `design` at damping k* + w and lag tau
+/// (0: none, Abar_ci(w) of section 6).
+RegulatorSolution solve_regulator(const DroneDesign& design, double k_nominal, double w, double tau = 0.0);
 
 struct DroneCertificate {
   int id{0};
   std::vector<std::complex<double>> eigenvalues_nominal;  ///< of Abar_ci(0)
-  std::vector<std::complex<double>> eigenvalues;          ///< of Abar_ci(w_i)
+  std::vector<std::complex<double>> eigenvalues;          ///< of Abar_ci(w_i) (Abar_ci(w_i, tau_i) with a lag)
+  double tau{0.0};  ///< the drone's inner-loop lag tau_i (model/lag.hpp); 0: none
   double abscissa_nominal{0.0};
   double abscissa{0.0};
   double placement_error{0.0};  ///< max relative distance of eigenvalues_nominal to the requested poles

@@ -37,8 +37,10 @@ namespace formpursuit {
 /// Indices of axis `axis` (0 = x, 1 = y, 2 = z) in Abar_ci, (12 + 3m) square: x_i position
 /// `axis`, x_i velocity 3 + axis, z_i1 position 6 + axis, z_i1 velocity 9 + axis and the
 /// internal-model states 12 + axis m, ..., 12 + axis m + m - 1 (model.md section 5 layouts).
+/// With `lag` (Abar_ci(w, tau), design/lag.hpp, (15 + 3m) square) also the lag state a_ia,
+/// 12 + 3m + axis.
 /// @throws std::invalid_argument if axis is not 0, 1 or 2 or m < 0.
-std::vector<Eigen::Index> axis_indices(int m, int axis);
+std::vector<Eigen::Index> axis_indices(int m, int axis, bool lag = false);
 
 /// M(indices, indices).
 Eigen::MatrixXd principal_submatrix(const Eigen::Ref<const Eigen::MatrixXd>& M,
@@ -47,10 +49,16 @@ Eigen::MatrixXd principal_submatrix(const Eigen::Ref<const Eigen::MatrixXd>& M,
 /// The per-axis blocks of Abar_ci(w) = Abar_c(design, k_nominal, w): three families of size
 /// 4 + m. If a future design couples the axes (an entry outside the blocks is nonzero), the
 /// whole matrix is returned as one block instead, so the result is never wrong, only slower.
-std::vector<AffineFamily> drone_axis_blocks(const DroneDesign& design, double k_nominal);
+/// With a lag tau > 0 the blocks are those of Abar_ci(w, tau) (design/lag.hpp), of size 5 + m.
+std::vector<AffineFamily> drone_axis_blocks(const DroneDesign& design, double k_nominal, double tau = 0.0);
 
-/// The evaluator of Abar_ci(w) for drone design `design` (drone_axis_blocks).
-AbscissaEvaluator drone_abscissa_evaluator(const DroneDesign& design, double k_nominal);
+/// The per-axis blocks (axis_indices) of any affine family A0 + s E on Abar_ci's states (with
+/// the lag states if `lag`); the whole family as one block if an entry couples two axes.
+std::vector<AffineFamily> split_axis_blocks(const Eigen::MatrixXd& A0, const Eigen::MatrixXd& E, int m, bool lag);
+
+/// The evaluator of Abar_ci(w) (Abar_ci(w, tau) with a lag) for drone design `design`
+/// (drone_axis_blocks). Its robustness_set is W_i, or W_i(tau) with a lag.
+AbscissaEvaluator drone_abscissa_evaluator(const DroneDesign& design, double k_nominal, double tau = 0.0);
 
 /// One interval of a robustness set, inside the search range [w_min, w_max].
 struct RobustInterval {
@@ -103,7 +111,7 @@ struct NetworkModel {
   Scenario scenario;
   GraphAnalysis graph;
   NetworkDesign design;
-  std::vector<AbscissaEvaluator> drones;  ///< indexed like Scenario::drones
+  std::vector<AbscissaEvaluator> drones;  ///< indexed like Scenario::drones; of Abar_ci(w, tau_i) with a lag
   double mu_theta_bound{0.0};             ///< sufficient bound 1 / delta(L1)
   double mu_theta_threshold{0.0};         ///< exact threshold (mu_theta_threshold)
   std::size_t size() const { return drones.size(); }

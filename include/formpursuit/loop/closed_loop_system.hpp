@@ -41,7 +41,7 @@ namespace formpursuit {
 /// The affine change of coordinates between the physical and the error state
 /// (model.md section 6): with varpi_i = col(h_i, v0) and X_i, Z_i from the regulator
 /// equations at the true w_i,
-///   x_bar_i = x_i - X_i varpi_i,  z_bar_i = z_i - Z_i varpi_i,
+///   x_bar_i = x_i - X_i varpi_i,  z_bar_i = z_i - Z_i varpi_i,  a_bar_i = a_i - Xa_i varpi_i (lag),
 ///   eta_tilde = eta - p - 1 kron eta_c*,  theta_tilde_b = theta_b - v0 - col(eta_c*, 0).
 class ErrorCoordinateMap {
  public:
@@ -70,7 +70,7 @@ class ErrorCoordinateMap {
   Target target_;
   std::vector<Formation> formations_;
   StateLayout physical_, error_;
-  std::vector<Eigen::MatrixXd> X_, Z_;
+  std::vector<Eigen::MatrixXd> X_, Z_, Xa_;  ///< Xa_: 3 x d_i with a lag (a_bar_i = a_i - Xa_i varpi_i), else 0 x d_i
   Eigen::Vector3d bias_;
   /// Drones grouped by identical Phi_i, so expm(Phi t) is computed once per group.
   std::vector<std::vector<std::size_t>> phi_groups_;

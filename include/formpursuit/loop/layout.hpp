@@ -44,6 +44,9 @@ struct DroneOffsets {
   Eigen::Index theta{-1};  ///< theta_i or theta_tilde_i, 3(n+1) entries; -1 for a seer
   Eigen::Index z{-1};      ///< z_i or z_bar_i; z_dim entries
   Eigen::Index h{-1};      ///< h_i, h_dim entries; physical coordinates only
+  /// a_i (physical) or a_bar_i (error), the applied acceleration of an inner-loop lag
+  /// (model.md section 12, design/lag.hpp); 3 entries; -1 for a drone without lag.
+  Eigen::Index a{-1};
   Eigen::Index z_dim{0};   ///< 6 + 3 m_i
   Eigen::Index h_dim{0};   ///< n_i (0 without formation)
 };
@@ -56,10 +59,12 @@ struct StateLayout {
   Eigen::Index v0_dim{0};            ///< 3(n+1)
   Eigen::Index dim{0};
 
-  /// The layout of the physical state col(x, eta, theta_B, z, v0, h) described above.
+  /// The layout of the physical state col(x, eta, theta_B, z, a_L, v0, h) described above
+  /// (a_L: the a_i of the drones with a lag, ascending index).
   static StateLayout physical(const Scenario& scenario, const GraphAnalysis& graph,
                               const NetworkDesign& design);
-  /// The layout of the error state col(eta_tilde, theta_tilde_B, delta_bar_1..N).
+  /// The layout of the error state col(eta_tilde, theta_tilde_B, delta_bar_1..N),
+  /// delta_bar_i = col(x_bar_i, z_bar_i, a_bar_i) (a_bar_i with a lag only).
   static StateLayout error(const Scenario& scenario, const GraphAnalysis& graph,
                            const NetworkDesign& design);
 };

@@ -61,6 +61,9 @@ inline constexpr RealRange sample_period{"simulation.sample_period", "--sample-p
 /// Actuator limit (model.md section 12): `limits.u_max`, a drone's `u_max`, `--u-max`; inf: none.
 inline constexpr RealRange u_max{"limits.u_max", "--u-max", 0.0, true, kInfinity, false, true,
                                  "the actuator limit is in m/s^2 per axis, > 0 (inf: no limit)"};
+/// Inner-loop lag (model.md section 12): `inner_loop.tau`, a drone's `tau`, `--tau`; 0: none.
+inline constexpr RealRange tau{"inner_loop.tau", "--tau", 0.0, false, kInfinity, true, false,
+                               "the inner-loop lag is in s, >= 0 (0: no lag)"};
 // The `links` and `noise` blocks of the sampled law (model/unreliable.hpp) and their options.
 inline constexpr RealRange loss{"links.loss", "--loss", 0.0, false, 1.0, false, false,
                                 "the loss probability per link and sample is in [0, 1]"};
@@ -88,7 +91,7 @@ inline constexpr RealRange sweep_from{"", "--from", -kInfinity, true, kInfinity,
 inline constexpr RealRange sweep_to{"", "--to", -kInfinity, true, kInfinity, true, false, ""};
 
 /// Every real-valued setting, for the docs and the tests.
-inline constexpr std::array<const RealRange*, 18> kAll{&t_end,     &dt,     &rtol,       &atol,    &sample_period, &u_max,
+inline constexpr std::array<const RealRange*, 19> kAll{&t_end,     &dt,     &rtol,       &atol,    &sample_period, &u_max, &tau,
                                                       &loss,      &sigma_p, &sigma_v,
                                                       &k_nominal, &w,      &weight,     &mu_eta,  &mu_theta,
                                                       &w_min,     &w_max,  &sweep_from, &sweep_to};

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "formpursuit/certify/certification.hpp"
+#include "formpursuit/certify/lag.hpp"
 #include "formpursuit/certify/switched.hpp"
 #include "formpursuit/loop/feedforward.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
@@ -45,6 +46,9 @@ struct Analysis {
   /// A switching scenario's certificate (model.md section 10); `certificate` and `baseline`
   /// are then those of the reference graph (model/switching.hpp reference_scenario).
   std::optional<SwitchedCertificate> switched;
+  /// With an inner-loop lag (some tau_i > 0, model.md section 12): per drone tau_max and
+  /// W_i(tau_i) (certify/lag.hpp); empty without a lag.
+  std::vector<DroneLag> lag;
 };
 
 /// Runs `analyze`: certify_network, the feedforward baseline and the sampled analysis.

@@ -43,6 +43,9 @@ struct SimulateRequest {
   /// overrides limits.anti_windup, by its core/enum_names spelling.
   std::optional<double> u_max;
   std::optional<std::string> anti_windup;
+  /// Inner-loop lag (model.md section 12, model/lag.hpp): overrides the file's inner_loop.tau
+  /// and every drone's tau (s, >= 0; 0: no lag).
+  std::optional<double> tau;
 };
 
 /// How a refusal names the options: the command line's `--linear-solver gmres`, or the Python
@@ -56,7 +59,8 @@ enum class OptionSpelling { command_line, python };
 ///         linear_solver gmres with method expm (CVODE's linear solver, and expm has none);
 ///         export_system with a sample_period (the export is the continuous loop); loss,
 ///         noise_p, noise_v or delay_samples outside the range table's bounds; u_max outside
-///         ranges::u_max (> 0, inf allowed); anti_windup not one of the schemes.
+///         ranges::u_max (> 0, inf allowed); anti_windup not one of the schemes; tau outside
+///         ranges::tau (finite, >= 0).
 SimulationOptions simulation_options(const Scenario& scenario, const SimulateRequest& request,
                                      OptionSpelling spelling = OptionSpelling::command_line);
 

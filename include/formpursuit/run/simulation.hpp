@@ -111,6 +111,10 @@ struct SimulationOptions {
   std::optional<double> u_max;
   /// `--anti-windup`: overrides the file's `limits.anti_windup`.
   std::optional<AntiWindup> anti_windup;
+  /// `--tau S`: every drone's inner-loop lag (s, model.md section 12, model/lag.hpp),
+  /// overriding the file's `inner_loop.tau` and every drone's `tau`; 0 switches the lag off.
+  /// nullopt: the file's.
+  std::optional<double> tau;
 
   /// The scenario's `simulation` block as options (everything else at its default;
   /// sample_period from `simulation.sample_period`).
@@ -177,6 +181,9 @@ struct SimulationSummary {
   /// axis's commanded |u_ia| >= u_max_i is metrics.saturated_fraction (0 without limits).
   std::vector<double> input_limits;
   AntiWindup anti_windup{AntiWindup::none};
+  /// Inner-loop lags (model.md section 12): every drone's tau_i, empty when none is > 0 (the
+  /// run is then the lag-free loop, bit for bit).
+  std::vector<double> lags;
   /// The last output time at which some axis was saturated; nullopt if none (or without limits).
   std::optional<double> last_saturation_time;
   /// Switching topologies (model.md section 10): Switching::describe(), empty for a fixed graph.
