@@ -12,6 +12,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "formpursuit/batch/montecarlo.hpp"
+#include "formpursuit/batch/sweep.hpp"
 #include "formpursuit/certify/lag.hpp"
 #include "formpursuit/certify/robustness.hpp"
 #include "formpursuit/core/errors.hpp"
@@ -337,6 +339,55 @@ TEST(Lag, SaturationFeedsTheLag) {
   o.u_max = 50.0;
   const SimulationSummary clipped = simulate(s, o);
   EXPECT_GT(clipped.metrics.saturated_fraction, 0.0);
+}
+
+// sweep --param tau and montecarlo --tau-dist: a point's drone abscissae are those of
+// Abar_ci(w_i, tau), the certificate's for the scenario with that lag.
+TEST(Lag, SweepAndMonteCarloOverTau) {
+  const Scenario plain = paper_scenario();
+  const NetworkCertificate lagged = certify_network(paper_lag(0.05));
+  const NetworkCertificate free_cert = certify_network(plain);
+  SweepSpec spec;
+  spec.param = "tau";
+  spec.values = {0.0, 0.05};
+  const SweepEvaluator ev(plain, spec);
+  const SweepPoint p0 = ev.evaluate(0), p1 = ev.evaluate(1);
+  for (std::size_t i = 0; i < plain.drones.size(); ++i) {
+    // The same eigenvalues by two routes (Hessenberg QR of the axis blocks, the full matrix):
+    // equal to rounding, 1e-9 relative.
+    EXPECT_NEAR(p0.drone_abscissa[i], free_cert.drones[i].abscissa, 1e-9 * std::abs(free_cert.drones[i].abscissa));
+    EXPECT_NEAR(p1.drone_abscissa[i], lagged.drones[i].abscissa, 1e-9 * std::abs(lagged.drones[i].abscissa));
+  }
+  EXPECT_NEAR(p1.network_abscissa, lagged.network_abscissa, 1e-9 * std::abs(lagged.network_abscissa));
+  spec.values = {-0.1};
+  EXPECT_THROW(SweepEvaluator(plain, spec), UsageError);
+
+  MonteCarloSpec mc;
+  mc.tau = Distribution::parse("fixed:0.05", "--tau-dist");
+  const MonteCarloEvaluator mev(plain, mc);
+  EXPECT_NE(mev.header().find(",tau\n"), std::string::npos) << mev.header();
+  const SampleResult r = mev.evaluate(3);
+  ASSERT_TRUE(r.parameters.tau.has_value());
+  EXPECT_EQ(*r.parameters.tau, 0.05);
+  for (std::size_t i = 0; i < plain.drones.size(); ++i)
+    EXPECT_NEAR(r.abscissa.drones[i], lagged.drones[i].abscissa, 1e-9 * std::abs(lagged.drones[i].abscissa));
+  // A uniform lag is drawn from its own stream: inside its range, and different per sample.
+  mc.tau = Distribution::parse("uniform:0:0.1", "--tau-dist");
+  const MonteCarloEvaluator uev(plain, mc);
+  const double t0 = *uev.parameters(0).tau, t1 = *uev.parameters(1).tau;
+  EXPECT_NE(t0, t1);
+  EXPECT_GE(t0, 0.0);
+  EXPECT_LE(t0, 0.1);
+  // The w draws do not move when a lag is drawn too (separate streams).
+  MonteCarloSpec w_only;
+  w_only.w = Distribution::parse("uniform:-1:2", "--w-dist");
+  MonteCarloSpec w_tau = w_only;
+  w_tau.tau = mc.tau;
+  EXPECT_EQ(MonteCarloEvaluator(plain, w_only).parameters(7).w, MonteCarloEvaluator(plain, w_tau).parameters(7).w);
+  mc.tau = Distribution::parse("normal:0.05:0.01", "--tau-dist");
+  EXPECT_THROW(MonteCarloEvaluator(plain, mc), UsageError);
+  mc.tau = Distribution::parse("fixed:-1", "--tau-dist");
+  EXPECT_THROW(MonteCarloEvaluator(plain, mc), UsageError);
 }
 
 }  // namespace

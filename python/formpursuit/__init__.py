@@ -681,7 +681,7 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
                mu_eta_dist: Optional[str] = None, mu_theta_dist: Optional[str] = None, threads: int = 0,
                simulate: bool = False, out: Optional[PathLike] = None, resume: bool = False,
                force: bool = False, loss_dist: Optional[str] = None,
-               vary_seeds: bool = False) -> MonteCarlo:
+               vary_seeds: bool = False, tau_dist: Optional[str] = None) -> MonteCarlo:
     """Monte Carlo over the uncertain parameters (``formpursuit montecarlo``): per sample k
     draw each drone's w_i, mu_eta and mu_theta, evaluate every drone's abscissa, the network
     abscissa and stable. Row k depends only on (seed, k): the same rows for any thread count.
@@ -704,6 +704,9 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
             [0, 1]; the CLI's ``--loss-dist``); needs simulate and simulation.sample_period.
         vary_seeds: sample k runs with link and noise seeds derived from (seed, k) (the CLI's
             ``--vary-seeds``; with simulate).
+        tau_dist: DIST of every drone's inner-loop lag tau in s per sample (``"fixed:S"`` or
+            ``"uniform:LO:HI"``, values >= 0; the CLI's ``--tau-dist``, model.md section 12):
+            the abscissae are those of Abar_ci(w_i, tau); a last column ``tau``.
 
     Returns:
         :class:`MonteCarlo`.
@@ -714,5 +717,5 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
     """
     raw = _core.montecarlo(_handle(scenario), int(samples), int(seed), w_dist or "", mu_eta_dist or "",
                            mu_theta_dist or "", int(threads), bool(simulate), _path(out), bool(resume),
-                           bool(force), loss_dist or "", bool(vary_seeds))
+                           bool(force), loss_dist or "", bool(vary_seeds), tau_dist or "")
     return MonteCarlo(raw)

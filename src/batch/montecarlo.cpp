@@ -12,6 +12,7 @@
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/core/limits.hpp"
 #include "formpursuit/core/rng.hpp"
+#include "formpursuit/model/lag.hpp"
 #include "formpursuit/model/ranges.hpp"
 
 namespace formpursuit {
@@ -118,9 +119,16 @@ MonteCarloEvaluator::MonteCarloEvaluator(const Scenario& scenario, MonteCarloSpe
     if (!in_unit)
       throw UsageError("--loss-dist: expected fixed:P or uniform:LO:HI within [0, 1] (a probability), got " + spec_.loss.describe());
   }
+  if (spec_.tau.kind != Distribution::Kind::keep) {
+    const bool nonnegative = spec_.tau.kind != Distribution::Kind::normal && spec_.tau.a >= 0.0 &&
+                             (spec_.tau.kind == Distribution::Kind::fixed || spec_.tau.b >= 0.0);
+    if (!nonnegative)
+      throw UsageError("--tau-dist: expected fixed:S or uniform:LO:HI with values >= 0 (an inner-loop lag in s), got " +
+                       spec_.tau.describe());
+  }
   if (spec_.vary_seeds && !loss && !scenario.links && !scenario.noise)
     throw UsageError("--vary-seeds: the scenario has no links or noise block (and no --loss-dist): no seed to vary");
-  if (!needs_draw(spec_.w))
+  if (!needs_draw(spec_.w) && spec_.tau.kind == Distribution::Kind::keep)
     for (std::size_t i = 0; i < model_.size(); ++i)
       fixed_drone_abscissa_.push_back(model_.drones[i].abscissa(spec_.w.draw(0.5, 0.5, scenario.drones[i].w)));
   if (!needs_draw(spec_.mu_theta))
@@ -141,6 +149,7 @@ SampleParameters MonteCarloEvaluator::parameters(std::uint64_t k) const {
     p.link_seed = counter_bits(spec_.seed, k, link_seed_stream(N), 0);
     p.noise_seed = counter_bits(spec_.seed, k, noise_seed_stream(N), 0);
   }
+  if (spec_.tau.kind != Distribution::Kind::keep) p.tau = draw(spec_.tau, spec_.seed, k, tau_stream(N), s.inner_loop.tau);
   return p;
 }
 
@@ -149,8 +158,14 @@ SampleResult MonteCarloEvaluator::evaluate(std::uint64_t k, const std::function<
   r.index = k;
   r.parameters = parameters(k);
   std::vector<double> drones = fixed_drone_abscissa_;
-  if (drones.empty())
+  if (r.parameters.tau) {  // every drone's lag: Abar_ci(w_i, tau) (certify/robustness.hpp)
+    drones.clear();
+    for (std::size_t i = 0; i < model_.size(); ++i)
+      drones.push_back(drone_abscissa_evaluator(model_.design.drones[i], model_.scenario.drones[i].k_nominal, *r.parameters.tau)
+                           .abscissa(r.parameters.w[i]));
+  } else if (drones.empty()) {
     for (std::size_t i = 0; i < model_.size(); ++i) drones.push_back(model_.drones[i].abscissa(r.parameters.w[i]));
+  }
   const double theta =
       needs_draw(spec_.mu_theta) ? model_theta_error_abscissa(model_, r.parameters.mu_theta) : fixed_theta_error_;
   r.abscissa = combine_network_abscissa(std::move(drones), theta, model_consensus_abscissa(model_, r.parameters.mu_eta));
@@ -164,6 +179,7 @@ SampleResult MonteCarloEvaluator::evaluate(std::uint64_t k, const std::function<
       variant.links = links;
     }
     if (q.noise_seed && variant.noise) variant.noise->seed = *q.noise_seed;
+    if (q.tau) variant = with_lag(variant, *q.tau);
     r.simulation = simulation_metrics(variant, model_, cancelled, std::nullopt, spec_.force);
   }
   return r;
@@ -179,11 +195,13 @@ std::string MonteCarloEvaluator::header() const {
   // After every earlier column, so that their positions do not move.
   if (spec_.loss.kind != Distribution::Kind::keep) h += ",loss";
   if (spec_.vary_seeds) h += ",link_seed,noise_seed";
+  if (spec_.tau.kind != Distribution::Kind::keep) h += ",tau";
   return h + "\n";
 }
 
 std::size_t MonteCarloEvaluator::columns() const { return 5 + 2 * model_.size() + (spec_.simulate ? SimulationMetrics::columns() : 0) +
-                                                    (spec_.loss.kind != Distribution::Kind::keep ? 1 : 0) + (spec_.vary_seeds ? 2 : 0); }
+                                                    (spec_.loss.kind != Distribution::Kind::keep ? 1 : 0) + (spec_.vary_seeds ? 2 : 0) +
+                                                    (spec_.tau.kind != Distribution::Kind::keep ? 1 : 0); }
 
 std::string MonteCarloEvaluator::row(const SampleResult& r) const {
   std::string out = std::to_string(r.index);
@@ -206,6 +224,7 @@ std::string MonteCarloEvaluator::row(const SampleResult& r) const {
     out += ',' + std::to_string(*r.parameters.link_seed);
     out += ',' + std::to_string(*r.parameters.noise_seed);
   }
+  if (r.parameters.tau) add(*r.parameters.tau);
   out += '\n';
   return out;
 }

@@ -28,7 +28,7 @@ struct MonteCarloArguments {
   std::string scenario;
   std::uint64_t samples{0};
   std::uint64_t seed{1};
-  std::string w_dist, mu_eta_dist, mu_theta_dist, loss_dist;
+  std::string w_dist, mu_eta_dist, mu_theta_dist, loss_dist, tau_dist;
   bool vary_seeds{false};
   unsigned threads{0};
   bool simulate{false};
@@ -48,6 +48,7 @@ MonteCarloSpec make_spec(const MonteCarloArguments& a) {
   spec.force = a.force;
   spec.loss = Distribution::parse(a.loss_dist, "--loss-dist");
   spec.vary_seeds = a.vary_seeds;
+  spec.tau = Distribution::parse(a.tau_dist, "--tau-dist");
   return spec;
 }
 
@@ -168,6 +169,8 @@ constexpr const char* kDescription =
     "--loss-dist DIST (fixed or uniform within [0, 1]) draws links.loss per sample and --vary-seeds runs\n"
     "sample k with link and noise seeds derived from (seed, k) (both need --simulate and the scenario's\n"
     "simulation.sample_period: the sampled law; docs/sampled-data.md section 8).\n"
+    "--tau-dist DIST (fixed or uniform, values >= 0, s) draws every drone's inner-loop lag per sample\n"
+    "(model.md section 12): the abscissae are those of Abar_ci(w_i, tau); a last column tau.\n"
     "See docs/robustness.md.";
 
 }  // namespace
@@ -187,6 +190,8 @@ Action register_montecarlo(CLI::App& app) {
                 "with --simulate: run a design that is not certified (refused otherwise, exit 4), and simulate "
                 "samples whose design is not certified");
   cmd->add_option("--loss-dist", a->loss_dist, "distribution of links.loss per sample, fixed or uniform in [0, 1] (with --simulate)")
+      ->type_name("DIST");
+  cmd->add_option("--tau-dist", a->tau_dist, "distribution of every drone's inner-loop lag tau per sample, s (fixed or uniform, >= 0)")
       ->type_name("DIST");
   cmd->add_flag("--vary-seeds", a->vary_seeds, "sample k's link and noise seeds derived from (seed, k) (with --simulate)");
   cmd->add_option("--out", a->out, "append the rows to this CSV as they finish")->type_name("FILE.csv");

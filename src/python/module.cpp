@@ -488,7 +488,7 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
                                 const std::string& w_dist, const std::string& mu_eta_dist,
                                 const std::string& mu_theta_dist, unsigned threads, bool simulate_samples,
                                 const std::string& out, bool resume, bool force, const std::string& loss_dist,
-                                bool vary_seeds) {
+                                bool vary_seeds, const std::string& tau_dist) {
   // The CLI's order of checks (src/cli/montecarlo_command.cpp): counts and distributions
   // before the scenario's design.
   check_sample_count(samples);
@@ -502,6 +502,7 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
   spec.force = force;
   spec.loss = Distribution::parse(loss_dist, "loss_dist");
   spec.vary_seeds = vary_seeds;
+  spec.tau = Distribution::parse(tau_dist, "tau_dist");
   const Cancellation cancel;
   std::string header, rows_text;
   std::vector<double> values;
@@ -679,5 +680,5 @@ PYBIND11_MODULE(_core, m) {
         py::arg("values"));
   m.def("montecarlo", &run_montecarlo_samples, py::arg("scenario"), py::arg("samples"), py::arg("seed"),
         py::arg("w_dist"), py::arg("mu_eta_dist"), py::arg("mu_theta_dist"), py::arg("threads"), py::arg("simulate"),
-        py::arg("out"), py::arg("resume"), py::arg("force"), py::arg("loss_dist"), py::arg("vary_seeds"));
+        py::arg("out"), py::arg("resume"), py::arg("force"), py::arg("loss_dist"), py::arg("vary_seeds"), py::arg("tau_dist"));
 }

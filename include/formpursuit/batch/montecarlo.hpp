@@ -51,6 +51,9 @@ inline constexpr std::uint64_t kFirstWStream = 2;
 inline std::uint64_t loss_stream(std::size_t drones) { return kFirstWStream + drones; }
 inline std::uint64_t link_seed_stream(std::size_t drones) { return kFirstWStream + drones + 1; }
 inline std::uint64_t noise_seed_stream(std::size_t drones) { return kFirstWStream + drones + 2; }
+/// With N drones: stream 5 + N draws every drone's inner-loop lag tau (--tau-dist, counters 0
+/// and 1; model.md section 12).
+inline std::uint64_t tau_stream(std::size_t drones) { return kFirstWStream + drones + 3; }
 
 struct MonteCarloSpec {
   std::uint64_t seed{1};
@@ -67,6 +70,10 @@ struct MonteCarloSpec {
   /// `--vary-seeds`: sample k runs with link and noise seeds derived from (seed, k); needs
   /// simulate and a `links` or `noise` block (or --loss-dist).
   bool vary_seeds{false};
+  /// Every drone's inner-loop lag tau per sample (`--tau-dist`; fixed or uniform with
+  /// values >= 0, s): the drones' abscissae are those of Abar_ci(w_i, tau) and, with
+  /// simulate, the lagged loop runs. Keep: the scenario's lags as they are.
+  Distribution tau;
 };
 
 struct SampleParameters {
@@ -76,6 +83,7 @@ struct SampleParameters {
   std::optional<double> loss;                ///< --loss-dist
   std::optional<std::uint64_t> link_seed;    ///< --vary-seeds
   std::optional<std::uint64_t> noise_seed;   ///< --vary-seeds
+  std::optional<double> tau;                 ///< --tau-dist
 };
 
 struct SampleResult {
