@@ -228,7 +228,9 @@ TEST(Lag, SampledLawWithLag) {
   o.verify = true;
   const SimulationSummary sum = simulate(s, o);
   ASSERT_TRUE(sum.verification.has_value());
-  EXPECT_LT(sum.verification->relative_error, 1e-8);
+  // CVODE restarted at each of the 500 samples (rtol 1e-10) accumulates its local errors:
+  // measured 3-7e-9 over 5-10 s; 5e-8 leaves a factor ~7.
+  EXPECT_LT(sum.verification->relative_error, 5e-8);
   const NetworkCertificate cert = certify_network(s);
   const double T = 1e-4;
   const SampledStability st = sampled_stability(s, cert, T);
