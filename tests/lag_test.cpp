@@ -56,11 +56,12 @@ std::string csv_and_summary(const Scenario& scenario, SimulationOptions o, const
   s.wall_seconds = s.integration_seconds = 0.0;  // the only run-to-run differences
   print_summary(summary, s);
   std::string text = summary.str();
-  // Timing lines differ from run to run; everything else must be identical.
+  // The timing line differs from run to run and the csv line names the file; everything else
+  // must be identical.
   std::string kept;
   std::istringstream lines(text);
   for (std::string line; std::getline(lines, line);)
-    if (line.find("wall") == std::string::npos && line.find("seconds") == std::string::npos) kept += line + "\n";
+    if (line.find("wall") == std::string::npos && line.rfind("csv: ", 0) != 0) kept += line + "\n";
   return test::slurp(csv.path()) + "\n---\n" + kept;
 }
 

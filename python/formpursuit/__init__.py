@@ -609,7 +609,9 @@ def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float]
     Args:
         scenario: the scenario (None: the paper scenario).
         param: ``"w_<id>"`` (one drone's w_i), ``"w"`` (every w_i), ``"mu_eta"``,
-            ``"mu_theta"`` or ``"T"`` (the sample period: spectral radii of the sampled loop).
+            ``"mu_theta"``, ``"T"`` (the sample period: spectral radii of the sampled loop),
+            ``"loss"``, ``"delay"``, ``"sigma_p"`` or ``"tau"`` (every drone's inner-loop lag:
+            abscissae of Abar_ci(w_i, tau), model.md section 12).
         start, stop: the first and last value (or ``start`` = the sequence of values, 1 ..
             1,000,000 of them).
         count: number of values, 1 .. 1,000,000.

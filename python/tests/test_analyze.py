@@ -28,3 +28,15 @@ def test_edited_scenario_is_the_file_s(cli, paper, tmp_path):
     path = tmp_path / "edited.json"
     path.write_text(s.to_json())
     assert fp.analyze(s).to_dict() == json.loads(cli("analyze", path, "--json", "-"))
+
+
+def test_inner_loop_lag_keys(cli, paper, tmp_path):
+    s = paper.copy().edit(lambda d: d.update(inner_loop={"tau": 0.05}))
+    path = tmp_path / "lag.json"
+    path.write_text(s.to_json())
+    r = fp.analyze(s).to_dict()
+    assert r == json.loads(cli("analyze", path, "--json", "-"))
+    lag = r["lag"]["drones"]
+    assert [d["tau"] for d in lag] == [0.05] * 4
+    assert all(0.05 < d["tau_max"] < 1 for d in lag) and all(d["w_in_W_tau"] for d in lag)
+    assert "lag" not in fp.analyze(paper).to_dict()

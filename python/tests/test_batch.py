@@ -171,3 +171,22 @@ def test_montecarlo_loss_and_seeds_like_the_cli(cli, paper, tmp_path):
     columns, values = read_csv(out)
     assert columns == r.columns
     assert same(r.values[:, :-2], values[:, :-2])
+
+
+def test_montecarlo_tau_dist_like_the_cli(cli, paper, tmp_path):
+    out = tmp_path / "cli.csv"
+    cli("montecarlo", "--samples", 4, "--tau-dist", "uniform:0:0.2", "--seed", 3, "--out", out)
+    r = fp.montecarlo(paper, 4, seed=3, tau_dist="uniform:0:0.2")
+    assert r.columns[-1] == "tau"
+    columns, values = read_csv(out)
+    assert columns == r.columns
+    assert same(r.values, values)
+
+
+def test_sweep_tau_like_the_cli(cli, paper, tmp_path):
+    out = tmp_path / "cli.csv"
+    cli("sweep", "--param", "tau", "--from", 0, "--to", 0.3, "--count", 4, "--out", out)
+    r = fp.sweep(paper, "tau", 0, 0.3, 4)
+    columns, values = read_csv(out)
+    assert columns == r.columns
+    assert same(r.values, values)

@@ -65,6 +65,9 @@ def test_shapes_dtypes_views_and_pandas(paper):
     (dict(u_max=50, t_end=5), ["--u-max", 50, "--t-end", 5]),
     (dict(u_max=50, anti_windup="observer", t_end=5), ["--u-max", 50, "--anti-windup", "observer", "--t-end", 5]),
     (dict(u_max=50, sample_period=0.01, t_end=3), ["--u-max", 50, "--sample-period", 0.01, "--t-end", 3]),
+    (dict(tau=0.05, t_end=5), ["--tau", 0.05, "--t-end", 5]),
+    (dict(tau=0.05, coords="error", t_end=5), ["--tau", 0.05, "--coords", "error", "--t-end", 5]),
+    (dict(tau=0.05, sample_period=0.01, t_end=3), ["--tau", 0.05, "--sample-period", 0.01, "--t-end", 3]),
     (dict(sample_period=0.01, t_end=2, loss=0.3, loss_policy="hold", delay_samples=2, link_seed=4,
           noise_p=0.1, noise_v=0.05, noise_seed=3),
      ["--sample-period", 0.01, "--t-end", 2, "--loss", 0.3, "--loss-policy", "hold", "--delay-samples", 2,
@@ -130,3 +133,11 @@ def test_links_need_the_sampled_law(paper):
         fp.simulate(paper, t_end=1, loss=0.1)
     with pytest.raises(fp.UsageError):
         fp.simulate(paper, t_end=1, sample_period=0.01, loss=1.5)
+
+
+def test_inner_loop_lag(paper):
+    s = fp.simulate(paper, t_end=2, tau=0.05).summary
+    assert s["lags"] == [0.05] * 4 and s["state_dim"] == 156
+    assert fp.simulate(paper, t_end=2, tau=0).summary["lags"] == []
+    with pytest.raises(fp.UsageError, match="--tau|tau"):
+        fp.simulate(paper, t_end=1, tau=-1)

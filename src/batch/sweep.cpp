@@ -66,6 +66,12 @@ void validate_periods(const Scenario& scenario, const std::vector<double>& value
                        " s); every output must be a sampling instant: choose --from/--to/--count so that it does");
 }
 
+/// --param tau: every value an inner-loop lag (ranges::tau: finite, >= 0).
+void validate_lags(const std::vector<double>& values) {
+  for (double x : values)
+    if (const auto why = range_violation(ranges::tau, x)) throw UsageError("--param tau: " + *why);
+}
+
 /// Given values, checked: 1 .. kMaxSweepPoints of them, each finite (--values).
 std::vector<double> given_values(const SweepSpec& s, const SweepParameter& p, const Scenario& scenario) {
   if (s.values.size() > static_cast<std::size_t>(kMaxSweepPoints))
@@ -75,6 +81,7 @@ std::vector<double> given_values(const SweepSpec& s, const SweepParameter& p, co
     if (const auto why = range_violation(ranges::sweep_from, s.values[k]))
       throw UsageError("--values: value " + std::to_string(k + 1) + ": " + *why);
   if (p.kind == SweepParameter::Kind::sample_period) validate_periods(scenario, s.values, s.simulate);
+  if (p.kind == SweepParameter::Kind::tau) validate_lags(s.values);
   return s.values;
 }
 
@@ -91,9 +98,7 @@ std::vector<double> sweep_values(const SweepSpec& s, const SweepParameter& p, co
                 : k + 1 == s.count ? s.to
                                    : s.from + (s.to - s.from) * k / (s.count - 1));
   if (p.kind == SweepParameter::Kind::sample_period) validate_periods(scenario, v, s.simulate);
-  if (p.kind == SweepParameter::Kind::tau)
-    for (double x : v)
-      if (const auto why = range_violation(ranges::tau, x)) throw UsageError("--param tau: " + *why);
+  if (p.kind == SweepParameter::Kind::tau) validate_lags(v);
   if (p.unreliable()) {
     if (!scenario.simulation.sample_period)
       throw UsageError("--param " + s.param + ": a setting of the sampled-data law; the scenario needs simulation.sample_period");

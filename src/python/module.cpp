@@ -258,6 +258,7 @@ py::dict summary_dict(const SimulationSummary& s) {
   d["input_limits"] = s.input_limits;  // [] without a finite limit (model.md section 12)
   d["anti_windup"] = std::string(enum_name(s.anti_windup));
   d["last_saturation_time"] = optional_double(s.last_saturation_time);
+  d["lags"] = s.lags;  // [] without an inner-loop lag (model.md section 12)
   d["converged"] = s.metrics.converged;
   d["rms_error"] = s.metrics.rms_error;
   d["saturated_fraction"] = s.metrics.saturated_fraction;

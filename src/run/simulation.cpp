@@ -90,11 +90,6 @@ void validate_unreliable(const Scenario& scenario, const SimulationOptions& o) {
                      "links and noise runs on one fixed graph); remove the `links` / `noise` block or the `switching` block");
 }
 
-/// Actuator limits (model.md section 12) were built for the fixed graph's continuous loop and
-/// its CVODE sampled loop only: with a switching topology, or with links / noise (propagated by
-/// the exact sampled transition, which cannot clip), the limit would be silently ignored, so
-/// the combination is refused (exit 2).
-/// @throws UsageError for a finite limit with `switching`, `links` or `noise`.
 /// The scenario a run integrates: the file's with --tau (SimulationOptions::tau) applied.
 /// @throws UsageError for a tau outside ranges::tau.
 Scenario run_scenario(const Scenario& file_scenario, const SimulationOptions& o) {
@@ -112,6 +107,11 @@ void validate_lag_combinations(const Scenario& scenario) {
                      "yet; remove the `switching` block or the lag (--tau 0)");
 }
 
+/// Actuator limits (model.md section 12) were built for the fixed graph's continuous loop and
+/// its CVODE sampled loop only: with a switching topology, or with links / noise (propagated by
+/// the exact sampled transition, which cannot clip), the limit would be silently ignored, so
+/// the combination is refused (exit 2).
+/// @throws UsageError for a finite limit with `switching`, `links` or `noise`.
 void validate_limit_combinations(const Scenario& scenario, const SimulationOptions& o) {
   if (!any_input_limit(drone_input_limits(scenario, o.u_max))) return;
   const std::string why = "the actuator limit (limits.u_max / u_max / --u-max) ";
