@@ -427,7 +427,7 @@ struct InvalidCase {
 // clang-format off
 const InvalidCase kInvalidCases[] = {
   {"unknown-drone-key", "drones[1] (id 2).formatoin",
-   "unknown key; allowed keys here: id, k_nominal, w, sees_target, p0, v0, formation, design, u_max (did you mean \"formation\"?)"},
+   "unknown key; allowed keys here: id, k_nominal, w, sees_target, p0, v0, formation, design, u_max, tau (did you mean \"formation\"?)"},
   {"unknown-top-level-key", "gain", "unknown key; allowed keys here: name, target, drones"},
   {"phi-wrong-shape", "drones[1] (id 2).formation.Phi", "expected a 3 x 3 matrix (h0 has 3 entries), got 2 x 3"},
   {"phi-output-wrong-shape", "drones[1] (id 2).formation.phi", "expected a 3 x 2 matrix (one row per axis; h0 has 2 entries), got 2 x 2"},
