@@ -398,7 +398,8 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
              delay_samples: Optional[int] = None, link_seed: Optional[int] = None,
              noise_p: Optional[float] = None, noise_v: Optional[float] = None,
              noise_seed: Optional[int] = None, u_max: Optional[float] = None,
-             anti_windup: Optional[str] = None, tau: Optional[float] = None) -> Run:
+             anti_windup: Optional[str] = None, switch_seed: Optional[int] = None,
+             tau: Optional[float] = None) -> Run:
     """Simulates the networked closed loop x' = A x (``formpursuit simulate``, model.md
     section 5) from t = 0 to t_end with outputs at 0, dt, 2 dt, ..., t_end. Options left at
     None take the scenario's ``simulation`` block (60 s, 0.05 s, 1e-10, 1e-10 for the paper).
@@ -441,10 +442,13 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
             ``summary["last_saturation_time"]`` report it.
         anti_windup: ``"none"`` or ``"observer"`` (the CLI's ``--anti-windup``: the
             controller gains Lambda_i (sat(u_i) - u_i), docs/flight-loop.md section 2).
+        switch_seed: the seed of a random switching signal (model.md section 10; the CLI's
+            ``--switch-seed``), overriding ``switching.random.seed``; a UsageError unless the
+            scenario has random switching.
         tau: every drone's inner-loop lag in s (the CLI's ``--tau``, model.md section 12):
             tau a_i' = sat(u_i) - a_i, v_i' = -k_i v_i + a_i, overriding the scenario's
             ``inner_loop.tau`` and drones' ``tau``; ``0`` switches the lag off
-            (docs/flight-loop.md section 4).
+            (docs/flight-loop.md section 5).
 
     Returns:
         :class:`Run`. A diverging run (some w_i outside its robustness set) is a result
@@ -467,7 +471,7 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
                          None if export_system is None else _os.fspath(export_system), int(threads),
                          bool(force), loss, loss_policy, delay_samples, link_seed, noise_p, noise_v,
                          noise_seed, None if u_max is None else float(u_max), anti_windup,
-                         None if tau is None else float(tau))
+                         switch_seed, None if tau is None else float(tau))
     return Run(raw)
 
 
@@ -610,8 +614,11 @@ def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float]
         scenario: the scenario (None: the paper scenario).
         param: ``"w_<id>"`` (one drone's w_i), ``"w"`` (every w_i), ``"mu_eta"``,
             ``"mu_theta"``, ``"T"`` (the sample period: spectral radii of the sampled loop),
-            ``"loss"``, ``"delay"``, ``"sigma_p"`` or ``"tau"`` (every drone's inner-loop lag:
-            abscissae of Abar_ci(w_i, tau), model.md section 12).
+            ``"loss"``, ``"delay"``, ``"sigma_p"`` (the sampled law's links and noise),
+            ``"period"`` (a periodic switching schedule rescaled to each period, every
+            interval in proportion: columns ``rho_eta``, ``rho_theta`` appended),
+            ``"dwell"`` (random switching's dwell time; needs simulate) or ``"tau"`` (every
+            drone's inner-loop lag: abscissae of Abar_ci(w_i, tau), model.md section 12).
         start, stop: the first and last value (or ``start`` = the sequence of values, 1 ..
             1,000,000 of them).
         count: number of values, 1 .. 1,000,000.
@@ -652,8 +659,10 @@ class MonteCarlo(_Table):
             saturated_fraction`` with simulate).
         values: the rows (float array; ``sample`` holds the index, ``stable`` 1.0 or 0.0).
         summary: P(stable) with its 95 % Wilson interval, the 5/50/95 % quantiles of the
-            network margin, the worst sample and its parameters (dict); None on the ranks
-            other than 0 of an MPI run.
+            network margin, the worst sample and its parameters (dict); with simulate also
+            ``runs``, ``converged``, ``p_converged`` and ``converged_wilson_interval`` (the
+            runs' P(converged), model.md section 11; None without simulate, ``runs`` 0);
+            None on the ranks other than 0 of an MPI run.
         rank, ranks: this process's rank and the number of ranks (0 and 1 unless an MPI
             launcher started it: docs/python.md "MPI"); only rank 0 (``root``) holds the rows.
     """
@@ -670,6 +679,11 @@ class MonteCarlo(_Table):
     def p_stable(self) -> Optional[float]:
         """The share of stable samples (None on the ranks other than 0 of an MPI run)."""
         return self.summary["p_stable"] if self.summary is not None else None
+
+    @property
+    def p_converged(self) -> Optional[float]:
+        """The share of converged runs (with simulate; None without, or on ranks other than 0)."""
+        return self.summary["p_converged"] if self.summary is not None else None
 
     def __repr__(self) -> str:
         if self.summary is None:
