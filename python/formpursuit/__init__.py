@@ -398,7 +398,8 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
              delay_samples: Optional[int] = None, link_seed: Optional[int] = None,
              noise_p: Optional[float] = None, noise_v: Optional[float] = None,
              noise_seed: Optional[int] = None, u_max: Optional[float] = None,
-             anti_windup: Optional[str] = None, switch_seed: Optional[int] = None) -> Run:
+             anti_windup: Optional[str] = None, switch_seed: Optional[int] = None,
+             tau: Optional[float] = None) -> Run:
     """Simulates the networked closed loop x' = A x (``formpursuit simulate``, model.md
     section 5) from t = 0 to t_end with outputs at 0, dt, 2 dt, ..., t_end. Options left at
     None take the scenario's ``simulation`` block (60 s, 0.05 s, 1e-10, 1e-10 for the paper).
@@ -444,6 +445,10 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
         switch_seed: the seed of a random switching signal (model.md section 10; the CLI's
             ``--switch-seed``), overriding ``switching.random.seed``; a UsageError unless the
             scenario has random switching.
+        tau: every drone's inner-loop lag in s (the CLI's ``--tau``, model.md section 12):
+            tau a_i' = sat(u_i) - a_i, v_i' = -k_i v_i + a_i, overriding the scenario's
+            ``inner_loop.tau`` and drones' ``tau``; ``0`` switches the lag off
+            (docs/flight-loop.md section 5).
 
     Returns:
         :class:`Run`. A diverging run (some w_i outside its robustness set) is a result
@@ -466,7 +471,7 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
                          None if export_system is None else _os.fspath(export_system), int(threads),
                          bool(force), loss, loss_policy, delay_samples, link_seed, noise_p, noise_v,
                          noise_seed, None if u_max is None else float(u_max), anti_windup,
-                         switch_seed)
+                         switch_seed, None if tau is None else float(tau))
     return Run(raw)
 
 
@@ -611,8 +616,9 @@ def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float]
             ``"mu_theta"``, ``"T"`` (the sample period: spectral radii of the sampled loop),
             ``"loss"``, ``"delay"``, ``"sigma_p"`` (the sampled law's links and noise),
             ``"period"`` (a periodic switching schedule rescaled to each period, every
-            interval in proportion: columns ``rho_eta``, ``rho_theta`` appended) or
-            ``"dwell"`` (random switching's dwell time; needs simulate).
+            interval in proportion: columns ``rho_eta``, ``rho_theta`` appended),
+            ``"dwell"`` (random switching's dwell time; needs simulate) or ``"tau"`` (every
+            drone's inner-loop lag: abscissae of Abar_ci(w_i, tau), model.md section 12).
         start, stop: the first and last value (or ``start`` = the sequence of values, 1 ..
             1,000,000 of them).
         count: number of values, 1 .. 1,000,000.
@@ -691,7 +697,7 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
                mu_eta_dist: Optional[str] = None, mu_theta_dist: Optional[str] = None, threads: int = 0,
                simulate: bool = False, out: Optional[PathLike] = None, resume: bool = False,
                force: bool = False, loss_dist: Optional[str] = None,
-               vary_seeds: bool = False) -> MonteCarlo:
+               vary_seeds: bool = False, tau_dist: Optional[str] = None) -> MonteCarlo:
     """Monte Carlo over the uncertain parameters (``formpursuit montecarlo``): per sample k
     draw each drone's w_i, mu_eta and mu_theta, evaluate every drone's abscissa, the network
     abscissa and stable. Row k depends only on (seed, k): the same rows for any thread count.
@@ -714,6 +720,9 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
             [0, 1]; the CLI's ``--loss-dist``); needs simulate and simulation.sample_period.
         vary_seeds: sample k runs with link and noise seeds derived from (seed, k) (the CLI's
             ``--vary-seeds``; with simulate).
+        tau_dist: DIST of every drone's inner-loop lag tau in s per sample (``"fixed:S"`` or
+            ``"uniform:LO:HI"``, values >= 0; the CLI's ``--tau-dist``, model.md section 12):
+            the abscissae are those of Abar_ci(w_i, tau); a last column ``tau``.
 
     Returns:
         :class:`MonteCarlo`.
@@ -724,5 +733,5 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
     """
     raw = _core.montecarlo(_handle(scenario), int(samples), int(seed), w_dist or "", mu_eta_dist or "",
                            mu_theta_dist or "", int(threads), bool(simulate), _path(out), bool(resume),
-                           bool(force), loss_dist or "", bool(vary_seeds))
+                           bool(force), loss_dist or "", bool(vary_seeds), tau_dist or "")
     return MonteCarlo(raw)

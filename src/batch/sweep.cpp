@@ -13,6 +13,7 @@
 #include "formpursuit/loop/sampled_data.hpp"
 #include "formpursuit/loop/unreliable_links.hpp"
 #include "formpursuit/certify/switched.hpp"
+#include "formpursuit/model/lag.hpp"
 #include "formpursuit/model/ranges.hpp"
 #include "formpursuit/model/switch_variants.hpp"
 #include "formpursuit/model/switching.hpp"
@@ -43,6 +44,7 @@ Parameters parameters_at(const SweepParameter& p, const Scenario& scenario, doub
     case SweepParameter::Kind::sigma_p: break;  // the sampled law's settings: see unreliable_point()
     case SweepParameter::Kind::period:
     case SweepParameter::Kind::dwell: break;  // the switching signal: see switching_point()
+    case SweepParameter::Kind::tau: break;      // the lag: see lag_point()
   }
   return pt;
 }
@@ -68,6 +70,12 @@ void validate_periods(const Scenario& scenario, const std::vector<double>& value
       throw UsageError("--param T --simulate: T = " + short_number(T) + " does not divide the scenario's simulation dt (" +
                        short_number(sim.dt) + " s) and t_end (" + short_number(sim.t_end) +
                        " s); every output must be a sampling instant: choose --from/--to/--count so that it does");
+}
+
+/// --param tau: every value an inner-loop lag (ranges::tau: finite, >= 0).
+void validate_lags(const std::vector<double>& values) {
+  for (double x : values)
+    if (const auto why = range_violation(ranges::tau, x)) throw UsageError("--param tau: " + *why);
 }
 
 /// The scenario of value `v` of a switching parameter (period or dwell).
@@ -97,6 +105,7 @@ std::vector<double> given_values(const SweepSpec& s, const SweepParameter& p, co
     if (const auto why = range_violation(ranges::sweep_from, s.values[k]))
       throw UsageError("--values: value " + std::to_string(k + 1) + ": " + *why);
   if (p.kind == SweepParameter::Kind::sample_period) validate_periods(scenario, s.values, s.simulate);
+  if (p.kind == SweepParameter::Kind::tau) validate_lags(s.values);
   if (p.switching()) validate_switching(s, p, scenario, s.values);
   return s.values;
 }
@@ -114,6 +123,7 @@ std::vector<double> sweep_values(const SweepSpec& s, const SweepParameter& p, co
                 : k + 1 == s.count ? s.to
                                    : s.from + (s.to - s.from) * k / (s.count - 1));
   if (p.kind == SweepParameter::Kind::sample_period) validate_periods(scenario, v, s.simulate);
+  if (p.kind == SweepParameter::Kind::tau) validate_lags(v);
   if (p.switching()) validate_switching(s, p, scenario, v);
   if (p.unreliable()) {
     if (!scenario.simulation.sample_period)
@@ -188,6 +198,7 @@ SweepParameter SweepParameter::parse(const std::string& name, const Scenario& sc
   if (name == "loss") return {Kind::loss};
   if (name == "delay") return {Kind::delay};
   if (name == "sigma_p") return {Kind::sigma_p};
+  if (name == "tau") return {Kind::tau};
   if (name == "period") return {Kind::period};
   if (name == "dwell") return {Kind::dwell};
   if (name.rfind("w_", 0) == 0) {
@@ -206,7 +217,7 @@ SweepParameter SweepParameter::parse(const std::string& name, const Scenario& sc
   }
   throw UsageError("--param " + name +
                    ": unknown parameter; expected w_<id> (one drone), w (every drone), mu_eta, mu_theta, T, loss, delay, sigma_p, "
-                   "period, dwell");
+                   "period, dwell, tau");
 }
 
 SweepEvaluator::SweepEvaluator(const Scenario& scenario, SweepSpec spec)
@@ -245,6 +256,21 @@ SweepPoint SweepEvaluator::evaluate(std::uint64_t k, const std::function<bool()>
       }
     }
     sampled_point(st, p);
+    if (spec_.simulate) p.simulation = simulation_metrics(variant, model_, cancelled, std::nullopt, spec_.force);
+    return p;
+  }
+  if (parameter_.kind == SweepParameter::Kind::tau) {
+    // Every drone's lag = the point's tau: Abar_ci(w_i, tau) per drone (certify/robustness.hpp).
+    const Scenario variant = with_lag(scenario, p.value);
+    std::vector<double> drones;
+    for (std::size_t i = 0; i < scenario.drones.size(); ++i)
+      drones.push_back(drone_abscissa_evaluator(model_.design.drones[i], scenario.drones[i].k_nominal, p.value)
+                           .abscissa(scenario.drones[i].w));
+    const NetworkAbscissa a = combine_network_abscissa(std::move(drones), model_theta_error_abscissa(model_, pt.mu_theta),
+                                                       model_consensus_abscissa(model_, pt.mu_eta));
+    p.drone_abscissa = a.drones;
+    p.network_abscissa = a.network;
+    p.stable = a.stable();
     if (spec_.simulate) p.simulation = simulation_metrics(variant, model_, cancelled, std::nullopt, spec_.force);
     return p;
   }

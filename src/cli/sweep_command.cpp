@@ -188,6 +188,8 @@ constexpr const char* kDescription =
     "proportion; each point certifies it exactly (rho_eta, rho_theta appended; network = the largest of the\n"
     "drones' abscissae and ln(rho) / P; stable = it converges). --param dwell: random switching's dwell time\n"
     "(needs --simulate: no certificate exists). Both design on the switching scenario's reference graph.\n"
+    "--param tau: every drone's inner-loop lag in s (>= 0; model.md section 12); the abscissae are those\n"
+    "of Abar_ci(w_i, tau), --simulate runs the lagged loop.\n"
     "--out is appended and flushed point by point: after Ctrl-C (exit 130) the file holds every finished\n"
     "point and --resume completes it without repeating or losing a row (the header and the first and\n"
     "last row are checked against these options). Under mpirun -n P the points are split across the\n"
@@ -211,7 +213,7 @@ Action register_sweep(CLI::App& app) {
   auto a = std::make_shared<SweepArguments>();
   CLI::App* cmd = app.add_subcommand("sweep", kDescription);
   add_scenario_option(*cmd, a->scenario);
-  cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta, T, loss, delay, sigma_p, period or dwell")->type_name("NAME")->required();
+  cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta, T, loss, delay, sigma_p, period, dwell or tau")->type_name("NAME")->required();
   CLI::Option* from = cmd->add_option("--from", a->from, "first value")->type_name("A")->check(real_in(ranges::sweep_from));
   CLI::Option* to = cmd->add_option("--to", a->to, "last value")->type_name("B")->check(real_in(ranges::sweep_to));
   CLI::Option* count = cmd->add_option("--count,--points", a->count, "number of values, 1 .. 1000000 (kMaxSweepPoints)")->type_name("K")->check(count_in(ranges::sweep_count));

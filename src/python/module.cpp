@@ -259,6 +259,7 @@ py::dict summary_dict(const SimulationSummary& s) {
   d["input_limits"] = s.input_limits;  // [] without a finite limit (model.md section 12)
   d["anti_windup"] = std::string(enum_name(s.anti_windup));
   d["last_saturation_time"] = optional_double(s.last_saturation_time);
+  d["lags"] = s.lags;  // [] without an inner-loop lag (model.md section 12)
   d["converged"] = s.metrics.converged;
   d["rms_error"] = s.metrics.rms_error;
   d["saturated_fraction"] = s.metrics.saturated_fraction;
@@ -317,7 +318,8 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
                       std::optional<long> delay_samples, std::optional<std::uint64_t> link_seed,
                       std::optional<double> noise_p, std::optional<double> noise_v,
                       std::optional<std::uint64_t> noise_seed, std::optional<double> u_max,
-                      std::optional<std::string> anti_windup, std::optional<std::uint64_t> switch_seed) {
+                      std::optional<std::string> anti_windup, std::optional<std::uint64_t> switch_seed,
+                      std::optional<double> tau) {
   // switch_seed overrides switching.random.seed, as the CLI's --switch-seed (model/switch_seed.hpp).
   const Scenario scenario = switch_seed ? with_switch_seed(*h.scenario, *switch_seed, "switch_seed") : *h.scenario;
   // The library's one options builder (run/simulate_request.hpp), as the CLI's make_options.
@@ -346,6 +348,7 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
   request.noise_seed = noise_seed;
   request.u_max = u_max;  // the CLI's --u-max: the same range table (inf: off)
   request.anti_windup = anti_windup;
+  request.tau = tau;  // the CLI's --tau: the same range table (0: off)
   SimulationOptions o = simulation_options(scenario, request, OptionSpelling::python);
 
   const Cancellation cancel;
@@ -489,7 +492,7 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
                                 const std::string& w_dist, const std::string& mu_eta_dist,
                                 const std::string& mu_theta_dist, unsigned threads, bool simulate_samples,
                                 const std::string& out, bool resume, bool force, const std::string& loss_dist,
-                                bool vary_seeds) {
+                                bool vary_seeds, const std::string& tau_dist) {
   // The CLI's order of checks (src/cli/montecarlo_command.cpp): counts and distributions
   // before the scenario's design.
   check_sample_count(samples);
@@ -503,6 +506,7 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
   spec.force = force;
   spec.loss = Distribution::parse(loss_dist, "loss_dist");
   spec.vary_seeds = vary_seeds;
+  spec.tau = Distribution::parse(tau_dist, "tau_dist");
   const Cancellation cancel;
   std::string header, rows_text;
   std::vector<double> values;
@@ -663,7 +667,7 @@ PYBIND11_MODULE(_core, m) {
         py::arg("coords"), py::arg("verify"), py::arg("drones_out"), py::arg("out"), py::arg("export_dir"),
         py::arg("threads"), py::arg("force"), py::arg("loss"), py::arg("loss_policy"), py::arg("delay_samples"),
         py::arg("link_seed"), py::arg("noise_p"), py::arg("noise_v"), py::arg("noise_seed"), py::arg("u_max"),
-        py::arg("anti_windup"), py::arg("switch_seed"));
+        py::arg("anti_windup"), py::arg("switch_seed"), py::arg("tau"));
 
   py::class_<RobustHandle>(m, "RobustHandle", "robust's analysis (wrapped by formpursuit.Robust).")
       .def("text",
@@ -686,5 +690,5 @@ PYBIND11_MODULE(_core, m) {
         py::arg("values"));
   m.def("montecarlo", &run_montecarlo_samples, py::arg("scenario"), py::arg("samples"), py::arg("seed"),
         py::arg("w_dist"), py::arg("mu_eta_dist"), py::arg("mu_theta_dist"), py::arg("threads"), py::arg("simulate"),
-        py::arg("out"), py::arg("resume"), py::arg("force"), py::arg("loss_dist"), py::arg("vary_seeds"));
+        py::arg("out"), py::arg("resume"), py::arg("force"), py::arg("loss_dist"), py::arg("vary_seeds"), py::arg("tau_dist"));
 }

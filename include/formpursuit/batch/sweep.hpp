@@ -27,7 +27,9 @@ struct SweepParameter {
   /// period, dwell: the switching signal's time scale (model.md section 10; docs/simulation.md):
   /// a periodic schedule rescaled to the value, every interval in proportion
   /// (with_switch_period), or random switching's dwell time (with_switch_dwell).
-  enum class Kind { all_w, one_w, mu_eta, mu_theta, sample_period, loss, delay, sigma_p, period, dwell } kind{Kind::all_w};
+  /// tau: every drone's inner-loop lag (model.md section 12); a point's drone abscissae are
+  /// those of Abar_ci(w_i, tau) (design/lag.hpp).
+  enum class Kind { all_w, one_w, mu_eta, mu_theta, sample_period, loss, delay, sigma_p, period, dwell, tau } kind{Kind::all_w};
   std::size_t drone{0};  ///< index into Scenario::drones for one_w
 
   /// loss, delay or sigma_p: a setting of the sampled law at the file's sample period.
@@ -35,7 +37,7 @@ struct SweepParameter {
   /// period or dwell: a setting of the switching signal.
   bool switching() const { return kind == Kind::period || kind == Kind::dwell; }
 
-  /// `w`, `w_<id>`, `mu_eta`, `mu_theta`, `T`, `loss`, `delay`, `sigma_p`, `period` or `dwell`.
+  /// `w`, `w_<id>`, `mu_eta`, `mu_theta`, `T`, `loss`, `delay`, `sigma_p`, `period`, `dwell` or `tau`.
   /// @throws UsageError naming --param: unknown name, malformed id, or no drone with that id.
   static SweepParameter parse(const std::string& name, const Scenario& scenario);
 };
