@@ -96,14 +96,11 @@ if(MPI_C_FOUND)
   add_dependencies(formpursuit formpursuit_mpi)  # `--target formpursuit` builds what mpirun needs
 endif()
 
-# ---- Build time: precompiled headers (scripts/test) ---------------------------------------
+# ---- Build time: precompiled headers and unity batches (scripts/test, docs/building.md) -----
 # Eigen, GoogleTest and CLI11 take 1-3 s of parsing in every translation unit that includes
 # them; a precompiled header per target parses them once (measured: ~2.2 s of CPU less per
-# Eigen-heavy library file in Release, 13 %). Off by default for now: with it, GCC 12 at -O3
-# reports a false -Wstringop-overflow on `"literal" + std::string` (src/batch/montecarlo.cpp,
-# the family of GCC bug 105329 above), and ccache runs every compile that uses a GCC
-# precompiled header uncached. Turn it on for a launcher-free build once the warning is
-# handled.
+# Eigen-heavy library file in Release, 13 %). Off by default: ccache runs every compile that
+# uses a GCC precompiled header uncached. scripts/test (no cache, a clean clone) turns it on.
 option(FORMPURSUIT_PCH "Precompiled headers for Eigen, GoogleTest and CLI11 (see above)" OFF)
 # No source defines a macro before its includes (Eigen's configuration macros included), so
 # including these first changes nothing but the time.
@@ -112,6 +109,28 @@ set(FORMPURSUIT_PCH_HEADERS <algorithm> <cmath> <functional> <map> <memory> <opt
 if(FORMPURSUIT_PCH)
   target_precompile_headers(formpursuit_lib PRIVATE ${FORMPURSUIT_PCH_HEADERS} <Eigen/Eigenvalues> <Eigen/SparseCore>)
   target_precompile_headers(formpursuit PRIVATE ${FORMPURSUIT_PCH_HEADERS} <CLI/CLI.hpp>)
+endif()
+# Unity batches: CMake compiles FORMPURSUIT_UNITY_BATCH sources of the library (and of the test
+# binary, tests/CMakeLists.txt) as one translation unit, so the Eigen templates they share
+# (dense products, the eigen-solvers, the LU and QR decompositions) are instantiated and
+# optimised once per batch instead of once per file. Each source file stays its own
+# anonymous namespace only outside a unity build: two files of a batch must not define the same
+# internal name (rename one, or give the file SKIP_UNITY_BUILD_INCLUSION). The CLI is not
+# batched (its files share option-table names; CLI11 is in its precompiled header). Off by
+# default (one changed file recompiles its whole batch); scripts/test turns it on.
+option(FORMPURSUIT_UNITY "Unity batches for the library and the test binary (see above)" OFF)
+set(FORMPURSUIT_UNITY_BATCH 8 CACHE STRING "Sources per unity batch (FORMPURSUIT_UNITY)")
+if(FORMPURSUIT_UNITY)
+  set_target_properties(formpursuit_lib PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${FORMPURSUIT_UNITY_BATCH})
+endif()
+# With either, GCC 12 at -O2/-O3 inlines differently and reports the false positives of the
+# `"literal" + std::string` family (GCC bug 105329, as -Wrestrict above) as -Wstringop-overflow
+# (src/batch/montecarlo.cpp) and -Warray-bounds (src/run/simulation.cpp vec3,
+# src/io/robust_report.cpp): off in these builds only. The default build keeps both warnings, and
+# AddressSanitizer (build-asan, -O0, where GCC does not run these checks) checks every access.
+if((FORMPURSUIT_PCH OR FORMPURSUIT_UNITY) AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"
+   AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(formpursuit_options INTERFACE -Wno-stringop-overflow -Wno-array-bounds)
 endif()
 # ---- end of build time --------------------------------------------------------------------
 

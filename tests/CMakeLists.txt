@@ -16,6 +16,9 @@ add_dependencies(formpursuit_tests formpursuit)
 if(FORMPURSUIT_PCH)
   target_precompile_headers(formpursuit_tests PRIVATE ${FORMPURSUIT_PCH_HEADERS} <gtest/gtest.h> <Eigen/Eigenvalues>)
 endif()
+if(FORMPURSUIT_UNITY)
+  set_target_properties(formpursuit_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${FORMPURSUIT_UNITY_BATCH})
+endif()
 if(NOT FORMPURSUIT_SANITIZE)
   # One ctest test per GoogleTest test. A per-test timeout turns a hang into a failure with a
   # name, instead of a CI run that never ends.

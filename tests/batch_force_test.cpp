@@ -16,16 +16,10 @@
 namespace formpursuit {
 namespace {
 
+using test::expect_one_error_line;
 using test::run_cli;
 
-const std::string kUncertified = test::source_path("tests/data/uncertified/order-12-target.json");
-
-void expect_one_error_line(const test::CommandResult& r, int code, const std::string& phrase) {
-  EXPECT_EQ(r.exit_code, code) << r.err;
-  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
-  EXPECT_NE(r.err.find(phrase), std::string::npos) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-}
+const std::string kUncertified = test::uncertified_scenario_path();
 
 TEST(BatchForce, LibraryRefusesAnUncertifiedBaseDesignUnlessForced) {
   const Scenario s = load_scenario(kUncertified);

@@ -20,8 +20,6 @@
 namespace formpursuit {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
 std::uint64_t bits(double v) { return std::bit_cast<std::uint64_t>(v); }
 
 /// Random values with many ties, both signs, both zeros, both infinities, subnormals and a
@@ -31,7 +29,8 @@ std::vector<double> hostile_values(std::size_t n, std::uint32_t seed) {
   std::uniform_int_distribution<int> kind(0, 9);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   std::uniform_int_distribution<int> exponent(-1074, 1023);
-  const double ties[] = {0.0, -0.0, 1.0, -1.0, 0.5, kInf, -kInf, 0.33023400000000001};
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  const double ties[] = {0.0, -0.0, 1.0, -1.0, 0.5, inf, -inf, 0.33023400000000001};
   std::vector<double> v;
   for (std::size_t i = 0; i < n; ++i) {
     switch (kind(gen)) {

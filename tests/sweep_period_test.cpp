@@ -38,7 +38,7 @@ struct Csv {
   double at(std::size_t row, const std::string& name) const { return std::stod(rows.at(row).at(column(name))); }
 };
 
-Csv read_csv(const std::string& path) {
+Csv read_period_csv(const std::string& path) {
   std::ifstream f(path);
   Csv csv;
   std::string line;
@@ -61,7 +61,7 @@ TEST(SweepSamplePeriod, TabulatesTheSampledRadiiAndTheLargestStablePeriod) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Scenario paper = paper_scenario();
   const NetworkCertificate cert = certify_network(paper);
-  const Csv csv = read_csv(out);
+  const Csv csv = read_period_csv(out);
   std::remove(out.c_str());
   ASSERT_EQ(csv.rows.size(), 4u);
   // The contract's columns first, then the radii (extension).
@@ -115,7 +115,7 @@ TEST(SweepSamplePeriod, SimulatesTheSampledLoopAtEveryPeriod) {
   // 0.01 and 0.025 divide the paper's dt = 0.05 s and t_end = 60 s.
   const auto r = test::run_cli("sweep --param T --from 0.01 --to 0.025 --count 2 --simulate --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const Csv csv = read_csv(out);
+  const Csv csv = read_period_csv(out);
   std::remove(out.c_str());
   ASSERT_EQ(csv.rows.size(), 2u);
   EXPECT_EQ(csv.header.at(7), "final_error");  // the contract's --simulate columns keep their place

@@ -50,4 +50,12 @@ struct CommandResult {
 /// Runs `formpursuit ARGS` through the shell, capturing stdout and stderr.
 CommandResult run_cli(const std::string& args);
 
+/// Expects (GoogleTest, non-fatal) that the run `r` exited with `code` and wrote one line to
+/// stderr, starting with "error: " and containing `phrase`: the CLI's one-line error contract.
+void expect_one_error_line(const CommandResult& r, int code, const std::string& phrase);
+
+/// tests/data/uncertified/order-12-target.json: a scenario whose nominal design is not
+/// certified (analyze exits 4, simulate and the batch commands refuse it without --force).
+inline std::string uncertified_scenario_path() { return source_path("tests/data/uncertified/order-12-target.json"); }
+
 }  // namespace formpursuit::test

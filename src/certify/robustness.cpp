@@ -19,7 +19,6 @@ namespace {
 using Complex = std::complex<double>;
 using Eigen::Index;
 using Eigen::MatrixXd;
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
 // ---------------------------------------------------------------------------------------
@@ -53,7 +52,7 @@ double polish_endpoint(const AbscissaEvaluator& ev, double inside, double outsid
 
 struct Minimum {
   double w{0.0};
-  double value{kInf};
+  double value{std::numeric_limits<double>::infinity()};
 };
 
 // Golden-section search for the minimum of the abscissa on [a, b] (a small bracket around

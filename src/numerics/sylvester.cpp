@@ -15,7 +15,7 @@ using Complex = std::complex<double>;
 using CMatrix = Eigen::MatrixXcd;
 using Eigen::Index;
 using Eigen::MatrixXd;
-constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNoSeparation = std::numeric_limits<double>::infinity();  // until a pair of eigenvalues is seen
 
 SylvesterSolution schur_solve(const MatrixXd& A, const MatrixXd& U, const MatrixXd& R) {
   Eigen::ComplexSchur<CMatrix> sa(A.cast<Complex>()), su(U.cast<Complex>());
@@ -24,7 +24,7 @@ SylvesterSolution schur_solve(const MatrixXd& A, const MatrixXd& U, const Matrix
   const CMatrix F = sa.matrixU().adjoint() * R.cast<Complex>() * su.matrixU();
   CMatrix Y(A.rows(), U.rows());
   SylvesterSolution sol;
-  sol.separation = kInf;
+  sol.separation = kNoSeparation;
   for (Index k = 0; k < U.rows(); ++k) {
     Eigen::VectorXcd rhs = F.col(k);
     for (Index j = 0; j < k; ++j) rhs += W(j, k) * Y.col(j);
@@ -47,7 +47,7 @@ SylvesterSolution kronecker_solve(const MatrixXd& A, const MatrixXd& U, const Ma
   const Eigen::VectorXd x = K.fullPivLu().solve(Eigen::Map<const Eigen::VectorXd>(R.data(), R.size()));
   SylvesterSolution sol;
   sol.S = Eigen::Map<const MatrixXd>(x.data(), n, m);
-  sol.separation = kInf;
+  sol.separation = kNoSeparation;
   const auto la = complex_eigenvalues(A.cast<Complex>()), lu = complex_eigenvalues(U.cast<Complex>());
   for (const Complex& a : la)
     for (const Complex& u : lu) sol.separation = std::min(sol.separation, std::abs(a - u));
