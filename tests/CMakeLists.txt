@@ -12,7 +12,14 @@ target_compile_definitions(formpursuit_tests PRIVATE
   FORMPURSUIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FORMPURSUIT_LAYERS="${FORMPURSUIT_LAYER_LIST}"
   FORMPURSUIT_BINARY="$<TARGET_FILE:formpursuit>")
-add_dependencies(formpursuit_tests formpursuit)
+# The tests run the CLI binary. Under Ninja only the link waits for it, so the test binary's
+# objects compile alongside the library's and the CLI's (scripts/test, docs/building.md); Make's
+# generator has no such file dependency across targets and orders the whole target instead.
+if(CMAKE_GENERATOR MATCHES "Ninja")
+  set_property(TARGET formpursuit_tests APPEND PROPERTY LINK_DEPENDS $<TARGET_FILE:formpursuit>)
+else()
+  add_dependencies(formpursuit_tests formpursuit)
+endif()
 if(FORMPURSUIT_PCH)
   target_precompile_headers(formpursuit_tests PRIVATE ${FORMPURSUIT_PCH_HEADERS} <gtest/gtest.h> <Eigen/Eigenvalues>)
 endif()
