@@ -54,7 +54,7 @@ TEST(MonteCarloConverged, SummaryCountsTheRunsWithTheirWilsonInterval) {
   EXPECT_TRUE(std::isnan(z.p_converged));
 }
 
-std::string tmp(const std::string& name) {
+std::string converged_tmp(const std::string& name) {
   return (std::filesystem::temp_directory_path() / ("formpursuit-mcconv-" + std::to_string(::getpid()) + "-" + name))
       .string();
 }
@@ -79,7 +79,7 @@ TEST(MonteCarloConvergedCli, TextSummaryMatchesTheColumnAndSurvivesAResume) {
   // The paper scenario with w_i ~ N(0.5, 1), partly outside the robustness sets: a mix of converging
   // and non-converging runs (seed 2: 6 of 8 converge).
   const std::string args = "montecarlo --samples 8 --seed 2 --w-dist normal:0.5:1 --simulate --threads 2";
-  const std::string full = tmp("full.csv"), cut = tmp("cut.csv");
+  const std::string full = converged_tmp("full.csv"), cut = converged_tmp("cut.csv");
   const auto r = test::run_cli(args + " --out " + full);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto [converged, rows] = count_converged(test::slurp(full));

@@ -76,7 +76,7 @@ Augmented paper_augmented(double k) {
 }
 
 /// Sorted eigenvalues for comparison.
-PoleList sorted_eigenvalues(const Eigen::MatrixXd& M) {
+PoleList sorted_poles(const Eigen::MatrixXd& M) {
   const Eigen::VectorXcd e = Eigen::EigenSolver<Eigen::MatrixXd>(M, false).eigenvalues();
   PoleList out(e.data(), e.data() + e.size());
   std::sort(out.begin(), out.end(), [](Complex a, Complex b) {
@@ -170,7 +170,7 @@ TEST(PlaceSingleInput, PlacesThePaperAugmentedAxisExactly) {
   const Augmented sys = paper_augmented(1.0);
   const PoleList poles = reals({-0.5, -0.8, -1.1, -1.4, -1.7, -2.0});
   const Eigen::RowVectorXd k = place_single_input(sys.A, sys.b, poles);
-  const PoleList eig = sorted_eigenvalues(sys.A + sys.b * k);
+  const PoleList eig = sorted_poles(sys.A + sys.b * k);
   PoleList expected = poles;
   std::reverse(expected.begin(), expected.end());
   for (std::size_t i = 0; i < expected.size(); ++i) {
@@ -198,7 +198,7 @@ TEST(PlaceSingleInput, PlacesComplexPoles) {
   const Eigen::VectorXd actual = charpoly(sys.A + sys.b * k);
   const Eigen::VectorXd expected = real_polynomial(poles);
   EXPECT_LE((actual - expected).cwiseAbs().maxCoeff(), 1e-10 * expected.cwiseAbs().maxCoeff());
-  const PoleList eig = sorted_eigenvalues(sys.A + sys.b * k);
+  const PoleList eig = sorted_poles(sys.A + sys.b * k);
   PoleList want = poles;
   std::sort(want.begin(), want.end(), [](Complex a, Complex b) {
     return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag();
@@ -213,7 +213,7 @@ TEST(PlaceSingleInput, PlacesTheTwoStateObserverByDuality) {
   const Eigen::RowVectorXd k = place_single_input(a.transpose(), Eigen::Vector2d(1, 0), reals({-1, -3}));
   const Eigen::Vector2d L = -k.transpose();
   Eigen::RowVector2d c(1, 0);
-  const PoleList eig = sorted_eigenvalues(a - L * c);
+  const PoleList eig = sorted_poles(a - L * c);
   EXPECT_NEAR(std::abs(eig[0] - Complex(-3, 0)), 0.0, 1e-12);
   EXPECT_NEAR(std::abs(eig[1] - Complex(-1, 0)), 0.0, 1e-12);
 }
@@ -240,7 +240,7 @@ TEST(PlaceSingleInput, LargeDampingPlacesAccurately) {
   for (double k_star : {450.0, 500.0, 1e4}) {
     const Augmented sys = paper_augmented(k_star);
     const Eigen::RowVectorXd k = place_single_input(sys.A, sys.b, poles);
-    const PoleList eig = sorted_eigenvalues(sys.A + sys.b * k);
+    const PoleList eig = sorted_poles(sys.A + sys.b * k);
     PoleList expected = poles;
     std::reverse(expected.begin(), expected.end());
     for (std::size_t i = 0; i < expected.size(); ++i)

@@ -22,7 +22,7 @@ Eigen::MatrixXd per_axis(const Eigen::MatrixXd& Theta) {
   return theta;
 }
 
-double spectral_abscissa(const Eigen::MatrixXd& M) {
+double dense_spectral_abscissa(const Eigen::MatrixXd& M) {
   return Eigen::EigenSolver<Eigen::MatrixXd>(M, false).eigenvalues().real().maxCoeff();
 }
 
@@ -92,8 +92,8 @@ TEST(TargetRiccati, EstimatorErrorMatrixIsHurwitz) {
     const Eigen::MatrixXd theta = per_axis(sol.Theta);
     const Eigen::MatrixXd pi = Eigen::MatrixXd::Identity(1, n + 1);
     const Eigen::MatrixXd f = theta * pi.transpose();
-    EXPECT_LT(spectral_abscissa(shift_matrix(n) - f * pi), -0.1) << "order " << n;
-    EXPECT_LT(spectral_abscissa(target_Ups(n) - sol.F * target_Pi(n)), -0.1) << "order " << n;
+    EXPECT_LT(dense_spectral_abscissa(shift_matrix(n) - f * pi), -0.1) << "order " << n;
+    EXPECT_LT(dense_spectral_abscissa(target_Ups(n) - sol.F * target_Pi(n)), -0.1) << "order " << n;
   }
 }
 
@@ -110,12 +110,12 @@ TEST(SolveCare, SolvesAnLqrProblemToRoundingLevelAndStabilises) {
   Eigen::Matrix<double, 2, 4> Cq;
   Cq << 1.0, -0.5, 0.0, 0.3, 0.0, 0.8, 1.0, -0.2;
   const Eigen::Matrix4d Q = Cq.transpose() * Cq + 0.1 * Eigen::Matrix4d::Identity();
-  ASSERT_GT(spectral_abscissa(A), 0.0) << "the test wants an unstable open loop";
+  ASSERT_GT(dense_spectral_abscissa(A), 0.0) << "the test wants an unstable open loop";
   const Eigen::MatrixXd X = solve_care(A, B, Q);
   EXPECT_LT(care_residual(A, B, Q, X), 1e-11);
   EXPECT_EQ((X - X.transpose()).norm(), 0.0);
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(X).eigenvalues().minCoeff(), 0.0);
-  EXPECT_LT(spectral_abscissa(A - B * B.transpose() * X), 0.0);
+  EXPECT_LT(dense_spectral_abscissa(A - B * B.transpose() * X), 0.0);
 }
 
 TEST(SolveCare, ThrowsWhenTheHamiltonianHasEigenvaluesOnTheImaginaryAxis) {

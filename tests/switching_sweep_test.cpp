@@ -23,12 +23,12 @@ namespace {
 using nlohmann::json;
 
 std::string fixture_path() { return test::source_path("tests/data/switching/joint.json"); }
-json fixture_json() { return json::parse(test::slurp(fixture_path()), nullptr, true, /*ignore_comments=*/true); }
-Scenario fixture() { return parse_scenario(test::slurp(fixture_path()), "joint.json"); }
+json sweep_fixture_json() { return json::parse(test::slurp(fixture_path()), nullptr, true, /*ignore_comments=*/true); }
+Scenario sweep_fixture() { return parse_scenario(test::slurp(fixture_path()), "joint.json"); }
 
 /// The fixture with random switching (dwell 0.5 s, seed 3) instead of its schedule.
 json random_json() {
-  json j = fixture_json();
+  json j = sweep_fixture_json();
   j["switching"].erase("schedule");
   j["switching"].erase("period");
   j["switching"]["random"] = {{"dwell", 0.5}, {"seed", 3}};
@@ -44,7 +44,7 @@ SweepSpec period_spec(std::vector<double> values, bool simulate = false) {
 }
 
 TEST(SwitchVariants, PeriodRescalesEveryTimeInProportion) {
-  const Scenario s = fixture();
+  const Scenario s = sweep_fixture();
   const Scenario same = with_switch_period(s, 1.0);
   EXPECT_EQ(same.switching->schedule[1].t, s.switching->schedule[1].t);  // ratio 1: bit for bit
   const Scenario slow = with_switch_period(s, 12.0);
@@ -72,7 +72,7 @@ TEST(SwitchVariants, PeriodRescalesEveryTimeInProportion) {
 }
 
 TEST(SweepSwitching, PeriodPointsAreTheExactCertificate) {
-  const Scenario s = fixture();
+  const Scenario s = sweep_fixture();
   const SweepEvaluator ev(s, period_spec({1.0, 12.0}));
   EXPECT_TRUE(ev.has_switched());
   EXPECT_NE(ev.header().find(",network_abscissa,stable,rho_eta,rho_theta\n"), std::string::npos) << ev.header();
@@ -100,7 +100,7 @@ TEST(SweepSwitching, PeriodPointsAreTheExactCertificate) {
 }
 
 TEST(SweepSwitching, SimulatedPointsAreTheRescaledScenariosRun) {
-  const Scenario s = fixture();
+  const Scenario s = sweep_fixture();
   const SweepEvaluator ev(s, period_spec({1.0, 3.0}, true));
   for (std::uint64_t k = 0; k < ev.points(); ++k) {
     const SweepPoint p = ev.evaluate(k);
@@ -118,7 +118,7 @@ TEST(SweepSwitching, SimulatedPointsAreTheRescaledScenariosRun) {
 }
 
 TEST(SweepSwitching, DwellNeedsRandomSwitchingAndASimulation) {
-  const Scenario periodic = fixture();
+  const Scenario periodic = sweep_fixture();
   SweepSpec spec;
   spec.param = "dwell";
   spec.values = {0.25, 1.0};

@@ -14,7 +14,6 @@ namespace formpursuit {
 namespace {
 
 constexpr int kAxes = 3;
-constexpr const char* kAxisName[3] = {"x", "y", "z"};
 
 // Per-axis blocks of model.md section 1: a = [[0, 1], [0, -k]], b = e_2, c = e_1^T.
 Eigen::Matrix2d axis_A(double k) { return (Eigen::Matrix2d() << 0.0, 1.0, 0.0, -k).finished(); }

@@ -15,7 +15,6 @@ namespace {
 
 using Complex = std::complex<double>;
 
-constexpr const char* kAxisName[3] = {"x", "y", "z"};
 
 // A conjugate is matched up to rounding of the value as written (JSON decimals parse to the
 // same double for p and its conjugate, so in practice the match is exact).

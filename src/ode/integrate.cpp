@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/core/format.hpp"
 #include "formpursuit/core/limits.hpp"
 #include "ode/block_preconditioner.hpp"
 #include "ode/shifted_pattern.hpp"
@@ -31,13 +32,6 @@ void check_times(const Eigen::Ref<const VectorXd>& x0, Index n, const std::vecto
   if (times.empty()) throw std::invalid_argument("integrate: no output times");
   for (std::size_t k = 1; k < times.size(); ++k)
     if (!(times[k] > times[k - 1])) throw std::invalid_argument("integrate: output times must increase strictly");
-}
-
-std::string format_time(double t) {
-  std::ostringstream s;
-  s.precision(17);
-  s << t;
-  return s.str();
 }
 
 // ---------------------------------------------------------------------------------------
@@ -267,7 +261,7 @@ void accumulate(IntegratorStatistics& total, const IntegratorStatistics& before,
 }
 
 std::string failure_detail(double target, double reached, const std::string& last_error) {
-  std::string detail = "integrating to t = " + format_time(target) + " (reached " + format_time(reached) + ")";
+  std::string detail = "integrating to t = " + format_exact(target) + " (reached " + format_exact(reached) + ")";
   if (!last_error.empty()) detail += "; " + last_error;
   return detail;
 }

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "formpursuit/ode/integrate.hpp"
+#include "formpursuit/core/format.hpp"
 #include "ode/shifted_pattern.hpp"
 #include "ode/sundials_wrappers.hpp"
 
@@ -22,13 +23,6 @@ namespace {
 
 using Eigen::Index;
 using Eigen::VectorXd;
-
-std::string format_time(double t) {
-  std::ostringstream s;
-  s.precision(17);
-  s << t;
-  return s.str();
-}
 
 /// The piecewise-affine right-hand side, its Jacobian on the fixed pattern and the roots.
 class SaturatedOde {
@@ -281,7 +275,7 @@ IntegrationResult SaturatedCvodeIntegrator::integrate(const Eigen::Ref<const Vec
       sunrealtype tret = t;
       const int flag = CVode(cv, tout, y.get(), &tret, CV_NORMAL);
       if (flag < 0) {
-        std::string detail = "integrating to t = " + format_time(tout) + " (reached " + format_time(tret) + ")";
+        std::string detail = "integrating to t = " + format_exact(tout) + " (reached " + format_exact(tret) + ")";
         if (!err.empty()) detail += "; " + err;
         if (options_.throw_on_failure) check_cvode(flag, "CVode", detail);
         result.failure = "CVode failed: " + cvode_flag_name(flag) + ": " + detail;

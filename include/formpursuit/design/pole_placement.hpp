@@ -12,6 +12,9 @@
 
 namespace formpursuit {
 
+/// The axes' names in messages and JSON paths (index 0, 1, 2 of every per-axis block).
+inline constexpr const char* kAxisName[3] = {"x", "y", "z"};
+
 using PoleList = std::vector<std::complex<double>>;
 
 /// Deals `spec` to the axes x, y, z with `per_axis` slots each: sort by real part
