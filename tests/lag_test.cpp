@@ -132,8 +132,9 @@ TEST(Lag, ZeroLagIsTheLagFreeLoopBitForBit) {
 }
 
 TEST(Lag, AbarWithLagStructureAndSmallLagLimit) {
-  const NetworkCertificate cert = certify_network(paper_scenario());
-  const Drone& d = paper_scenario().drones[1];
+  const Scenario paper = paper_scenario();
+  const NetworkCertificate cert = certify_network(paper);
+  const Drone& d = paper.drones[1];  // a reference into a named scenario, not a temporary
   const DroneDesign& dd = cert.design.drones[1];
   const double tau = 0.05;
   const MatrixXd A = Abar_c_lag(dd, d.k_nominal, d.w, tau);
