@@ -149,11 +149,7 @@ TEST(Lag, AbarWithLagStructureAndSmallLagLimit) {
   // ~1e-5 relative, far below the eigenvalue spacing).
   auto slow = sorted_eigenvalues(Abar_c(dd, d.k_nominal, d.w));
   auto lagged = sorted_eigenvalues(Abar_c_lag(dd, d.k_nominal, d.w, 1e-6));
-  for (const auto& l : slow) {
-    double best = 1e300;
-    for (const auto& m : lagged) best = std::min(best, std::abs(m - l));
-    EXPECT_LT(best, 1e-4 * std::max(1.0, std::abs(l))) << l;
-  }
+  for (const auto& l : slow) EXPECT_LT(test::distance_to_spectrum(l, lagged), 1e-4 * std::max(1.0, std::abs(l))) << l;
 }
 
 // The lagged loop, physical and error coordinates, against the dense exponential of its
@@ -277,12 +273,9 @@ TEST(Lag, TauMaxFromThePencil) {
   const ClosedLoopSystem err(s, cert.graph, cert.design, Coordinates::error);
   const auto all = sorted_eigenvalues(MatrixXd(err.A()));
   for (const auto& dc : cert.drones)
-    for (const auto& l : dc.eigenvalues) {
-      double best = 1e300;
-      for (const auto& m : all) best = std::min(best, std::abs(m - l));
+    for (const auto& l : dc.eigenvalues)
       // Repeated eigenvalues (three identical axes) are defective-free but clustered: 1e-6 relative.
-      EXPECT_LT(best, 1e-6 * std::max(1.0, std::abs(l))) << l;
-    }
+      EXPECT_LT(test::distance_to_spectrum(l, all), 1e-6 * std::max(1.0, std::abs(l))) << l;
 }
 
 TEST(Lag, AnalyzeReportAndRefusals) {

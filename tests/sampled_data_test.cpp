@@ -116,6 +116,32 @@ TEST(SampledData, SpectralRadiusIsTheTransitionsWithoutNeutralModes) {
   }
 }
 
+// On swarm-6 (blind drones on a cycle) the sampled loop is not block triangular: Euler's eta step
+// feeds a blind drone's motion back into its ehat_i (docs/sampled-data.md section 3). The
+// reported radius must be Ad's own (a direct eigenvalue computation, neutral modes off the unit
+// circle dropped as above), not the largest block radius, which is 3e-5 too large at T = 0.01.
+TEST(SampledData, RadiusIsTheWholeLoopsNotTheBlocks) {
+  const Scenario s = test::load_data_scenario("swarm-6.json");
+  const NetworkCertificate cert = certify_network(s);
+  const ClosedLoopSystem system(s, cert.graph, cert.design, Coordinates::physical);
+  for (double T : {0.001, 0.01}) {
+    const Eigen::VectorXcd ev =
+        Eigen::EigenSolver<MatrixXd>(sampled_transition(s, cert.graph, cert.design, system, T), false).eigenvalues();
+    double rho = 0.0;
+    for (Index k = 0; k < ev.size(); ++k)
+      if (std::abs(std::abs(ev(k)) - 1.0) > 1e-4) rho = std::max(rho, std::abs(ev(k)));
+    const SampledStability st = sampled_stability(s, cert, T);
+    EXPECT_TRUE(st.exact);
+    // 216 x 216 nonnormal eigenvalues: 1e-8 is well above their rounding, and far below the
+    // blocks' error (2.8e-7 at T = 0.001, 3.0e-5 at T = 0.01), which must be there to be seen.
+    EXPECT_NEAR(st.spectral_radius, rho, 1e-8) << "T = " << T;
+    double blocks = std::max(st.consensus_radius, st.theta_radius);
+    for (double r : st.drone_radius) blocks = std::max(blocks, r);
+    EXPECT_GT(blocks - rho, 1e-7) << "T = " << T;
+    EXPECT_EQ(sampled_stability(s, cert, system, T).spectral_radius, st.spectral_radius);
+  }
+}
+
 double dense_radius(const MatrixXd& M) { return Eigen::EigenSolver<MatrixXd>(M, false).eigenvalues().cwiseAbs().maxCoeff(); }
 
 // The network radii come from the graph's spectrum; here they are checked against the dense

@@ -2,8 +2,12 @@
 // Helpers shared by the tests: data paths, reading a whole file, temporary files and running
 // the CLI binary.
 
+#include <algorithm>
+#include <complex>
 #include <cstdio>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/model/generate.hpp"
@@ -56,6 +60,13 @@ void expect_one_error_line(const CommandResult& r, int code, const std::string& 
 
 /// tests/data/uncertified/order-12-target.json: a scenario whose nominal design is not
 /// certified (analyze exits 4, simulate and the batch commands refuse it without --force).
+/// min_k |spectrum[k] - l|: how far an eigenvalue is from a computed spectrum (+inf if empty).
+inline double distance_to_spectrum(std::complex<double> l, const std::vector<std::complex<double>>& spectrum) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& m : spectrum) best = std::min(best, std::abs(m - l));
+  return best;
+}
+
 inline std::string uncertified_scenario_path() { return source_path("tests/data/uncertified/order-12-target.json"); }
 
 }  // namespace formpursuit::test

@@ -174,6 +174,7 @@ void write_drone(std::ostream& out, int& failures, const Scenario& s, const Netw
 json sampled_json(const SampledAnalysis& a) {
   const SampledStability& st = a.stability;
   return {{"sample_period", st.T},          {"spectral_radius", st.spectral_radius},
+          {"spectral_radius_exact", st.exact},
           {"stable", st.stable()},          {"consensus_radius", st.consensus_radius},
           {"theta_radius", st.theta_radius}, {"drone_radius", st.drone_radius},
           {"largest_stable_period", a.largest_stable_period}};
@@ -215,10 +216,13 @@ void write_sampled_text(std::ostream& out, const SampledAnalysis& a) {
   const SampledStability& st = a.stability;
   out << "\nSampled-data law (model.md section 9), T = " << format_significant(st.T) << " s\n";
   out << "  spectral radius (exosystem and consensus-zero modes excluded): " << format_significant(st.spectral_radius, 10)
-      << (st.stable() ? " stable" : " unstable") << "\n";
+      << (st.stable() ? " stable" : " unstable")
+      << (st.exact ? "" : " (the largest block radius: the loop is beyond the dense limit of " +
+                              std::to_string(kExactSampledStates) + " states, so the coupling of the consensus errors with the drones is left out)")
+      << "\n";
   std::vector<std::string> drones;
   for (double r : st.drone_radius) drones.push_back(format_significant(r, 10));
-  out << "  consensus " << format_significant(st.consensus_radius, 10) << ", theta error "
+  out << "  block radii: consensus " << format_significant(st.consensus_radius, 10) << ", theta error "
       << format_significant(st.theta_radius, 10) << ", drones " << elided_list(drones);
   out << "\n  largest stable sample period: " << format_significant(a.largest_stable_period) << " s\n";
 }

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "formpursuit/design/design.hpp"
+#include "formpursuit/loop/unreliable_links.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/model/exosystem.hpp"
 #include "formpursuit/model/lag.hpp"
@@ -170,6 +171,12 @@ MatrixXd sampled_transition(const Scenario& scenario, const GraphAnalysis&, cons
 }
 
 SampledStability sampled_stability(const Scenario& scenario, const NetworkCertificate& cert, double T) {
+  const ClosedLoopSystem system(scenario, cert.graph, cert.design, Coordinates::physical);
+  return sampled_stability(scenario, cert, system, T);
+}
+
+SampledStability sampled_stability(const Scenario& scenario, const NetworkCertificate& cert,
+                                   const ClosedLoopSystem& system, double T) {
   if (!(std::isfinite(T) && T >= kMinSamplePeriod)) {
     std::ostringstream msg;
     msg << "sample period " << T << " s: expected a finite T >= " << kMinSamplePeriod
@@ -217,11 +224,14 @@ SampledStability sampled_stability(const Scenario& scenario, const NetworkCertif
     r.drone_radius.push_back(spectral_radius(M));
     r.spectral_radius = std::max(r.spectral_radius, r.drone_radius.back());
   }
+  r.exact = system.dim() <= kExactSampledStates;
+  if (r.exact) r.spectral_radius = delayed_sampled_radius(scenario, cert.design, system, T, 0);
   return r;
 }
 
 double largest_stable_period(const Scenario& scenario, const NetworkCertificate& cert) {
-  auto stable = [&](double T) { return sampled_stability(scenario, cert, T).stable(); };
+  const ClosedLoopSystem system(scenario, cert.graph, cert.design, Coordinates::physical);
+  auto stable = [&](double T) { return sampled_stability(scenario, cert, system, T).stable(); };
   double lo = 0.0, hi = 1e-4;
   while (stable(hi)) {
     lo = hi;

@@ -1,6 +1,7 @@
 #include "formpursuit/model/switch_variants.hpp"
 
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -40,16 +41,23 @@ Scenario with_switch_period(const Scenario& scenario, double period, const char*
   return s;
 }
 
-Scenario with_switch_dwell(const Scenario& scenario, double dwell, const char* option) {
+Scenario with_random_switching(const Scenario& scenario, const char* option,
+                               const std::function<void(RandomDwell&)>& edit) {
   if (!scenario.switching || !scenario.switching->is_random())
     throw UsageError(std::string(option) + ": the scenario has no random switching (\"switching\": {\"random\": "
                      "{\"dwell\": ..., \"seed\": ...}})");
-  require_positive(dwell, option, "a dwell time");
   auto sw = std::make_shared<Switching>(*scenario.switching);
-  sw->random->dwell = dwell;
+  edit(*sw->random);
   Scenario s = scenario;
   s.switching = std::move(sw);
   return s;
+}
+
+Scenario with_switch_dwell(const Scenario& scenario, double dwell, const char* option) {
+  return with_random_switching(scenario, option, [&](RandomDwell& random) {
+    require_positive(dwell, option, "a dwell time");
+    random.dwell = dwell;
+  });
 }
 
 }  // namespace formpursuit

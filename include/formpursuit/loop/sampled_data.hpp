@@ -13,12 +13,19 @@
 /// augmented constants. The whole sampled loop is then one linear map of the physical state
 /// (the robust loop's layout), s(k+1) = Ad s(k): the exact discrete-time closed loop.
 ///
-/// Its stability, without the exosystem's and the consensus's neutral modes (eigenvalue 1 and
-/// the unit circle), is block triangular like the continuous loop's: the Euler consensus
-/// I - T mu_eta L (nonzero eigenvalues of L), the Euler theta error
+/// Its stability is decided without the exosystem's and the consensus's neutral modes
+/// (eigenvalue 1 and the unit circle). Unlike the continuous loop, the sampled loop is not
+/// block triangular in general: the consensus error zeta_i = eta_i - p_i takes the Euler step
+/// T v_i(k) while p_i moves continuously, so zeta_i is driven by drone i's motion, and a blind
+/// drone's ehat_i reads zeta_i back (a loop drone i -> zeta_i -> drone i, coupled across the
+/// graph by L). The radius of the whole loop is therefore computed from Ad itself
+/// (delayed_sampled_radius with d = 0) wherever Ad is dense-sized; the block radii (the Euler
+/// consensus I - T mu_eta L on the nonzero eigenvalues of L, the Euler theta error
 /// I + T (I kron Ups - mu_theta L1 kron F Pi), and per drone the sampled Abar_ci:
 ///     x(k+1) = Phi_x x(k) + Gamma K z(k),  z(k+1) = Gin_d C x(k) + Gc_d z(k),
-/// [[Phi_x, Gamma], [0, I]] = expm([[A_i(k_i* + w_i), B_i], [0, 0]] T).
+/// [[Phi_x, Gamma], [0, I]] = expm([[A_i(k_i* + w_i), B_i], [0, 0]] T))
+/// are reported beside it as diagnostics: they are the loop's radius only without that
+/// coupling (on swarm-6 at T = 0.01 they give 0.997097 against the loop's 0.997068).
 
 #include <Eigen/Dense>
 #include <memory>
@@ -49,9 +56,18 @@ struct SampledStability {
   double consensus_radius{0.0};  ///< max |1 - T mu_eta lambda|, lambda != 0 in sigma(L)
   double theta_radius{0.0};      ///< of I + T (I kron Ups - mu_theta L1 kron F Pi); 0 without blind drones
   std::vector<double> drone_radius;  ///< per drone, of the sampled Abar_ci(w_i)
-  double spectral_radius{0.0};   ///< the largest of all
+  /// The sampled loop's radius: of Ad itself when `exact`, else the largest block radius.
+  double spectral_radius{0.0};
+  /// spectral_radius is the whole loop's (dense, at most kExactSampledStates states); false
+  /// beyond that size, where it is the largest block radius, which ignores the coupling of
+  /// the consensus errors with the drones (see the file comment) and is labelled so.
+  bool exact{false};
   bool stable() const { return spectral_radius < 1.0; }
 };
+
+/// The largest physical loop whose sampled radius is computed from the dense Ad (an expm and
+/// an eigenvalue problem of this size per evaluation; 1000 states take about a second).
+inline constexpr Eigen::Index kExactSampledStates = 1000;
 
 /// The shortest sample period whose radii are resolved: below it 1 - T |rate| rounds to 1 for
 /// the slow modes, and "stable" could not be told from "neutral".
@@ -59,6 +75,12 @@ inline constexpr double kMinSamplePeriod = 1e-9;  // s
 
 /// @throws UsageError unless kMinSamplePeriod <= T is finite.
 SampledStability sampled_stability(const Scenario& scenario, const NetworkCertificate& certificate, double T);
+
+/// The same with the loop already assembled (`system`: the robust loop in physical
+/// coordinates of `certificate`), for callers that evaluate many periods.
+/// @throws UsageError unless kMinSamplePeriod <= T is finite.
+SampledStability sampled_stability(const Scenario& scenario, const NetworkCertificate& certificate,
+                                   const ClosedLoopSystem& system, double T);
 
 /// The largest T such that every period in (0, T) gives a stable sampled loop, to relative
 /// precision 1e-6: doubling from 1e-4 s until the loop is unstable, then bisection on the
