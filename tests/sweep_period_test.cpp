@@ -89,7 +89,9 @@ TEST(SweepSamplePeriod, TabulatesTheSampledRadiiAndTheLargestStablePeriod) {
   // T_max = 0.0291 s (the Euler theta estimator): 0.01, 0.02 stable; 0.03, 0.04 not.
   EXPECT_EQ(csv.at(1, "stable"), 1.0);
   EXPECT_EQ(csv.at(2, "stable"), 0.0);
-  EXPECT_EQ(csv.at(2, "spectral_radius"), csv.at(2, "theta_radius"));  // theta sets the limit
+  // theta sets the limit: the loop's radius (an eigenvalue of the dense Ad) is the theta
+  // block's (from the graph's spectrum) up to the rounding of a 144-state eigenvalue problem.
+  EXPECT_NEAR(csv.at(2, "spectral_radius"), csv.at(2, "theta_radius"), 1e-10);
   EXPECT_NE(r.out.find("stable at 2 of 4 points"), std::string::npos) << r.out;
   const std::string key = "largest stable sample period: ";
   const auto at = r.out.find(key);

@@ -11,7 +11,6 @@
 #include <vector>
 
 #include "formpursuit/design/design.hpp"
-#include "formpursuit/loop/unreliable_links.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/model/exosystem.hpp"
 #include "formpursuit/model/lag.hpp"
@@ -170,6 +169,43 @@ MatrixXd sampled_transition(const Scenario& scenario, const GraphAnalysis&, cons
   return Ad;
 }
 
+double radius_without_neutral_modes(const MatrixXd& M, const StateLayout& s, long d) {
+  const Index n = s.dim, dim = M.rows();
+  // The exosystem (v0, h_i) is a source block: its rows read only itself.
+  std::vector<char> exo(static_cast<std::size_t>(dim), 0);
+  for (Index c = 0; c < s.v0_dim; ++c) exo[static_cast<std::size_t>(s.v0 + c)] = 1;
+  for (const auto& o : s.drones)
+    for (Index c = 0; c < o.h_dim; ++c) exo[static_cast<std::size_t>(o.h + c)] = 1;
+  std::vector<Index> keep, where(static_cast<std::size_t>(dim), -1);
+  for (Index r = 0; r < dim; ++r)
+    if (!exo[static_cast<std::size_t>(r)]) {
+      where[static_cast<std::size_t>(r)] = static_cast<Index>(keep.size());
+      keep.push_back(r);
+    }
+  const Index k = static_cast<Index>(keep.size());
+  MatrixXd R(k, k);
+  for (Index a = 0; a < k; ++a)
+    for (Index b = 0; b < k; ++b) R(a, b) = M(keep[static_cast<std::size_t>(a)], keep[static_cast<std::size_t>(b)]);
+  // The consensus-neutral eigenvectors, one per axis (eigenvalue exactly 1, see the header).
+  MatrixXd V = MatrixXd::Zero(k, 3);
+  const long N = static_cast<long>(s.drones.size());
+  for (Index a = 0; a < 3; ++a) {
+    for (const auto& o : s.drones) {
+      V(where[static_cast<std::size_t>(o.eta + a)], a) = 1.0;
+      if (o.theta >= 0) V(where[static_cast<std::size_t>(o.theta + a)], a) = 1.0;
+    }
+    for (long l = 0; l < d; ++l)
+      for (long j = 0; j < N; ++j) {
+        const Index base = n + 6 * (l * N + j);
+        V(where[static_cast<std::size_t>(base + a)], a) = 1.0;
+        V(where[static_cast<std::size_t>(base + 3 + a)], a) = 1.0;
+      }
+  }
+  const MatrixXd W = V * (V.transpose() * V).inverse();
+  R -= V * W.transpose();
+  return spectral_radius(R);
+}
+
 SampledStability sampled_stability(const Scenario& scenario, const NetworkCertificate& cert, double T) {
   const ClosedLoopSystem system(scenario, cert.graph, cert.design, Coordinates::physical);
   return sampled_stability(scenario, cert, system, T);
@@ -225,7 +261,8 @@ SampledStability sampled_stability(const Scenario& scenario, const NetworkCertif
     r.spectral_radius = std::max(r.spectral_radius, r.drone_radius.back());
   }
   r.exact = system.dim() <= kExactSampledStates;
-  if (r.exact) r.spectral_radius = delayed_sampled_radius(scenario, cert.design, system, T, 0);
+  if (r.exact)
+    r.spectral_radius = radius_without_neutral_modes(sampled_transition(scenario, cert.graph, cert.design, system, T), system.layout(), 0);
   return r;
 }
 

@@ -50,6 +50,16 @@ DiscreteController discretise_controller(const DroneDesign& design, double T);
 Eigen::MatrixXd sampled_transition(const Scenario& scenario, const GraphAnalysis& graph, const NetworkDesign& design,
                                    const ClosedLoopSystem& system, double T);
 
+/// The spectral radius of a sampled loop's one-sample map M (the physical layout `layout`,
+/// followed by d message buffers of 6 N states, loop/unreliable_links.hpp; d = 0: M = Ad)
+/// without the neutral modes: the exosystem (v0, h_i), a source block, removed as a principal
+/// submatrix; the consensus-neutral eigenvalue 1, whose three eigenvectors (one per axis:
+/// every eta_i, every blind theta_i's position entries and every buffered message shifted by
+/// one unit) are removed by Wielandt deflation M - V (V^T V)^-1 V^T, which keeps every other
+/// eigenvalue.
+/// @throws NumericalError if the QR iteration does not converge.
+double radius_without_neutral_modes(const Eigen::MatrixXd& M, const StateLayout& layout, long d);
+
 /// Spectral radii of the sampled loop's blocks (exosystem and consensus-zero modes excluded).
 struct SampledStability {
   double T{0.0};
@@ -65,9 +75,11 @@ struct SampledStability {
   bool stable() const { return spectral_radius < 1.0; }
 };
 
-/// The largest physical loop whose sampled radius is computed from the dense Ad (an expm and
-/// an eigenvalue problem of this size per evaluation; 1000 states take about a second).
-inline constexpr Eigen::Index kExactSampledStates = 1000;
+/// The largest physical loop whose sampled radius is computed from the dense Ad: an expm and a
+/// nonsymmetric eigenvalue problem of this size per evaluation, and largest_stable_period
+/// evaluates ~30 periods (analyze --sample-period: 0.4 s of CPU on the paper's 144 states,
+/// 1.9 s on 8 generated drones, 288 states; 21 s at 720 states, hence the bound).
+inline constexpr Eigen::Index kExactSampledStates = 300;
 
 /// The shortest sample period whose radii are resolved: below it 1 - T |rate| rounds to 1 for
 /// the slow modes, and "stable" could not be told from "neutral".
