@@ -8,6 +8,7 @@
 #include <mutex>
 #include <optional>
 
+#include "batch/allocator_tuning.hpp"
 #include "formpursuit/core/parallel.hpp"
 
 namespace formpursuit {
@@ -149,6 +150,7 @@ std::uint64_t run_on_caller(const ChunkEvaluator& evaluate, const EngineOptions&
 std::uint64_t run_chunks(const ChunkEvaluator& evaluate, const EngineOptions& o, const std::function<void(Chunk&&)>& sink) {
   const Share share(o);
   if (share.positions == 0) return 0;
+  keep_freed_memory_for_batches();  // per-sample matrices reused, not returned to the kernel
   const unsigned threads = std::max(1u, o.threads);
   ReorderBuffer buffer(evaluate, o, share, threads);
   WorkerThreads pool(threads, [&buffer] { buffer.work(); });

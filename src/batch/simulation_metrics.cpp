@@ -78,7 +78,7 @@ SimulationMetrics simulation_metrics(const Scenario& scenario, const NetworkMode
                                      bool force) {
   const SimulationOptions options = metrics_options(scenario, cancelled, sample_period, force);
   return metrics_of([&] {
-    return simulate(scenario, certify_network(scenario, model.graph, model.design, options.threads), options);
+    return simulate(scenario, certify_network(scenario, model.graph, model.design, model.nominal, options.threads), options);
   });
 }
 

@@ -183,18 +183,35 @@ RegulatorSolution solve_regulator(const DroneDesign& design, double k_nominal, d
   return sol;
 }
 
-DroneCertificate certify_drone(const Scenario& scenario, const DroneDesign& design, std::size_t index) {
+NominalDroneCertificate certify_drone_nominal(const DroneDesign& design, double k_nominal) {
+  NominalDroneCertificate n;
+  n.k_nominal = k_nominal;
+  n.eigenvalues_nominal = sorted_eigenvalues(Abar_c(design, k_nominal, 0.0));
+  n.abscissa_nominal = spectral_abscissa(n.eigenvalues_nominal);
+  n.placement_error = placement_error(n.eigenvalues_nominal, design);
+  return n;
+}
+
+DroneCertificate certify_drone(const Scenario& scenario, const DroneDesign& design, std::size_t index,
+                               const NominalDroneCertificate& nominal) {
   const Drone& drone = scenario.drones[index];
+  // Exact comparison: the nominal part is of this k_i* or of another design point.
+  if (!(nominal.k_nominal == drone.k_nominal))
+    throw std::invalid_argument("certify_drone: the nominal certificate is of another k_nominal");
   DroneCertificate c;
   c.id = drone.id;
   c.tau = drone_lag(scenario, index);
-  c.eigenvalues_nominal = sorted_eigenvalues(Abar_c(design, drone.k_nominal, 0.0));
+  c.eigenvalues_nominal = nominal.eigenvalues_nominal;
   c.eigenvalues = sorted_eigenvalues(Abar_c_lag(design, drone.k_nominal, drone.w, c.tau));
-  c.abscissa_nominal = spectral_abscissa(c.eigenvalues_nominal);
+  c.abscissa_nominal = nominal.abscissa_nominal;
   c.abscissa = spectral_abscissa(c.eigenvalues);
-  c.placement_error = placement_error(c.eigenvalues_nominal, design);
+  c.placement_error = nominal.placement_error;
   c.regulator = solve_regulator(design, drone.k_nominal, drone.w, c.tau);
   return c;
+}
+
+DroneCertificate certify_drone(const Scenario& scenario, const DroneDesign& design, std::size_t index) {
+  return certify_drone(scenario, design, index, certify_drone_nominal(design, scenario.drones[index].k_nominal));
 }
 
 double theta_error_abscissa(const std::vector<Complex>& L1_eigenvalues, const RiccatiSolution& riccati,
@@ -312,23 +329,31 @@ NetworkCertificate certify_network(const Scenario& scenario, unsigned threads) {
   return certify_network(scenario, std::move(graph), std::move(design), threads);
 }
 
-NetworkCertificate certify_network(const Scenario& scenario, GraphAnalysis graph, NetworkDesign design,
-                                   unsigned threads) {
+namespace {
+
+/// certify_network's body; `nominal` null: each drone's nominal part and the mu_theta
+/// threshold are computed here (in the drone's own slot, as before), else taken from it.
+NetworkCertificate certify_network_with(const Scenario& scenario, GraphAnalysis graph, NetworkDesign design,
+                                        const NominalCertificate* nominal, unsigned threads) {
   NetworkCertificate net;
   net.graph = std::move(graph);
   require_assumptions(net.graph);
   net.design = std::move(design);
   const int order = scenario.target.order;
+  if (nominal && (nominal->drones.size() != scenario.drones.size() || nominal->target_order != order))
+    throw std::invalid_argument("certify_network: the nominal certificate is of another scenario");
   net.drones.resize(scenario.drones.size());
   // Drone i's certificate goes into its own slot: the result does not depend on the thread
   // count or the schedule, and the first failure by drone index is the one reported.
   parallel_for_index(scenario.drones.size(), threads, [&](std::size_t i) {
-    net.drones[i] = certify_drone(scenario, net.design.drones[i], i);
+    net.drones[i] = nominal ? certify_drone(scenario, net.design.drones[i], i, nominal->drones[i])
+                            : certify_drone(scenario, net.design.drones[i], i);
     require_nominal_hurwitz(scenario.drones[i], net.drones[i].abscissa_nominal);
   });
   const double mu = scenario.gains.mu_theta;
   net.mu_theta_bound = 1.0 / net.graph.delta_L1;
-  net.mu_theta_threshold = mu_theta_threshold(net.graph.L1_eigenvalues, net.design.riccati, order);
+  net.mu_theta_threshold = nominal ? nominal->mu_theta_threshold
+                                   : mu_theta_threshold(net.graph.L1_eigenvalues, net.design.riccati, order);
   net.theta_error_abscissa = theta_error_abscissa(net.graph.L1_eigenvalues, net.design.riccati, order, mu);
   if (!(net.theta_error_abscissa < 0.0)) {
     std::ostringstream os;
@@ -353,6 +378,27 @@ NetworkCertificate certify_network(const Scenario& scenario, GraphAnalysis graph
   net.network_abscissa = max_abscissa(blocks);
   net.consensus_bias = consensus_bias(net.graph, scenario);
   return net;
+}
+
+}  // namespace
+
+NetworkCertificate certify_network(const Scenario& scenario, GraphAnalysis graph, NetworkDesign design,
+                                   unsigned threads) {
+  return certify_network_with(scenario, std::move(graph), std::move(design), nullptr, threads);
+}
+
+NominalCertificate certify_nominal(const Scenario& scenario, const GraphAnalysis& graph, const NetworkDesign& design) {
+  NominalCertificate n;
+  n.target_order = scenario.target.order;
+  for (std::size_t i = 0; i < scenario.drones.size() && i < design.drones.size(); ++i)
+    n.drones.push_back(certify_drone_nominal(design.drones[i], scenario.drones[i].k_nominal));
+  n.mu_theta_threshold = mu_theta_threshold(graph.L1_eigenvalues, design.riccati, n.target_order);
+  return n;
+}
+
+NetworkCertificate certify_network(const Scenario& scenario, GraphAnalysis graph, NetworkDesign design,
+                                   const NominalCertificate& nominal, unsigned threads) {
+  return certify_network_with(scenario, std::move(graph), std::move(design), &nominal, threads);
 }
 
 }  // namespace formpursuit

@@ -278,14 +278,20 @@ NetworkModel prepare_network_model(const Scenario& scenario) {
   GraphAnalysis graph = analyze_graph(scenario);
   require_assumptions(graph);
   NetworkModel model = assemble_network_model(scenario, std::move(graph), design_network(scenario));
-  model.mu_theta_threshold =
-      mu_theta_threshold(model.graph.L1_eigenvalues, model.design.riccati, scenario.target.order);
+  model.nominal = certify_nominal(scenario, model.graph, model.design);
+  model.mu_theta_threshold = model.nominal.mu_theta_threshold;
   return model;
 }
 
 NetworkModel prepare_network_model(const Scenario& scenario, const NetworkCertificate& certificate) {
   NetworkModel model = assemble_network_model(scenario, certificate.graph, certificate.design);
   model.mu_theta_threshold = certificate.mu_theta_threshold;
+  model.nominal.target_order = scenario.target.order;
+  model.nominal.mu_theta_threshold = certificate.mu_theta_threshold;
+  for (std::size_t i = 0; i < certificate.drones.size() && i < scenario.drones.size(); ++i) {
+    const DroneCertificate& d = certificate.drones[i];
+    model.nominal.drones.push_back({scenario.drones[i].k_nominal, d.eigenvalues_nominal, d.abscissa_nominal, d.placement_error});
+  }
   return model;
 }
 

@@ -2,6 +2,11 @@
 
 #include <unsupported/Eigen/MatrixFunctions>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define FORMPURSUIT_PANEL_AVX2 1
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -107,7 +112,61 @@ MatrixXd dense_part(const SparseMatrixCSR& A, const std::vector<Index>& states, 
   return M;
 }
 
+#if FORMPURSUIT_PANEL_AVX2
+/// y = P x for a column-major rows x cols panel P, 4 rows per AVX2 register. Each y_i is
+/// the same sum as Eigen's column-major gemv (the SSE2 kernel of the portable build): starting
+/// from 0, y_i += P(i, j) x_j for j = 0, 1, ... in order, a rounded multiply then a rounded add
+/// (the "avx2" target has no FMA, so none is contracted), and the result stored as c + 0 as
+/// Eigen's y = alpha c + 0 does: bit-identical to `y.noalias() = P * x`, twice the width.
+/// Test StructuredPropagator.Avx2PanelKernelIsBitIdenticalToEigen.
+__attribute__((target("avx2"))) void structured_panel_product_avx2(const double* P, Index rows, Index cols,
+                                                                    const double* x, double* y) {
+  const __m256d zero = _mm256_setzero_pd();
+  Index i = 0;
+  for (; i + 8 <= rows; i += 8) {
+    __m256d c0 = zero, c1 = zero;
+    const double* col = P + i;
+    for (Index j = 0; j < cols; ++j, col += rows) {
+      const __m256d b = _mm256_broadcast_sd(x + j);
+      c0 = _mm256_add_pd(c0, _mm256_mul_pd(_mm256_loadu_pd(col), b));
+      c1 = _mm256_add_pd(c1, _mm256_mul_pd(_mm256_loadu_pd(col + 4), b));
+    }
+    _mm256_storeu_pd(y + i, _mm256_add_pd(c0, zero));
+    _mm256_storeu_pd(y + i + 4, _mm256_add_pd(c1, zero));
+  }
+  for (; i + 4 <= rows; i += 4) {
+    __m256d c0 = zero;
+    const double* col = P + i;
+    for (Index j = 0; j < cols; ++j, col += rows)
+      c0 = _mm256_add_pd(c0, _mm256_mul_pd(_mm256_loadu_pd(col), _mm256_broadcast_sd(x + j)));
+    _mm256_storeu_pd(y + i, _mm256_add_pd(c0, zero));
+  }
+  for (; i < rows; ++i) {
+    double c = 0.0;
+    for (Index j = 0; j < cols; ++j) c += P[i + j * rows] * x[j];
+    y[i] = c + 0.0;
+  }
+}
+
+/// Whether this processor runs the AVX2 kernel (asked once).
+bool structured_use_avx2() {
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  return avx2;
+}
+#endif
+
 }  // namespace
+
+void structured_panel_product(const MatrixXd& P, const double* x, double* y, bool allow_simd) {
+#if FORMPURSUIT_PANEL_AVX2
+  if (allow_simd && structured_use_avx2()) {
+    structured_panel_product_avx2(P.data(), P.rows(), P.cols(), x, y);
+    return;
+  }
+#endif
+  (void)allow_simd;
+  Eigen::Map<VectorXd>(y, P.rows()).noalias() = P * Eigen::Map<const VectorXd>(x, P.cols());
+}
 
 PropagatorStructure PropagatorStructure::of(const SparseMatrixCSR& A) {
   if (A.rows() != A.cols()) throw std::invalid_argument("StructuredPropagator: A must be square");
@@ -199,10 +258,18 @@ StructuredPropagator::Blocks StructuredPropagator::compute(double h) const {
     const MatrixXd M = dense_part(A_, structure_.components[c], position) * h;
     b.sources.push_back({M.size() == 1 ? MatrixXd::Constant(1, 1, std::exp(M(0, 0))) : MatrixXd(M.exp())});
   }
+  // Subsystems whose A_SS h are equal entry for entry (the axes of the loop, "kron I3", when
+  // their sources enter alike) have the same exponential: computed once, the same bits.
+  std::vector<std::pair<MatrixXd, MatrixXd>> done;  // (A_SS h, expm(A_SS h))
   for (const auto& w : structure_.subsystems) {
     std::vector<Index> closure = w.inputs;  // S = Src(W), then W in topological order
     closure.insert(closure.end(), w.states.begin(), w.states.end());
-    const MatrixXd F = (dense_part(A_, closure, position) * h).exp();  // scaling and squaring, Pade 13
+    const MatrixXd Ah = dense_part(A_, closure, position) * h;
+    const auto same = std::find_if(done.begin(), done.end(), [&](const auto& d) {
+      return d.first.rows() == Ah.rows() && d.first.cols() == Ah.cols() && d.first == Ah;
+    });
+    if (same == done.end()) done.emplace_back(Ah, Ah.exp());  // scaling and squaring, Pade 13
+    const MatrixXd& F = same == done.end() ? done.back().second : same->second;
     const Index inputs = static_cast<Index>(w.inputs.size()), m = static_cast<Index>(w.states.size());
     SubsystemBlocks blocks;
     for (Index r0 = 0; r0 < m; r0 += kPanelRows) {
@@ -238,7 +305,7 @@ void StructuredPropagator::apply(const Eigen::Ref<const VectorXd>& x, Eigen::Ref
     }
     const Index m = static_cast<Index>(states.size());
     for (Index r = 0; r < m; ++r) gather_(r) = x(states[static_cast<std::size_t>(r)]);
-    result_.head(m).noalias() = E * gather_.head(m);
+    structured_panel_product(E, gather_.data(), result_.data());
     for (Index r = 0; r < m; ++r) out(states[static_cast<std::size_t>(r)]) = result_(r);
   }
   for (std::size_t k = 0; k < b.subsystems.size(); ++k) {
@@ -247,7 +314,7 @@ void StructuredPropagator::apply(const Eigen::Ref<const VectorXd>& x, Eigen::Ref
     for (Index r = 0; r < inputs; ++r) gather_(r) = x(w.inputs[static_cast<std::size_t>(r)]);
     for (Index r = 0; r < m; ++r) gather_(inputs + r) = x(w.states[static_cast<std::size_t>(r)]);
     for (const Panel& p : b.subsystems[k].panels)
-      result_.segment(p.first_row, p.block.rows()).noalias() = p.block * gather_.head(p.block.cols());
+      structured_panel_product(p.block, gather_.data(), result_.data() + p.first_row);
     for (Index r = 0; r < m; ++r) out(w.states[static_cast<std::size_t>(r)]) = result_(r);
   }
 }

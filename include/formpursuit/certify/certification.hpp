@@ -51,6 +51,28 @@ void require_nominal_hurwitz(const Drone& drone, double abscissa_nominal);
 
 DroneCertificate certify_drone(const Scenario& scenario, const DroneDesign& design, std::size_t index);
 
+/// The part of a drone's certificate that depends on its design and k_i* alone: the
+/// eigenvalues of Abar_ci(0) (w = 0, no lag), their abscissa and the placement error. A
+/// parameter variant (other w_i, tau_i, mu_eta, mu_theta: a Monte-Carlo sample, a sweep
+/// point) does not change it, so a batch computes it once (NominalCertificate).
+struct NominalDroneCertificate {
+  double k_nominal{0.0};  ///< the k_i* it was computed for
+  std::vector<std::complex<double>> eigenvalues_nominal;  ///< of Abar_ci(0), sorted
+  double abscissa_nominal{0.0};
+  double placement_error{0.0};
+};
+
+/// The nominal part of drone `design`'s certificate at k_i* = k_nominal (the same values
+/// certify_drone stores).
+NominalDroneCertificate certify_drone_nominal(const DroneDesign& design, double k_nominal);
+
+/// certify_drone with its nominal part given (certify_drone_nominal of this design and the
+/// drone's k_i*): only Abar_ci(w_i, tau_i)'s eigenvalues and the regulator equations are
+/// computed. Bit-identical to certify_drone.
+/// @throws std::invalid_argument if `nominal` was computed for another k_i*.
+DroneCertificate certify_drone(const Scenario& scenario, const DroneDesign& design, std::size_t index,
+                               const NominalDroneCertificate& nominal);
+
 /// Abscissa of I kron Ups - mu_theta L1 kron F Pi, exactly: max over lambda in sigma(L1) of
 /// the abscissa of the per-axis block J - mu_theta lambda f pi ((n+1) square, complex).
 double theta_error_abscissa(const std::vector<std::complex<double>>& L1_eigenvalues,
@@ -130,5 +152,29 @@ NetworkCertificate certify_network(const Scenario& scenario, unsigned threads = 
 /// @throws DesignError as certify_network.
 NetworkCertificate certify_network(const Scenario& scenario, GraphAnalysis graph, NetworkDesign design,
                                    unsigned threads = 0);
+
+/// What certify_network computes from the graph and the design alone, which no w_i, tau_i,
+/// mu_eta or mu_theta changes: each drone's nominal part and the exact mu_theta threshold
+/// (a function of sigma(L1), the Riccati gain and the target order). The stage value a batch
+/// computes once and hands to every sample's certificate.
+struct NominalCertificate {
+  std::vector<NominalDroneCertificate> drones;  ///< indexed like Scenario::drones
+  int target_order{0};                          ///< the target order the threshold is for
+  double mu_theta_threshold{0.0};               ///< mu_theta_threshold(sigma(L1), riccati, order)
+};
+
+/// The nominal part of the certificate of `scenario` on `graph` and `design` (no check
+/// throws here: certify_network with it reports the failures).
+NominalCertificate certify_nominal(const Scenario& scenario, const GraphAnalysis& graph, const NetworkDesign& design);
+
+/// certify_network(scenario, graph, design, threads) with `nominal` = certify_nominal of the
+/// same graph and design (and a scenario that differs at most in w_i, tau_i, mu_eta,
+/// mu_theta): the per-sample work is Abar_ci(w_i, tau_i)'s eigenvalues, the regulator
+/// equations, the theta-error abscissa at mu_theta and the consensus terms. Bit-identical to
+/// the overload above, verdict and exceptions included.
+/// @throws DesignError as certify_network; std::invalid_argument if `nominal` has another
+///         drone count, k_i* or target order than `scenario`.
+NetworkCertificate certify_network(const Scenario& scenario, GraphAnalysis graph, NetworkDesign design,
+                                   const NominalCertificate& nominal, unsigned threads = 0);
 
 }  // namespace formpursuit

@@ -114,6 +114,10 @@ struct NetworkModel {
   std::vector<AbscissaEvaluator> drones;  ///< indexed like Scenario::drones; of Abar_ci(w, tau_i) with a lag
   double mu_theta_bound{0.0};             ///< sufficient bound 1 / delta(L1)
   double mu_theta_threshold{0.0};         ///< exact threshold (mu_theta_threshold)
+  /// The certificate's nominal part (certify_nominal: Abar_ci(0)'s eigenvalues and placement
+  /// error per drone, the mu_theta threshold), computed once for every sample's certificate
+  /// (certify_network's overload that takes it: `--simulate` of sweep and montecarlo).
+  NominalCertificate nominal;
   std::size_t size() const { return drones.size(); }
 };
 

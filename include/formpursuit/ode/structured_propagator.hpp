@@ -108,6 +108,12 @@ class StructuredPropagator {
   Eigen::VectorXd gather_, result_;  // workspaces, sized to the largest block
 };
 
+/// y = P x for a dense panel P (rows x cols, column-major) and x of P.cols() entries; y must
+/// not alias x. On an x86-64 processor with AVX2 (asked at run time, unless `allow_simd` is
+/// false) a 4-wide kernel without FMA, bit-identical to Eigen's `y.noalias() = P * x` of the
+/// portable (SSE2) build: each y_i is the same in-order sum of rounded products; else Eigen's.
+void structured_panel_product(const Eigen::MatrixXd& P, const double* x, double* y, bool allow_simd = true);
+
 /// The exact propagator on the structure (StructuredPropagator): the same contract and name
 /// ("expm") as make_exact_integrator, exact to rounding, without the dense n x n exponential
 /// and mat-vec. Statistics: steps = output steps, expm_evaluations = distinct steps h.
