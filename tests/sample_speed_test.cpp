@@ -81,7 +81,7 @@ TEST(SampleSpeed, NominalCertificateGivesTheSameCertificateBitForBit) {
   const Scenario& base = model.scenario;
   std::vector<Scenario> variants{base,
                                  with_parameters(base, std::vector<double>{0.3, 0.7, -1.5, 6.0}, 2.0, 25.0),
-                                 with_parameters(base, std::vector<double>{0.0, 0.0, 0.0, 0.0}, 5.0, 1.2),
+                                 with_parameters(base, std::vector<double>{0.0, 0.0, 0.0, 0.0}, 5.0, 0.5),
                                  with_lag(with_parameters(base, std::vector<double>{0.4, 0.5, 0.6, 0.35}, 3.0, 20.0), 0.05)};
   for (const Scenario& v : variants)
     expect_same_certificate(certify_network(v, model.graph, model.design, model.nominal, 1),
@@ -101,7 +101,7 @@ TEST(SampleSpeed, NominalCertificateGivesTheSameCertificateBitForBit) {
 // A mu_theta that leaves the theta-error matrix unstable: the same DesignError, word for word.
 TEST(SampleSpeed, NominalCertificateRefusesAnUnstableMuThetaWithTheSameMessage) {
   const NetworkModel model = prepare_network_model(paper_scenario());
-  const Scenario v = with_parameters(model.scenario, std::vector<double>{0.5, 0.5, 0.5, 0.5}, 3.0, 1e-3);
+  const Scenario v = with_parameters(model.scenario, std::vector<double>{0.5, 0.5, 0.5, 0.5}, 3.0, -1.0);  // threshold 0: only mu_theta <= 0 fails
   std::string full, staged;
   try {
     certify_network(v, model.graph, model.design, 1);

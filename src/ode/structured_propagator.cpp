@@ -118,11 +118,28 @@ MatrixXd dense_part(const SparseMatrixCSR& A, const std::vector<Index>& states, 
 /// from 0, y_i += P(i, j) x_j for j = 0, 1, ... in order, a rounded multiply then a rounded add
 /// (the "avx2" target has no FMA, so none is contracted), and the result stored as c + 0 as
 /// Eigen's y = alpha c + 0 does: bit-identical to `y.noalias() = P * x`, twice the width.
-/// Test StructuredPropagator.Avx2PanelKernelIsBitIdenticalToEigen.
+/// Blocks of 16 rows keep four independent add chains in flight (the add latency, not the
+/// width, bounds a chain); the last 1-3 rows are masked lanes of one register.
+/// Test SampleSpeed.Avx2PanelKernelIsBitIdenticalToEigen.
 __attribute__((target("avx2"))) void structured_panel_product_avx2(const double* P, Index rows, Index cols,
                                                                     const double* x, double* y) {
   const __m256d zero = _mm256_setzero_pd();
   Index i = 0;
+  for (; i + 16 <= rows; i += 16) {
+    __m256d c0 = zero, c1 = zero, c2 = zero, c3 = zero;
+    const double* col = P + i;
+    for (Index j = 0; j < cols; ++j, col += rows) {
+      const __m256d b = _mm256_broadcast_sd(x + j);
+      c0 = _mm256_add_pd(c0, _mm256_mul_pd(_mm256_loadu_pd(col), b));
+      c1 = _mm256_add_pd(c1, _mm256_mul_pd(_mm256_loadu_pd(col + 4), b));
+      c2 = _mm256_add_pd(c2, _mm256_mul_pd(_mm256_loadu_pd(col + 8), b));
+      c3 = _mm256_add_pd(c3, _mm256_mul_pd(_mm256_loadu_pd(col + 12), b));
+    }
+    _mm256_storeu_pd(y + i, _mm256_add_pd(c0, zero));
+    _mm256_storeu_pd(y + i + 4, _mm256_add_pd(c1, zero));
+    _mm256_storeu_pd(y + i + 8, _mm256_add_pd(c2, zero));
+    _mm256_storeu_pd(y + i + 12, _mm256_add_pd(c3, zero));
+  }
   for (; i + 8 <= rows; i += 8) {
     __m256d c0 = zero, c1 = zero;
     const double* col = P + i;
@@ -141,10 +158,14 @@ __attribute__((target("avx2"))) void structured_panel_product_avx2(const double*
       c0 = _mm256_add_pd(c0, _mm256_mul_pd(_mm256_loadu_pd(col), _mm256_broadcast_sd(x + j)));
     _mm256_storeu_pd(y + i, _mm256_add_pd(c0, zero));
   }
-  for (; i < rows; ++i) {
-    double c = 0.0;
-    for (Index j = 0; j < cols; ++j) c += P[i + j * rows] * x[j];
-    y[i] = c + 0.0;
+  if (i < rows) {  // 1-3 rows: masked lanes (a masked load reads nothing beyond the panel)
+    const long long left = static_cast<long long>(rows - i);
+    const __m256i mask = _mm256_set_epi64x(left > 3 ? -1 : 0, left > 2 ? -1 : 0, left > 1 ? -1 : 0, -1);
+    __m256d c0 = zero;
+    const double* col = P + i;
+    for (Index j = 0; j < cols; ++j, col += rows)
+      c0 = _mm256_add_pd(c0, _mm256_mul_pd(_mm256_maskload_pd(col, mask), _mm256_broadcast_sd(x + j)));
+    _mm256_maskstore_pd(y + i, mask, _mm256_add_pd(c0, zero));
   }
 }
 
