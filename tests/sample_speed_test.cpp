@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unsupported/Eigen/MatrixFunctions>
+
 #include <bit>
 #include <cstdint>
 #include <random>

@@ -286,11 +286,12 @@ StructuredPropagator::Blocks StructuredPropagator::compute(double h) const {
     std::vector<Index> closure = w.inputs;  // S = Src(W), then W in topological order
     closure.insert(closure.end(), w.states.begin(), w.states.end());
     const MatrixXd Ah = dense_part(A_, closure, position) * h;
-    const auto same = std::find_if(done.begin(), done.end(), [&](const auto& d) {
-      return d.first.rows() == Ah.rows() && d.first.cols() == Ah.cols() && d.first == Ah;
-    });
-    if (same == done.end()) done.emplace_back(Ah, Ah.exp());  // scaling and squaring, Pade 13
-    const MatrixXd& F = same == done.end() ? done.back().second : same->second;
+    std::size_t same = 0;
+    while (same < done.size() && !(done[same].first.rows() == Ah.rows() && done[same].first.cols() == Ah.cols() &&
+                                   done[same].first == Ah))
+      ++same;
+    if (same == done.size()) done.emplace_back(Ah, Ah.exp());  // scaling and squaring, Pade 13
+    const MatrixXd& F = done[same].second;
     const Index inputs = static_cast<Index>(w.inputs.size()), m = static_cast<Index>(w.states.size());
     SubsystemBlocks blocks;
     for (Index r0 = 0; r0 < m; r0 += kPanelRows) {
