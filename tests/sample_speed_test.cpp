@@ -179,6 +179,26 @@ TEST(SampleSpeed, SharedAxisExponentialIsTheSubsystemsOwn) {
   }
 }
 
+// Two subsystems with equal A_SS (one source driving two copies of a chain) share one
+// exponential: their blocks are the same bits, and expm(A h) is still right (the dense
+// exponential: both exact to rounding, 1e-14 relative on entries of order 1).
+TEST(SampleSpeed, EqualSubsystemsShareTheirExponential) {
+  MatrixXd D = MatrixXd::Zero(5, 5);
+  D(0, 0) = -1.0;                                       // the source s' = -s
+  D(1, 0) = 1.0, D(1, 1) = -2.0, D(2, 1) = 1.0, D(2, 2) = -3.0;  // x1' = s - 2 x1, x2' = x1 - 3 x2
+  D(3, 0) = 1.0, D(3, 3) = -2.0, D(4, 3) = 1.0, D(4, 4) = -3.0;  // the same chain again
+  const SparseMatrixCSR A = D.sparseView();
+  StructuredPropagator p(A);
+  ASSERT_EQ(p.structure().subsystems.size(), 2u);
+  p.select(0.5);
+  const MatrixXd E = p.dense(), reference = (D * 0.5).exp();
+  EXPECT_LT((E - reference).cwiseAbs().maxCoeff(), 1e-14);
+  for (Index r = 0; r < 2; ++r)
+    for (Index c = 0; c < 2; ++c) EXPECT_TRUE(same_bits(E(1 + r, 1 + c), E(3 + r, 3 + c)));
+  EXPECT_TRUE(same_bits(E(1, 0), E(3, 0)));
+  EXPECT_TRUE(same_bits(E(2, 0), E(4, 0)));
+}
+
 // Nothing of one sample leaks into the next: the same samples evaluated in two orders (and by
 // two evaluators) give the same rows, bit for bit.
 TEST(SampleSpeed, SamplesInAnyOrderGiveTheSameRows) {
