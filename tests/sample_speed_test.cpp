@@ -31,46 +31,46 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 /// Bit-for-bit equality of two doubles (tells -0 from +0 and compares NaN payloads).
-bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+bool speed_same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
 
-void expect_same_bits(const MatrixXd& a, const MatrixXd& b, const std::string& what) {
+void speed_expect_same_bits(const MatrixXd& a, const MatrixXd& b, const std::string& what) {
   ASSERT_EQ(a.rows(), b.rows()) << what;
   ASSERT_EQ(a.cols(), b.cols()) << what;
-  for (Index i = 0; i < a.size(); ++i) EXPECT_TRUE(same_bits(a.data()[i], b.data()[i])) << what << " entry " << i;
+  for (Index i = 0; i < a.size(); ++i) EXPECT_TRUE(speed_same_bits(a.data()[i], b.data()[i])) << what << " entry " << i;
 }
 
-void expect_same_eigenvalues(const std::vector<std::complex<double>>& a, const std::vector<std::complex<double>>& b) {
+void speed_expect_same_eigenvalues(const std::vector<std::complex<double>>& a, const std::vector<std::complex<double>>& b) {
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t k = 0; k < a.size(); ++k) {
-    EXPECT_TRUE(same_bits(a[k].real(), b[k].real()));
-    EXPECT_TRUE(same_bits(a[k].imag(), b[k].imag()));
+    EXPECT_TRUE(speed_same_bits(a[k].real(), b[k].real()));
+    EXPECT_TRUE(speed_same_bits(a[k].imag(), b[k].imag()));
   }
 }
 
-void expect_same_certificate(const NetworkCertificate& a, const NetworkCertificate& b) {
+void speed_expect_same_certificate(const NetworkCertificate& a, const NetworkCertificate& b) {
   ASSERT_EQ(a.drones.size(), b.drones.size());
   for (std::size_t i = 0; i < a.drones.size(); ++i) {
     const DroneCertificate &x = a.drones[i], &y = b.drones[i];
     EXPECT_EQ(x.id, y.id);
-    expect_same_eigenvalues(x.eigenvalues_nominal, y.eigenvalues_nominal);
-    expect_same_eigenvalues(x.eigenvalues, y.eigenvalues);
-    EXPECT_TRUE(same_bits(x.tau, y.tau));
-    EXPECT_TRUE(same_bits(x.abscissa_nominal, y.abscissa_nominal));
-    EXPECT_TRUE(same_bits(x.abscissa, y.abscissa));
-    EXPECT_TRUE(same_bits(x.placement_error, y.placement_error));
-    expect_same_bits(x.regulator.X, y.regulator.X, "X");
-    expect_same_bits(x.regulator.Z, y.regulator.Z, "Z");
-    expect_same_bits(x.regulator.Xa, y.regulator.Xa, "Xa");
-    EXPECT_TRUE(same_bits(x.regulator.residual, y.regulator.residual));
-    EXPECT_TRUE(same_bits(x.regulator.output_residual, y.regulator.output_residual));
+    speed_expect_same_eigenvalues(x.eigenvalues_nominal, y.eigenvalues_nominal);
+    speed_expect_same_eigenvalues(x.eigenvalues, y.eigenvalues);
+    EXPECT_TRUE(speed_same_bits(x.tau, y.tau));
+    EXPECT_TRUE(speed_same_bits(x.abscissa_nominal, y.abscissa_nominal));
+    EXPECT_TRUE(speed_same_bits(x.abscissa, y.abscissa));
+    EXPECT_TRUE(speed_same_bits(x.placement_error, y.placement_error));
+    speed_expect_same_bits(x.regulator.X, y.regulator.X, "X");
+    speed_expect_same_bits(x.regulator.Z, y.regulator.Z, "Z");
+    speed_expect_same_bits(x.regulator.Xa, y.regulator.Xa, "Xa");
+    EXPECT_TRUE(speed_same_bits(x.regulator.residual, y.regulator.residual));
+    EXPECT_TRUE(speed_same_bits(x.regulator.output_residual, y.regulator.output_residual));
     EXPECT_EQ(x.regulator.solvable, y.regulator.solvable);
   }
-  EXPECT_TRUE(same_bits(a.mu_theta_bound, b.mu_theta_bound));
-  EXPECT_TRUE(same_bits(a.mu_theta_threshold, b.mu_theta_threshold));
-  EXPECT_TRUE(same_bits(a.theta_error_abscissa, b.theta_error_abscissa));
-  EXPECT_TRUE(same_bits(a.consensus_abscissa, b.consensus_abscissa));
-  EXPECT_TRUE(same_bits(a.network_abscissa, b.network_abscissa));
-  for (Index k = 0; k < 3; ++k) EXPECT_TRUE(same_bits(a.consensus_bias(k), b.consensus_bias(k)));
+  EXPECT_TRUE(speed_same_bits(a.mu_theta_bound, b.mu_theta_bound));
+  EXPECT_TRUE(speed_same_bits(a.mu_theta_threshold, b.mu_theta_threshold));
+  EXPECT_TRUE(speed_same_bits(a.theta_error_abscissa, b.theta_error_abscissa));
+  EXPECT_TRUE(speed_same_bits(a.consensus_abscissa, b.consensus_abscissa));
+  EXPECT_TRUE(speed_same_bits(a.network_abscissa, b.network_abscissa));
+  for (Index k = 0; k < 3; ++k) EXPECT_TRUE(speed_same_bits(a.consensus_bias(k), b.consensus_bias(k)));
   EXPECT_EQ(a.warnings, b.warnings);
   EXPECT_EQ(a.nominal_failures(), b.nominal_failures());
 }
@@ -86,18 +86,18 @@ TEST(SampleSpeed, NominalCertificateGivesTheSameCertificateBitForBit) {
                                  with_parameters(base, std::vector<double>{0.0, 0.0, 0.0, 0.0}, 5.0, 0.5),
                                  with_lag(with_parameters(base, std::vector<double>{0.4, 0.5, 0.6, 0.35}, 3.0, 20.0), 0.05)};
   for (const Scenario& v : variants)
-    expect_same_certificate(certify_network(v, model.graph, model.design, model.nominal, 1),
+    speed_expect_same_certificate(certify_network(v, model.graph, model.design, model.nominal, 1),
                             certify_network(v, model.graph, model.design, 1));
   // The model built from a certificate hands on the same nominal part.
   const NetworkModel from_cert = prepare_network_model(base, certify_network(base, 1));
-  expect_same_certificate(certify_network(variants[1], from_cert.graph, from_cert.design, from_cert.nominal, 1),
+  speed_expect_same_certificate(certify_network(variants[1], from_cert.graph, from_cert.design, from_cert.nominal, 1),
                           certify_network(variants[1], model.graph, model.design, 1));
 
   const Scenario uncertified = load_scenario(test::uncertified_scenario_path());
   const NetworkModel bad = prepare_network_model(uncertified);
   const NetworkCertificate a = certify_network(uncertified, bad.graph, bad.design, bad.nominal, 1);
   EXPECT_FALSE(a.certified());
-  expect_same_certificate(a, certify_network(uncertified, bad.graph, bad.design, 1));
+  speed_expect_same_certificate(a, certify_network(uncertified, bad.graph, bad.design, 1));
 }
 
 // A mu_theta that leaves the theta-error matrix unstable: the same DesignError, word for word.
@@ -146,8 +146,8 @@ TEST(SampleSpeed, Avx2PanelKernelIsBitIdenticalToEigen) {
       structured_panel_product(P, x.data(), fast.data(), true);
       structured_panel_product(P, x.data(), portable.data(), false);
       const VectorXd eigen = P * x;
-      expect_same_bits(fast, eigen, "kernel vs Eigen");
-      expect_same_bits(portable, eigen, "portable vs Eigen");
+      speed_expect_same_bits(fast, eigen, "kernel vs Eigen");
+      speed_expect_same_bits(portable, eigen, "portable vs Eigen");
     }
 }
 
@@ -174,7 +174,7 @@ TEST(SampleSpeed, SharedAxisExponentialIsTheSubsystemsOwn) {
       // Every entry of row r up to the end of its SCC lies inside the row's panel.
       for (Index r = 0; r < static_cast<Index>(w.states.size()); ++r)
         for (Index q = 0; q < inputs + w.column_end[static_cast<std::size_t>(r)]; ++q)
-          EXPECT_TRUE(same_bits(E(w.states[static_cast<std::size_t>(r)], closure[static_cast<std::size_t>(q)]), F(inputs + r, q)));
+          EXPECT_TRUE(speed_same_bits(E(w.states[static_cast<std::size_t>(r)], closure[static_cast<std::size_t>(q)]), F(inputs + r, q)));
     }
   }
 }
@@ -194,9 +194,9 @@ TEST(SampleSpeed, EqualSubsystemsShareTheirExponential) {
   const MatrixXd E = p.dense(), reference = (D * 0.5).exp();
   EXPECT_LT((E - reference).cwiseAbs().maxCoeff(), 1e-14);
   for (Index r = 0; r < 2; ++r)
-    for (Index c = 0; c < 2; ++c) EXPECT_TRUE(same_bits(E(1 + r, 1 + c), E(3 + r, 3 + c)));
-  EXPECT_TRUE(same_bits(E(1, 0), E(3, 0)));
-  EXPECT_TRUE(same_bits(E(2, 0), E(4, 0)));
+    for (Index c = 0; c < 2; ++c) EXPECT_TRUE(speed_same_bits(E(1 + r, 1 + c), E(3 + r, 3 + c)));
+  EXPECT_TRUE(speed_same_bits(E(1, 0), E(3, 0)));
+  EXPECT_TRUE(speed_same_bits(E(2, 0), E(4, 0)));
 }
 
 // Nothing of one sample leaks into the next: the same samples evaluated in two orders (and by
@@ -215,8 +215,8 @@ TEST(SampleSpeed, SamplesInAnyOrderGiveTheSameRows) {
     const std::vector<double> again = forward.evaluate(k).simulation->values();
     ASSERT_EQ(again.size(), a[k].size());
     for (std::size_t j = 0; j < a[k].size(); ++j) {
-      EXPECT_TRUE(same_bits(a[k][j], b[k][j])) << k << ' ' << j;
-      EXPECT_TRUE(same_bits(a[k][j], again[j])) << k << ' ' << j;
+      EXPECT_TRUE(speed_same_bits(a[k][j], b[k][j])) << k << ' ' << j;
+      EXPECT_TRUE(speed_same_bits(a[k][j], again[j])) << k << ' ' << j;
     }
   }
 }
