@@ -617,8 +617,11 @@ def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float]
             ``"loss"``, ``"delay"``, ``"sigma_p"`` (the sampled law's links and noise),
             ``"period"`` (a periodic switching schedule rescaled to each period, every
             interval in proportion: columns ``rho_eta``, ``rho_theta`` appended),
-            ``"dwell"`` (random switching's dwell time; needs simulate) or ``"tau"`` (every
-            drone's inner-loop lag: abscissae of Abar_ci(w_i, tau), model.md section 12).
+            ``"dwell"`` (random switching's dwell time; needs simulate), ``"tau"`` (every
+            drone's inner-loop lag: abscissae of Abar_ci(w_i, tau), model.md section 12) or
+            ``"u_max"`` (every drone's actuator limit in m/s^2, > 0, ``math.inf`` for none;
+            needs simulate: each point runs ``simulate(u_max=V)``; the abscissae are the base
+            scenario's linear certificate, the same at every point).
         start, stop: the first and last value (or ``start`` = the sequence of values, 1 ..
             1,000,000 of them).
         count: number of values, 1 .. 1,000,000.
@@ -697,7 +700,8 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
                mu_eta_dist: Optional[str] = None, mu_theta_dist: Optional[str] = None, threads: int = 0,
                simulate: bool = False, out: Optional[PathLike] = None, resume: bool = False,
                force: bool = False, loss_dist: Optional[str] = None,
-               vary_seeds: bool = False, tau_dist: Optional[str] = None) -> MonteCarlo:
+               vary_seeds: bool = False, tau_dist: Optional[str] = None,
+               u_max_dist: Optional[str] = None) -> MonteCarlo:
     """Monte Carlo over the uncertain parameters (``formpursuit montecarlo``): per sample k
     draw each drone's w_i, mu_eta and mu_theta, evaluate every drone's abscissa, the network
     abscissa and stable. Row k depends only on (seed, k): the same rows for any thread count.
@@ -719,10 +723,16 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
         loss_dist: DIST of links.loss per sample (``"fixed:P"`` or ``"uniform:LO:HI"`` within
             [0, 1]; the CLI's ``--loss-dist``); needs simulate and simulation.sample_period.
         vary_seeds: sample k runs with link and noise seeds derived from (seed, k) (the CLI's
-            ``--vary-seeds``; with simulate).
+            ``--vary-seeds``; with simulate); on a scenario with random switching also its
+            switching seed (a last column ``switch_seed``). A switching scenario is designed
+            on its reference graph, as :func:`simulate` does.
         tau_dist: DIST of every drone's inner-loop lag tau in s per sample (``"fixed:S"`` or
             ``"uniform:LO:HI"``, values >= 0; the CLI's ``--tau-dist``, model.md section 12):
-            the abscissae are those of Abar_ci(w_i, tau); a last column ``tau``.
+            the abscissae are those of Abar_ci(w_i, tau); a column ``tau``.
+        u_max_dist: DIST of every drone's actuator limit in m/s^2 per axis per sample
+            (``"fixed:A"`` or ``"uniform:LO:HI"``, values > 0; the CLI's ``--u-max-dist``,
+            model.md section 12); needs simulate: sample k runs ``simulate(u_max=A_k)``, the
+            abscissae are the linear loop's; a column ``u_max``.
 
     Returns:
         :class:`MonteCarlo`.
@@ -733,5 +743,5 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
     """
     raw = _core.montecarlo(_handle(scenario), int(samples), int(seed), w_dist or "", mu_eta_dist or "",
                            mu_theta_dist or "", int(threads), bool(simulate), _path(out), bool(resume),
-                           bool(force), loss_dist or "", bool(vary_seeds), tau_dist or "")
+                           bool(force), loss_dist or "", bool(vary_seeds), tau_dist or "", u_max_dist or "")
     return MonteCarlo(raw)

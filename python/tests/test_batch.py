@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 
@@ -205,3 +207,72 @@ def test_montecarlo_p_converged_like_the_cli(cli, paper, tmp_path):
     assert f"95 % Wilson interval [{lo:.6g}, {hi:.6g}]" in text
     plain = fp.montecarlo(paper, 6, seed=2, w_dist="normal:0.5:1")
     assert plain.summary["runs"] == 0 and plain.p_converged is None
+
+
+def _short_file(scenario, tmp_path, name, t_end):
+    """The scenario with simulation.t_end = t_end, and its file (for the CLI)."""
+    s = scenario.copy().edit(lambda d: d.setdefault("simulation", {}).update(t_end=t_end))
+    path = tmp_path / name
+    path.write_text(s.to_json())
+    return s, path
+
+
+def _run_metrics(summary):
+    """A simulate summary's numbers in the order of the batch rows' run columns."""
+    return [summary["final_error"], summary["settling_time"], summary["peak_u"], float(summary["converged"]),
+            summary["rms_error"], summary["saturated_fraction"]]
+
+
+def test_sweep_u_max_like_the_cli_and_simulate(cli, paper, tmp_path):
+    s, path = _short_file(paper, tmp_path, "short.json", 0.5)
+    out = tmp_path / "cli.csv"
+    cli("sweep", path, "--param", "u_max", "--values", "50,inf", "--simulate", "--out", out)
+    r = fp.sweep(s, "u_max", [50, float("inf")], simulate=True)
+    columns, values = read_csv(out)
+    assert columns == r.columns and columns[-1] == "saturated_fraction"
+    assert same(r.values, values)
+    assert values[1, 0] == float("inf")
+    # Each point is simulate(u_max=V) bit for bit; inf is the unlimited run.
+    first = columns.index("final_error")
+    for row, u_max in zip(r.values, (50.0, float("inf"))):
+        assert same(row[first:first + 6], _run_metrics(fp.simulate(s, u_max=u_max).summary))
+    with pytest.raises(fp.UsageError, match="--simulate"):
+        fp.sweep(s, "u_max", [50])
+
+
+def test_montecarlo_u_max_dist_like_the_cli_and_simulate(cli, paper, tmp_path):
+    s, path = _short_file(paper, tmp_path, "short.json", 0.5)
+    out = tmp_path / "cli.csv"
+    cli("montecarlo", path, "--samples", 3, "--seed", 4, "--simulate", "--u-max-dist", "uniform:20:200", "--out", out)
+    r = fp.montecarlo(s, 3, seed=4, simulate=True, u_max_dist="uniform:20:200")
+    columns, values = read_csv(out)
+    assert columns == r.columns and columns[-1] == "u_max"
+    assert same(r.values, values)
+    first = columns.index("final_error")
+    for row in r.values:
+        assert same(row[first:first + 6], _run_metrics(fp.simulate(s, u_max=row[-1]).summary))
+    with pytest.raises(fp.UsageError, match="u-max-dist|u_max_dist"):
+        fp.montecarlo(s, 3, u_max_dist="fixed:50")
+
+
+def test_montecarlo_vary_seeds_switching_like_the_cli_and_simulate(cli, tmp_path):
+    fixture = ROOT / "tests" / "data" / "switching" / "joint.json"
+    d = fp.Scenario.load(fixture).to_dict()
+    del d["switching"]["schedule"], d["switching"]["period"]
+    d["switching"]["random"] = {"dwell": 0.5, "seed": 3}
+    d["simulation"]["t_end"] = 4
+    path = tmp_path / "random.json"
+    s = fp.Scenario.from_json(json.dumps(d), source="random.json")
+    path.write_text(s.to_json())
+    out = tmp_path / "cli.csv"
+    cli("montecarlo", path, "--samples", 3, "--seed", 9, "--simulate", "--vary-seeds", "--out", out)
+    r = fp.montecarlo(s, 3, seed=9, simulate=True, vary_seeds=True)
+    columns, values = read_csv(out)
+    assert columns == r.columns and columns[-1] == "switch_seed"
+    # The seeds are whole numbers up to 2**64 - 1: compared as the CSV's digits.
+    assert same(r.values[:, :-3], values[:, :-3])
+    seeds = [int(line.split(",")[-1]) for line in out.read_text().splitlines()[1:]]
+    first = columns.index("final_error")
+    for row, seed in zip(r.values, seeds):
+        assert same(row[first:first + 6], _run_metrics(fp.simulate(s, switch_seed=seed).summary))
+    assert len(set(seeds)) == 3

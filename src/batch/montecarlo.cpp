@@ -12,8 +12,11 @@
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/core/limits.hpp"
 #include "formpursuit/core/rng.hpp"
+#include "formpursuit/model/input_limit.hpp"
 #include "formpursuit/model/lag.hpp"
 #include "formpursuit/model/ranges.hpp"
+#include "formpursuit/model/switch_seed.hpp"
+#include "formpursuit/model/switching.hpp"
 
 namespace formpursuit {
 namespace {
@@ -104,13 +107,28 @@ std::string Distribution::describe() const {
 // ---------------------------------------------------------------------------------------
 // Samples
 
+// A switching scenario: the static stages (graph facts, design, the abscissae of every row) on
+// its reference graph, as a switched simulate computes them (run/simulation.cpp
+// prepare_simulation); each sample runs the switched loop of the scenario as given.
 MonteCarloEvaluator::MonteCarloEvaluator(const Scenario& scenario, MonteCarloSpec spec)
-    : model_(prepare_network_model(scenario)), spec_(std::move(spec)) {
+    : model_(prepare_network_model(reference_scenario(scenario))), spec_(std::move(spec)) {
+  if (scenario.switching) switching_scenario_ = scenario;
   require_certified_base(model_, spec_.simulate, spec_.force, "montecarlo");
   const bool loss = spec_.loss.kind != Distribution::Kind::keep;
   if ((loss || spec_.vary_seeds) && !spec_.simulate)
     throw UsageError(std::string(loss ? "--loss-dist" : "--vary-seeds") +
                      " acts on the simulated runs (the abscissae are the lossless loop's): add --simulate");
+  if (spec_.u_max.kind != Distribution::Kind::keep) {
+    if (!spec_.simulate)
+      throw UsageError("--u-max-dist acts on the simulated runs (an actuator limit is not in the linear certificate: the "
+                       "abscissae would not depend on it): add --simulate");
+    const bool positive = spec_.u_max.kind != Distribution::Kind::normal && spec_.u_max.a > 0.0 &&
+                          (spec_.u_max.kind == Distribution::Kind::fixed || spec_.u_max.b > 0.0);
+    if (!positive)
+      throw UsageError("--u-max-dist: expected fixed:A or uniform:LO:HI with values > 0 (an actuator limit in m/s^2 per "
+                       "axis), got " + spec_.u_max.describe());
+    require_fixed_graph_for_limits(scenario, "--u-max-dist");
+  }
   if (loss) {
     if (!scenario.simulation.sample_period)
       throw UsageError("--loss-dist: link loss acts on the sampled-data law; the scenario needs simulation.sample_period");
@@ -126,13 +144,18 @@ MonteCarloEvaluator::MonteCarloEvaluator(const Scenario& scenario, MonteCarloSpe
       throw UsageError("--tau-dist: expected fixed:S or uniform:LO:HI with values >= 0 (an inner-loop lag in s), got " +
                        spec_.tau.describe());
   }
-  if (spec_.vary_seeds && !loss && !scenario.links && !scenario.noise)
-    throw UsageError("--vary-seeds: the scenario has no links or noise block (and no --loss-dist): no seed to vary");
+  if (spec_.vary_seeds && !loss && !scenario.links && !scenario.noise && !random_switching())
+    throw UsageError("--vary-seeds: the scenario has no links or noise block, no random switching (and no --loss-dist): "
+                     "no seed to vary");
   if (!needs_draw(spec_.w) && spec_.tau.kind == Distribution::Kind::keep)
     for (std::size_t i = 0; i < model_.size(); ++i)
       fixed_drone_abscissa_.push_back(model_.drones[i].abscissa(spec_.w.draw(0.5, 0.5, scenario.drones[i].w)));
   if (!needs_draw(spec_.mu_theta))
     fixed_theta_error_ = model_theta_error_abscissa(model_, spec_.mu_theta.draw(0.5, 0.5, scenario.gains.mu_theta));
+}
+
+bool MonteCarloEvaluator::random_switching() const {
+  return switching_scenario_ && switching_scenario_->switching->is_random();
 }
 
 SampleParameters MonteCarloEvaluator::parameters(std::uint64_t k) const {
@@ -150,6 +173,8 @@ SampleParameters MonteCarloEvaluator::parameters(std::uint64_t k) const {
     p.noise_seed = counter_bits(spec_.seed, k, noise_seed_stream(N), 0);
   }
   if (spec_.tau.kind != Distribution::Kind::keep) p.tau = draw(spec_.tau, spec_.seed, k, tau_stream(N), s.inner_loop.tau);
+  if (spec_.u_max.kind != Distribution::Kind::keep) p.u_max = draw(spec_.u_max, spec_.seed, k, u_max_stream(N), s.limits.u_max);
+  if (spec_.vary_seeds && random_switching()) p.switch_seed = counter_bits(spec_.seed, k, switch_seed_stream(N), 0);
   return p;
 }
 
@@ -170,7 +195,9 @@ SampleResult MonteCarloEvaluator::evaluate(std::uint64_t k, const std::function<
       needs_draw(spec_.mu_theta) ? model_theta_error_abscissa(model_, r.parameters.mu_theta) : fixed_theta_error_;
   r.abscissa = combine_network_abscissa(std::move(drones), theta, model_consensus_abscissa(model_, r.parameters.mu_eta));
   if (spec_.simulate) {
-    Scenario variant = with_parameters(model_.scenario, r.parameters.w, r.parameters.mu_eta, r.parameters.mu_theta);
+    // A switching scenario runs as given (its signal), on the reference graph's design.
+    Scenario variant = with_parameters(switching_scenario_ ? *switching_scenario_ : model_.scenario, r.parameters.w,
+                                       r.parameters.mu_eta, r.parameters.mu_theta);
     const SampleParameters& q = r.parameters;
     if (q.loss || (q.link_seed && variant.links)) {
       LinkSettings links = variant.links.value_or(LinkSettings{});
@@ -180,6 +207,8 @@ SampleResult MonteCarloEvaluator::evaluate(std::uint64_t k, const std::function<
     }
     if (q.noise_seed && variant.noise) variant.noise->seed = *q.noise_seed;
     if (q.tau) variant = with_lag(variant, *q.tau);
+    if (q.u_max) variant = with_u_max(variant, *q.u_max);
+    if (q.switch_seed) variant = with_switch_seed(variant, *q.switch_seed, "--vary-seeds");
     r.simulation = simulation_metrics(variant, model_, cancelled, std::nullopt, spec_.force);
   }
   return r;
@@ -196,12 +225,16 @@ std::string MonteCarloEvaluator::header() const {
   if (spec_.loss.kind != Distribution::Kind::keep) h += ",loss";
   if (spec_.vary_seeds) h += ",link_seed,noise_seed";
   if (spec_.tau.kind != Distribution::Kind::keep) h += ",tau";
+  if (spec_.u_max.kind != Distribution::Kind::keep) h += ",u_max";
+  if (spec_.vary_seeds && random_switching()) h += ",switch_seed";
   return h + "\n";
 }
 
 std::size_t MonteCarloEvaluator::columns() const { return 5 + 2 * model_.size() + (spec_.simulate ? SimulationMetrics::columns() : 0) +
                                                     (spec_.loss.kind != Distribution::Kind::keep ? 1 : 0) + (spec_.vary_seeds ? 2 : 0) +
-                                                    (spec_.tau.kind != Distribution::Kind::keep ? 1 : 0); }
+                                                    (spec_.tau.kind != Distribution::Kind::keep ? 1 : 0) +
+                                                    (spec_.u_max.kind != Distribution::Kind::keep ? 1 : 0) +
+                                                    (spec_.vary_seeds && random_switching() ? 1 : 0); }
 
 std::string MonteCarloEvaluator::row(const SampleResult& r) const {
   std::string out = std::to_string(r.index);
@@ -225,6 +258,8 @@ std::string MonteCarloEvaluator::row(const SampleResult& r) const {
     out += ',' + std::to_string(*r.parameters.noise_seed);
   }
   if (r.parameters.tau) add(*r.parameters.tau);
+  if (r.parameters.u_max) add(*r.parameters.u_max);
+  if (r.parameters.switch_seed) out += ',' + std::to_string(*r.parameters.switch_seed);
   out += '\n';
   return out;
 }

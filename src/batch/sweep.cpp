@@ -13,6 +13,7 @@
 #include "formpursuit/loop/sampled_data.hpp"
 #include "formpursuit/loop/unreliable_links.hpp"
 #include "formpursuit/certify/switched.hpp"
+#include "formpursuit/model/input_limit.hpp"
 #include "formpursuit/model/lag.hpp"
 #include "formpursuit/model/ranges.hpp"
 #include "formpursuit/model/switch_variants.hpp"
@@ -45,6 +46,7 @@ Parameters parameters_at(const SweepParameter& p, const Scenario& scenario, doub
     case SweepParameter::Kind::period:
     case SweepParameter::Kind::dwell: break;  // the switching signal: see switching_point()
     case SweepParameter::Kind::tau: break;      // the lag: see lag_point()
+    case SweepParameter::Kind::u_max: break;    // the actuator limit: the run only (evaluate)
   }
   return pt;
 }
@@ -78,6 +80,19 @@ void validate_lags(const std::vector<double>& values) {
     if (const auto why = range_violation(ranges::tau, x)) throw UsageError("--param tau: " + *why);
 }
 
+/// --param u_max: every value an actuator limit (ranges::u_max: > 0, +inf = none), only with
+/// simulate (the limit is not in the linear certificate: without a run a point has nothing of
+/// its own to report), and no switching block: the saturated loop runs on one fixed graph, and
+/// the sweep's static model (prepare_network_model) would run the top-level `edges` instead.
+void validate_sweep_limits(const SweepSpec& s, const Scenario& scenario, const std::vector<double>& values) {
+  if (!s.simulate)
+    throw UsageError("--param u_max: the actuator limit does not enter the linear certificate (every point's abscissae "
+                     "would be the base scenario's), so a point without a run has nothing to report; add --simulate");
+  require_fixed_graph_for_limits(scenario, "--param u_max");
+  for (double x : values)
+    if (const auto why = range_violation(ranges::u_max, x)) throw UsageError("--param u_max: " + *why);
+}
+
 /// The scenario of value `v` of a switching parameter (period or dwell).
 Scenario switching_variant(const SweepParameter& p, const Scenario& scenario, double v) {
   return p.kind == SweepParameter::Kind::period ? with_switch_period(scenario, v) : with_switch_dwell(scenario, v);
@@ -101,11 +116,14 @@ std::vector<double> given_values(const SweepSpec& s, const SweepParameter& p, co
   if (s.values.size() > static_cast<std::size_t>(kMaxSweepPoints))
     throw UsageError("--values: expected 1 .. " + std::to_string(kMaxSweepPoints) + " values, got " +
                      std::to_string(s.values.size()));
+  // u_max: +inf (no limit) is a value too; validate_limits checks the actuator limit's range.
+  const RealRange& range = p.kind == SweepParameter::Kind::u_max ? ranges::u_max : ranges::sweep_from;
   for (std::size_t k = 0; k < s.values.size(); ++k)
-    if (const auto why = range_violation(ranges::sweep_from, s.values[k]))
+    if (const auto why = range_violation(range, s.values[k]))
       throw UsageError("--values: value " + std::to_string(k + 1) + ": " + *why);
   if (p.kind == SweepParameter::Kind::sample_period) validate_periods(scenario, s.values, s.simulate);
   if (p.kind == SweepParameter::Kind::tau) validate_lags(s.values);
+  if (p.kind == SweepParameter::Kind::u_max) validate_sweep_limits(s, scenario, s.values);
   if (p.switching()) validate_switching(s, p, scenario, s.values);
   return s.values;
 }
@@ -124,6 +142,7 @@ std::vector<double> sweep_values(const SweepSpec& s, const SweepParameter& p, co
                                    : s.from + (s.to - s.from) * k / (s.count - 1));
   if (p.kind == SweepParameter::Kind::sample_period) validate_periods(scenario, v, s.simulate);
   if (p.kind == SweepParameter::Kind::tau) validate_lags(v);
+  if (p.kind == SweepParameter::Kind::u_max) validate_sweep_limits(s, scenario, v);
   if (p.switching()) validate_switching(s, p, scenario, v);
   if (p.unreliable()) {
     if (!scenario.simulation.sample_period)
@@ -199,6 +218,7 @@ SweepParameter SweepParameter::parse(const std::string& name, const Scenario& sc
   if (name == "delay") return {Kind::delay};
   if (name == "sigma_p") return {Kind::sigma_p};
   if (name == "tau") return {Kind::tau};
+  if (name == "u_max") return {Kind::u_max};
   if (name == "period") return {Kind::period};
   if (name == "dwell") return {Kind::dwell};
   if (name.rfind("w_", 0) == 0) {
@@ -217,7 +237,7 @@ SweepParameter SweepParameter::parse(const std::string& name, const Scenario& sc
   }
   throw UsageError("--param " + name +
                    ": unknown parameter; expected w_<id> (one drone), w (every drone), mu_eta, mu_theta, T, loss, delay, sigma_p, "
-                   "period, dwell, tau");
+                   "period, dwell, tau, u_max");
 }
 
 SweepEvaluator::SweepEvaluator(const Scenario& scenario, SweepSpec spec)
@@ -292,6 +312,16 @@ SweepPoint SweepEvaluator::evaluate(std::uint64_t k, const std::function<bool()>
       p.stable = pc.converges();
     }
     if (spec_.simulate) p.simulation = simulation_metrics(variant, cancelled, std::nullopt, spec_.force);
+    return p;
+  }
+  if (parameter_.kind == SweepParameter::Kind::u_max) {
+    // The linear certificate of the base scenario (the limit is not in it); the run clips every
+    // drone's input at the point's u_max, as simulate --u-max does (model/input_limit.hpp).
+    const NetworkAbscissa a = network_abscissa(model_, pt.w, pt.mu_eta, pt.mu_theta);
+    p.drone_abscissa = a.drones;
+    p.network_abscissa = a.network;
+    p.stable = a.stable();
+    p.simulation = simulation_metrics(with_u_max(scenario, p.value), model_, cancelled, std::nullopt, spec_.force);
     return p;
   }
   if (sampled()) {

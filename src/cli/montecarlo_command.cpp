@@ -28,7 +28,7 @@ struct MonteCarloArguments {
   std::string scenario;
   std::uint64_t samples{0};
   std::uint64_t seed{1};
-  std::string w_dist, mu_eta_dist, mu_theta_dist, loss_dist, tau_dist;
+  std::string w_dist, mu_eta_dist, mu_theta_dist, loss_dist, tau_dist, u_max_dist;
   bool vary_seeds{false};
   unsigned threads{0};
   bool simulate{false};
@@ -49,6 +49,7 @@ MonteCarloSpec make_spec(const MonteCarloArguments& a) {
   spec.loss = Distribution::parse(a.loss_dist, "--loss-dist");
   spec.vary_seeds = a.vary_seeds;
   spec.tau = Distribution::parse(a.tau_dist, "--tau-dist");
+  spec.u_max = Distribution::parse(a.u_max_dist, "--u-max-dist");
   return spec;
 }
 
@@ -170,12 +171,19 @@ constexpr const char* kDescription =
     "  formpursuit montecarlo --samples 20 --w-dist normal:0.5:1 --simulate --out mcsim.csv\n\n"
     "CSV: sample,w_<id>...,mu_eta,mu_theta,abscissa_<id>...,network_abscissa,stable (stable 1 or 0;\n"
     "samples numbered from 0), with --simulate also final_error,settling_time,peak_u,converged,rms_error,\n"
-    "saturated_fraction, then loss with --loss-dist and link_seed,noise_seed with --vary-seeds.\n"
+    "saturated_fraction, then loss with --loss-dist, link_seed,noise_seed with --vary-seeds, tau with\n"
+    "--tau-dist, u_max with --u-max-dist and switch_seed with --vary-seeds on random switching.\n"
     "--loss-dist DIST (fixed or uniform within [0, 1]) draws links.loss per sample and --vary-seeds runs\n"
-    "sample k with link and noise seeds derived from (seed, k) (both need --simulate and the scenario's\n"
-    "simulation.sample_period: the sampled law; docs/sampled-data.md section 8).\n"
+    "sample k with link and noise seeds derived from (seed, k) (both need --simulate; links and noise\n"
+    "need the scenario's simulation.sample_period: the sampled law; docs/sampled-data.md section 8); on\n"
+    "a scenario with random switching --vary-seeds also derives sample k's switching seed (docs/switching.md).\n"
+    "A switching scenario is designed on its reference graph (as simulate does): the abscissae are that\n"
+    "graph's, and each sample simulates the switched loop.\n"
     "--tau-dist DIST (fixed or uniform, values >= 0, s) draws every drone's inner-loop lag per sample\n"
-    "(model.md section 12): the abscissae are those of Abar_ci(w_i, tau); a last column tau.\n"
+    "(model.md section 12): the abscissae are those of Abar_ci(w_i, tau); a column tau.\n"
+    "--u-max-dist DIST (fixed or uniform, values > 0, m/s^2 per axis) draws every drone's actuator limit\n"
+    "per sample (needs --simulate: sample k runs simulate --u-max A_k; the abscissae are the linear loop's,\n"
+    "a limit is not in them); a column u_max. See docs/flight-loop.md.\n"
     "See docs/robustness.md.";
 
 }  // namespace
@@ -198,7 +206,11 @@ Action register_montecarlo(CLI::App& app) {
       ->type_name("DIST");
   cmd->add_option("--tau-dist", a->tau_dist, "distribution of every drone's inner-loop lag tau per sample, s (fixed or uniform, >= 0)")
       ->type_name("DIST");
-  cmd->add_flag("--vary-seeds", a->vary_seeds, "sample k's link and noise seeds derived from (seed, k) (with --simulate)");
+  cmd->add_option("--u-max-dist", a->u_max_dist,
+                  "distribution of every drone's actuator limit u_max per sample, m/s^2 (fixed or uniform, > 0; with --simulate)")
+      ->type_name("DIST");
+  cmd->add_flag("--vary-seeds", a->vary_seeds,
+                "sample k's link, noise and (random switching) switching seeds derived from (seed, k) (with --simulate)");
   cmd->add_option("--out", a->out, "append the rows to this CSV as they finish")->type_name("FILE.csv");
   cmd->add_flag("--resume", a->resume, "complete an interrupted --out file instead of starting over");
   add_progress_flags(*cmd, a->progress);

@@ -132,14 +132,16 @@ int run_points(const SweepEvaluator& ev, const SweepArguments& args, ChunkTransp
   return 0;
 }
 
-/// --values "V1,V2,...": each a finite decimal number (the --from range's strict reading).
-std::vector<double> parse_values(const std::string& text) {
+/// --values "V1,V2,...": each a finite decimal number (the --from range's strict reading); for
+/// --param u_max an actuator limit (ranges::u_max: > 0, `inf` for no limit, as --u-max reads it).
+std::vector<double> parse_values(const std::string& text, const std::string& param) {
+  const RealRange& range = param == "u_max" ? ranges::u_max : ranges::sweep_from;
   std::vector<double> values;
   if (text.empty()) return values;
   std::size_t k = 0;
   for (const std::string_view field : split_text(text, ',')) {
     double v = 0.0;
-    if (const auto why = option_text_violation(ranges::sweep_from, field, &v))
+    if (const auto why = option_text_violation(range, field, &v))
       throw UsageError("--values: value " + std::to_string(++k) + ": " + *why);
     ++k;
     values.push_back(v);
@@ -157,7 +159,7 @@ int run_command(const SweepArguments& args) {
   spec.count = args.count;
   spec.simulate = args.simulate;
   spec.force = args.force;
-  spec.values = parse_values(args.values);
+  spec.values = parse_values(args.values, args.param);
   const SweepEvaluator ev(scenario, spec);
   return run_with_ranks([&](ChunkTransport* ranks) { return run_points(ev, args, ranks); });
 }
@@ -190,6 +192,10 @@ constexpr const char* kDescription =
     "(needs --simulate: no certificate exists). Both design on the switching scenario's reference graph.\n"
     "--param tau: every drone's inner-loop lag in s (>= 0; model.md section 12); the abscissae are those\n"
     "of Abar_ci(w_i, tau), --simulate runs the lagged loop.\n"
+    "--param u_max: every drone's actuator limit in m/s^2 per axis (> 0; --values also takes inf, no limit;\n"
+    "model.md section 12); needs --simulate: each point runs simulate --u-max V (the file's limits.anti_windup\n"
+    "applies) and saturated_fraction is its share of saturated outputs; the abscissae and stable are the base\n"
+    "scenario's linear certificate, the same at every point (a limit is not in it). See docs/flight-loop.md.\n"
     "--out is appended and flushed point by point: after Ctrl-C (exit 130) the file holds every finished\n"
     "point and --resume completes it without repeating or losing a row (the header and the first and\n"
     "last row are checked against these options). Under mpirun -n P the points are split across the\n"
@@ -201,6 +207,7 @@ constexpr const char* kDescription =
     "  formpursuit sweep --param mu_theta --values 0.4,0.5,1,20\n"
     "  formpursuit sweep links.json --param loss --from 0 --to 0.5 --count 6 --simulate   (sampled law)\n"
     "  formpursuit sweep joint.json --param period --from 1 --to 12 --count 12   (periodic switching)\n"
+    "  formpursuit sweep --param u_max --values 20,50,200,inf --simulate   (actuator limits)\n"
     "  formpursuit sweep --param w_3 --from -3 --to 6 --count 10 --simulate --out w3.csv --resume\n\n"
     "CSV: value,abscissa_<id>...,network_abscissa,stable[,final_error,settling_time,peak_u,converged,rms_error,\n"
     "saturated_fraction][,spectral_radius,consensus_radius,theta_radius,radius_<id>... (--param T, loss, delay, sigma_p)]\n"
@@ -213,13 +220,13 @@ Action register_sweep(CLI::App& app) {
   auto a = std::make_shared<SweepArguments>();
   CLI::App* cmd = app.add_subcommand("sweep", kDescription);
   add_scenario_option(*cmd, a->scenario);
-  cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta, T, loss, delay, sigma_p, period, dwell or tau")->type_name("NAME")->required();
+  cmd->add_option("--param", a->param, "parameter to sweep: w_<id>, w, mu_eta, mu_theta, T, loss, delay, sigma_p, period, dwell, tau or u_max")->type_name("NAME")->required();
   CLI::Option* from = cmd->add_option("--from", a->from, "first value")->type_name("A")->check(real_in(ranges::sweep_from));
   CLI::Option* to = cmd->add_option("--to", a->to, "last value")->type_name("B")->check(real_in(ranges::sweep_to));
   CLI::Option* count = cmd->add_option("--count,--points", a->count, "number of values, 1 .. 1000000 (kMaxSweepPoints)")->type_name("K")->check(count_in(ranges::sweep_count));
   CLI::Option* values = cmd->add_option("--values", a->values,
-                                        "the values themselves, comma separated (any finite numbers, in this order), "
-                                        "instead of --from/--to/--count")->type_name("V1,V2,...");
+                                        "the values themselves, comma separated (any finite numbers, in this order; "
+                                        "for u_max also inf), instead of --from/--to/--count")->type_name("V1,V2,...");
   // Either the grid (all three of --from, --to, --count) or --values.
   values->excludes(from)->excludes(to)->excludes(count);
   cmd->callback([a, from, to, count, values] {

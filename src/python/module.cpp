@@ -492,7 +492,7 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
                                 const std::string& w_dist, const std::string& mu_eta_dist,
                                 const std::string& mu_theta_dist, unsigned threads, bool simulate_samples,
                                 const std::string& out, bool resume, bool force, const std::string& loss_dist,
-                                bool vary_seeds, const std::string& tau_dist) {
+                                bool vary_seeds, const std::string& tau_dist, const std::string& u_max_dist) {
   // The CLI's order of checks (src/cli/montecarlo_command.cpp): counts and distributions
   // before the scenario's design.
   check_sample_count(samples);
@@ -507,6 +507,7 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
   spec.loss = Distribution::parse(loss_dist, "loss_dist");
   spec.vary_seeds = vary_seeds;
   spec.tau = Distribution::parse(tau_dist, "tau_dist");
+  spec.u_max = Distribution::parse(u_max_dist, "u_max_dist");
   const Cancellation cancel;
   std::string header, rows_text;
   std::vector<double> values;
@@ -690,5 +691,6 @@ PYBIND11_MODULE(_core, m) {
         py::arg("values"));
   m.def("montecarlo", &run_montecarlo_samples, py::arg("scenario"), py::arg("samples"), py::arg("seed"),
         py::arg("w_dist"), py::arg("mu_eta_dist"), py::arg("mu_theta_dist"), py::arg("threads"), py::arg("simulate"),
-        py::arg("out"), py::arg("resume"), py::arg("force"), py::arg("loss_dist"), py::arg("vary_seeds"), py::arg("tau_dist"));
+        py::arg("out"), py::arg("resume"), py::arg("force"), py::arg("loss_dist"), py::arg("vary_seeds"), py::arg("tau_dist"),
+        py::arg("u_max_dist"));
 }

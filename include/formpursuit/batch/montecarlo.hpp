@@ -55,6 +55,11 @@ inline std::uint64_t noise_seed_stream(std::size_t drones) { return kFirstWStrea
 /// With N drones: stream 5 + N draws every drone's inner-loop lag tau (--tau-dist, counters 0
 /// and 1; model.md section 12).
 inline std::uint64_t tau_stream(std::size_t drones) { return kFirstWStream + drones + 3; }
+/// With N drones: stream 6 + N draws every drone's actuator limit u_max (--u-max-dist, counters
+/// 0 and 1; model.md section 12); with --vary-seeds on a scenario with random switching, sample
+/// k's switching seed (switching.random.seed) is counter_bits(seed, k, 7 + N, 0).
+inline std::uint64_t u_max_stream(std::size_t drones) { return kFirstWStream + drones + 4; }
+inline std::uint64_t switch_seed_stream(std::size_t drones) { return kFirstWStream + drones + 5; }
 
 struct MonteCarloSpec {
   std::uint64_t seed{1};
@@ -68,13 +73,19 @@ struct MonteCarloSpec {
   /// links.loss per sample (`--loss-dist`; fixed or uniform within [0, 1]); needs simulate and
   /// the scenario's simulation.sample_period. Keep: the scenario's links as they are.
   Distribution loss;
-  /// `--vary-seeds`: sample k runs with link and noise seeds derived from (seed, k); needs
-  /// simulate and a `links` or `noise` block (or --loss-dist).
+  /// `--vary-seeds`: sample k runs with link, noise and (random switching) switching seeds
+  /// derived from (seed, k); needs simulate and a `links` or `noise` block (or --loss-dist) or
+  /// random switching.
   bool vary_seeds{false};
   /// Every drone's inner-loop lag tau per sample (`--tau-dist`; fixed or uniform with
   /// values >= 0, s): the drones' abscissae are those of Abar_ci(w_i, tau) and, with
   /// simulate, the lagged loop runs. Keep: the scenario's lags as they are.
   Distribution tau;
+  /// Every drone's actuator limit per sample (`--u-max-dist`; fixed or uniform with values
+  /// > 0, m/s^2 per axis; model/input_limit.hpp): the run clips at it as simulate --u-max does;
+  /// the abscissae (the linear certificate) do not depend on it, so it needs simulate. Keep:
+  /// the scenario's limits as they are.
+  Distribution u_max;
 };
 
 struct SampleParameters {
@@ -85,6 +96,8 @@ struct SampleParameters {
   std::optional<std::uint64_t> link_seed;    ///< --vary-seeds
   std::optional<std::uint64_t> noise_seed;   ///< --vary-seeds
   std::optional<double> tau;                 ///< --tau-dist
+  std::optional<double> u_max;               ///< --u-max-dist
+  std::optional<std::uint64_t> switch_seed;  ///< --vary-seeds with random switching
 };
 
 struct SampleResult {
@@ -99,9 +112,13 @@ struct SampleResult {
 /// construction: one instance serves every thread.
 class MonteCarloEvaluator {
  public:
+  /// A switching scenario is designed and certified on its reference graph (model/switching.hpp
+  /// reference_scenario), as simulate does, and each sample runs the switched loop.
   /// @throws ScenarioError / DesignError from prepare_network_model; UsageError for force
-  ///         without simulate; with simulate and without force, DesignError if the base design
-  ///         is not certified (require_certified_base).
+  ///         without simulate, for --loss-dist, --vary-seeds or --u-max-dist without simulate,
+  ///         a distribution outside its values' range, --vary-seeds with no seed to vary;
+  ///         with simulate and without force, DesignError if the base design is not certified
+  ///         (require_certified_base).
   MonteCarloEvaluator(const Scenario& scenario, MonteCarloSpec spec);
 
   SampleParameters parameters(std::uint64_t k) const;
@@ -109,7 +126,10 @@ class MonteCarloEvaluator {
   /// result's metrics `interrupted`).
   SampleResult evaluate(std::uint64_t k, const std::function<bool()>& cancelled = {}) const;
   /// `sample,w_<id>...,mu_eta,mu_theta,abscissa_<id>...,network_abscissa,stable` (+
-  /// `final_error,settling_time,peak_u` with simulate), with the newline.
+  /// `final_error,settling_time,peak_u,converged,rms_error,saturated_fraction` with simulate, +
+  /// `loss` with --loss-dist, `link_seed,noise_seed` with --vary-seeds, `tau` with --tau-dist,
+  /// `u_max` with --u-max-dist, `switch_seed` with --vary-seeds on random switching), with the
+  /// newline.
   std::string header() const;
   std::size_t columns() const;
   /// One CSV row with the newline; numbers round-trip exact (format_exact), stable 1 or 0.
@@ -118,10 +138,14 @@ class MonteCarloEvaluator {
   std::size_t network_column() const { return 3 + 2 * model_.size(); }
   const NetworkModel& model() const { return model_; }
   const MonteCarloSpec& spec() const { return spec_; }
+  /// The scenario switches topologies at random (switching.random): --vary-seeds then also
+  /// derives each sample's switching seed.
+  bool random_switching() const;
 
  private:
-  NetworkModel model_;
+  NetworkModel model_;  ///< of the reference graph for a switching scenario
   MonteCarloSpec spec_;
+  std::optional<Scenario> switching_scenario_;  ///< a switching scenario as given: what a sample runs
   std::vector<double> fixed_drone_abscissa_;  ///< when w is not drawn
   double fixed_theta_error_{0.0};             ///< when mu_theta is not drawn
 };

@@ -29,7 +29,11 @@ struct SweepParameter {
   /// (with_switch_period), or random switching's dwell time (with_switch_dwell).
   /// tau: every drone's inner-loop lag (model.md section 12); a point's drone abscissae are
   /// those of Abar_ci(w_i, tau) (design/lag.hpp).
-  enum class Kind { all_w, one_w, mu_eta, mu_theta, sample_period, loss, delay, sigma_p, period, dwell, tau } kind{Kind::all_w};
+  /// u_max: every drone's actuator limit (m/s^2 per axis, +inf: none; model.md section 12,
+  /// model/input_limit.hpp). The limit leaves the linear certificate unchanged: a point's
+  /// abscissae and stable are the base scenario's (the same at every point, as for dwell);
+  /// only the run (needs simulate) depends on it.
+  enum class Kind { all_w, one_w, mu_eta, mu_theta, sample_period, loss, delay, sigma_p, period, dwell, tau, u_max } kind{Kind::all_w};
   std::size_t drone{0};  ///< index into Scenario::drones for one_w
 
   /// loss, delay or sigma_p: a setting of the sampled law at the file's sample period.
@@ -37,7 +41,7 @@ struct SweepParameter {
   /// period or dwell: a setting of the switching signal.
   bool switching() const { return kind == Kind::period || kind == Kind::dwell; }
 
-  /// `w`, `w_<id>`, `mu_eta`, `mu_theta`, `T`, `loss`, `delay`, `sigma_p`, `period`, `dwell` or `tau`.
+  /// `w`, `w_<id>`, `mu_eta`, `mu_theta`, `T`, `loss`, `delay`, `sigma_p`, `period`, `dwell`, `tau` or `u_max`.
   /// @throws UsageError naming --param: unknown name, malformed id, or no drone with that id.
   static SweepParameter parse(const std::string& name, const Scenario& scenario);
 };
@@ -52,7 +56,8 @@ struct SweepSpec {
   /// is not certified (require_certified_base, simulation_metrics).
   bool force{false};
   /// When not empty: the swept values themselves, in this order (any finite numbers, repeats
-  /// allowed, 1 .. kMaxSweepPoints of them), instead of from, to and count (then unused).
+  /// allowed, 1 .. kMaxSweepPoints of them; for u_max also +inf, no limit), instead of from,
+  /// to and count (then unused).
   std::vector<double> values{};
 };
 
@@ -77,7 +82,8 @@ struct SweepPoint {
   /// stable still means network < 0. For period the network abscissa is the largest of the
   /// drones' and the rates ln(rho_eta) / P, ln(rho_theta) / P (stable = the periodic
   /// certificate's verdict); for dwell (no certificate) the reference graph's (the mean of
-  /// the graphs, model/switching.hpp reference_edges), the same at every point.
+  /// the graphs, model/switching.hpp reference_edges), the same at every point; for u_max the
+  /// base scenario's linear certificate, the same at every point (a limit is not in it).
   std::vector<double> drone_abscissa;
   double network_abscissa{0.0};
   bool stable{false};
@@ -95,7 +101,8 @@ class SweepEvaluator {
   /// with simulate, a divisor of the scenario's dt and t_end; for period / dwell a periodic
   /// schedule / random switching in the scenario, every value > 0, dwell only with simulate
   /// (random switching has no certificate), and with simulate at most kMaxSwitchingIntervals
-  /// switching intervals per run. The switching parameters design on the reference graph
+  /// switching intervals per run; for u_max simulate, every value in ranges::u_max (> 0, +inf
+  /// allowed) and no switching block (the saturated loop runs on one fixed graph). The switching parameters design on the reference graph
   /// (reference_scenario; the same at every point: rescaling keeps the time average).
   /// @throws UsageError for those; ScenarioError / DesignError from the nominal design;
   ///         UsageError for force without simulate; with simulate and without force,
