@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <string>
@@ -202,7 +203,7 @@ TEST(UmaxMonteCarlo, Refusals) {
 TEST(UmaxMonteCarloCli, ResumeCompletesAFileWithTheUmaxColumn) {
   json j = json::parse(embedded_paper_scenario(), nullptr, true, true);
   j["simulation"]["t_end"] = 0.5;
-  const test::TempFile file("umax-mc.json"), full("umax-mc-full.csv"), cut("umax-mc-cut.csv");
+  const test::TempFile file("umax-mc.json"), full("umax-mc-full.csv");
   std::ofstream(file.path()) << j.dump();
   const std::string args = "montecarlo " + file.path() + " --samples 3 --simulate --u-max-dist uniform:20:200 --threads 2";
   ASSERT_EQ(test::run_cli(args + " --out " + full.path()).exit_code, 0);
@@ -210,12 +211,12 @@ TEST(UmaxMonteCarloCli, ResumeCompletesAFileWithTheUmaxColumn) {
   EXPECT_NE(bytes.find(",saturated_fraction,u_max\n"), std::string::npos) << bytes;
   // The header and the first row only, then --resume: the same bytes as the uninterrupted run.
   const std::size_t second_row = bytes.find('\n', bytes.find('\n') + 1) + 1;
-  std::ofstream(cut.path(), std::ios::binary) << bytes.substr(0, second_row);
-  const auto resumed = test::run_cli(args + " --resume --out " + cut.path());
+  std::filesystem::resize_file(full.path(), second_row);  // the digest file beside it stays
+  const auto resumed = test::run_cli(args + " --resume --out " + full.path());
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
-  EXPECT_EQ(test::slurp(cut.path()), bytes);
-  // Another limit distribution does not resume this file (its rows differ).
-  const auto other = test::run_cli("montecarlo " + file.path() + " --samples 3 --simulate --threads 2 --resume --out " + cut.path());
+  EXPECT_EQ(test::slurp(full.path()), bytes);
+  // Without --u-max-dist the header differs: the file is not resumed.
+  const auto other = test::run_cli("montecarlo " + file.path() + " --samples 3 --simulate --threads 2 --resume --out " + full.path());
   EXPECT_EQ(other.exit_code, 2) << other.err;
 }
 
