@@ -157,6 +157,31 @@ TEST(UmaxSweepCli, ValuesTakeInfAndTheRefusalsExit2) {
   EXPECT_EQ(test::slurp(out.path()), csv);
 }
 
+TEST(UmaxSweepCli, AntiWindupOverridesTheFilesSchemeForTheRuns) {
+  const Scenario s = umax_paper();
+  EXPECT_EQ(with_anti_windup(s, "observer", true, "--anti-windup").limits.anti_windup, AntiWindup::observer);
+  EXPECT_THROW((void)with_anti_windup(s, "bogus", true, "--anti-windup"), UsageError);
+  EXPECT_THROW((void)with_anti_windup(s, "observer", false, "--anti-windup"), UsageError);  // needs --simulate
+  json j = json::parse(embedded_paper_scenario(), nullptr, true, true);
+  j["simulation"]["t_end"] = 0.5;
+  const test::TempFile file("umax-aw.json"), out("umax-aw.csv");
+  std::ofstream(file.path()) << j.dump();
+  const std::string args = "sweep " + file.path() + " --param u_max --values 50 --simulate --anti-windup observer";
+  ASSERT_EQ(test::run_cli(args + " --out " + out.path()).exit_code, 0);
+  // The row is the library's point of the scenario with the observer scheme, byte for byte.
+  Scenario observer = parse_scenario(j.dump(), "umax-aw.json");
+  observer.limits.anti_windup = AntiWindup::observer;
+  const SweepEvaluator ev(observer, umax_spec({50.0}));
+  EXPECT_EQ(test::slurp(out.path()), ev.header() + ev.row(ev.evaluate(0)));
+  Scenario none = observer;
+  none.limits.anti_windup = AntiWindup::none;
+  const SweepEvaluator plain(none, umax_spec({50.0}));
+  EXPECT_NE(plain.row(plain.evaluate(0)), ev.row(ev.evaluate(0)));
+  test::expect_one_error_line(test::run_cli("sweep --param u_max --values 50 --anti-windup observer"), 2, "--anti-windup");
+  test::expect_one_error_line(test::run_cli("montecarlo --samples 2 --anti-windup observer"), 2, "--anti-windup");
+  test::expect_one_error_line(test::run_cli("montecarlo --samples 2 --simulate --anti-windup bogus"), 2, "--anti-windup");
+}
+
 MonteCarloSpec umax_mc(const std::string& dist, bool simulate = true) {
   MonteCarloSpec spec;
   spec.seed = 5;

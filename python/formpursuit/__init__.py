@@ -601,7 +601,7 @@ class Sweep(_Table):
 
 def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float] = None,
           count: Optional[int] = None, simulate: bool = False, out: Optional[PathLike] = None,
-          resume: bool = False, force: bool = False) -> Sweep:
+          resume: bool = False, force: bool = False, anti_windup: Optional[str] = None) -> Sweep:
     """Sweeps one parameter over ``count`` equally spaced values from ``start`` to ``stop``
     (both included; the CLI's --from, --to, --count) and evaluates at each every drone's
     abscissa of Abar_ci(w_i), the network abscissa and stable = (network abscissa < 0)
@@ -632,6 +632,9 @@ def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float]
         force: with simulate, run a base design that is not certified (otherwise refused with
             DesignError, as by :func:`simulate`) and simulate points whose design is not
             certified (the CLI's --force).
+        anti_windup: with simulate, the runs' anti-windup scheme (``"none"`` or
+            ``"observer"``), overriding the file's limits.anti_windup (the CLI's
+            ``--anti-windup``; docs/flight-loop.md).
 
     Returns:
         :class:`Sweep`.
@@ -649,7 +652,7 @@ def sweep(scenario: Optional[Scenario], param: str, start, stop: Optional[float]
     elif stop is None or count is None:
         raise TypeError("sweep: give start, stop and count, or one sequence of values")
     raw = _core.sweep(_handle(scenario), str(param), float(start), float(stop), int(count), bool(simulate),
-                      _path(out), bool(resume), bool(force), values)
+                      _path(out), bool(resume), bool(force), values, anti_windup)
     return Sweep(raw, str(param))
 
 
@@ -701,7 +704,7 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
                simulate: bool = False, out: Optional[PathLike] = None, resume: bool = False,
                force: bool = False, loss_dist: Optional[str] = None,
                vary_seeds: bool = False, tau_dist: Optional[str] = None,
-               u_max_dist: Optional[str] = None) -> MonteCarlo:
+               u_max_dist: Optional[str] = None, anti_windup: Optional[str] = None) -> MonteCarlo:
     """Monte Carlo over the uncertain parameters (``formpursuit montecarlo``): per sample k
     draw each drone's w_i, mu_eta and mu_theta, evaluate every drone's abscissa, the network
     abscissa and stable. Row k depends only on (seed, k): the same rows for any thread count.
@@ -733,6 +736,9 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
             (``"fixed:A"`` or ``"uniform:LO:HI"``, values > 0; the CLI's ``--u-max-dist``,
             model.md section 12); needs simulate: sample k runs ``simulate(u_max=A_k)``, the
             abscissae are the linear loop's; a column ``u_max``.
+        anti_windup: with simulate, the runs' anti-windup scheme (``"none"`` or
+            ``"observer"``), overriding the file's limits.anti_windup (the CLI's
+            ``--anti-windup``).
 
     Returns:
         :class:`MonteCarlo`.
@@ -743,5 +749,6 @@ def montecarlo(scenario: Optional[Scenario], samples: int, seed: int = 1, w_dist
     """
     raw = _core.montecarlo(_handle(scenario), int(samples), int(seed), w_dist or "", mu_eta_dist or "",
                            mu_theta_dist or "", int(threads), bool(simulate), _path(out), bool(resume),
-                           bool(force), loss_dist or "", bool(vary_seeds), tau_dist or "", u_max_dist or "")
+                           bool(force), loss_dist or "", bool(vary_seeds), tau_dist or "", u_max_dist or "",
+                           anti_windup)
     return MonteCarlo(raw)

@@ -276,3 +276,16 @@ def test_montecarlo_vary_seeds_switching_like_the_cli_and_simulate(cli, tmp_path
     for row, seed in zip(r.values, seeds):
         assert same(row[first:first + 6], _run_metrics(fp.simulate(s, switch_seed=seed).summary))
     assert len(set(seeds)) == 3
+
+
+def test_sweep_anti_windup_like_the_cli(cli, paper, tmp_path):
+    s, path = _short_file(paper, tmp_path, "short.json", 0.5)
+    out = tmp_path / "cli.csv"
+    cli("sweep", path, "--param", "u_max", "--values", "50", "--simulate", "--anti-windup", "observer", "--out", out)
+    r = fp.sweep(s, "u_max", [50], simulate=True, anti_windup="observer")
+    assert same(r.values, read_csv(out)[1])
+    assert not same(r.values, fp.sweep(s, "u_max", [50], simulate=True).values)
+    first = r.columns.index("final_error")
+    assert same(r.values[0, first:first + 6], _run_metrics(fp.simulate(s, u_max=50, anti_windup="observer").summary))
+    with pytest.raises(fp.UsageError, match="anti_windup"):
+        fp.montecarlo(s, 2, anti_windup="observer")

@@ -18,6 +18,7 @@
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/core/interrupt.hpp"
 #include "formpursuit/core/parallel.hpp"
+#include "formpursuit/model/input_limit.hpp"
 
 namespace formpursuit::cli {
 namespace {
@@ -33,6 +34,8 @@ struct MonteCarloArguments {
   unsigned threads{0};
   bool simulate{false};
   bool force{false};
+  std::string anti_windup;  ///< --anti-windup NAME: overrides limits.anti_windup for the runs
+  CLI::Option* anti_windup_opt{nullptr};
   std::string out;
   bool resume{false};
   ProgressFlags progress;
@@ -144,7 +147,8 @@ int run_command(const MonteCarloArguments& a) {
   check_sample_count(a.samples);
   require_resume_target(a.resume, a.out);
   const MonteCarloSpec spec = make_spec(a);  // usage errors before the scenario is read
-  const Scenario scenario = load_scenario_or_default(a.scenario);
+  Scenario scenario = load_scenario_or_default(a.scenario);
+  if (a.anti_windup_opt->count() > 0) scenario = with_anti_windup(scenario, a.anti_windup, a.simulate, "--anti-windup");
   const MonteCarloEvaluator ev(scenario, spec);
   return run_with_ranks([&](ChunkTransport* ranks) { return run_batch_command(ev, a, ranks); });
 }
@@ -183,7 +187,8 @@ constexpr const char* kDescription =
     "(model.md section 12): the abscissae are those of Abar_ci(w_i, tau); a column tau.\n"
     "--u-max-dist DIST (fixed or uniform, values > 0, m/s^2 per axis) draws every drone's actuator limit\n"
     "per sample (needs --simulate: sample k runs simulate --u-max A_k; the abscissae are the linear loop's,\n"
-    "a limit is not in them); a column u_max. See docs/flight-loop.md.\n"
+    "a limit is not in them); a column u_max; --anti-windup NAME (with --simulate) overrides the file's\n"
+    "limits.anti_windup for every run. See docs/flight-loop.md.\n"
     "See docs/robustness.md.";
 
 }  // namespace
@@ -211,6 +216,9 @@ Action register_montecarlo(CLI::App& app) {
       ->type_name("DIST");
   cmd->add_flag("--vary-seeds", a->vary_seeds,
                 "sample k's link, noise and (random switching) switching seeds derived from (seed, k) (with --simulate)");
+  a->anti_windup_opt = cmd->add_option("--anti-windup", a->anti_windup,
+                  "with --simulate: the runs' anti-windup scheme (none or observer), overriding limits.anti_windup")
+      ->type_name("NAME");
   cmd->add_option("--out", a->out, "append the rows to this CSV as they finish")->type_name("FILE.csv");
   cmd->add_flag("--resume", a->resume, "complete an interrupted --out file instead of starting over");
   add_progress_flags(*cmd, a->progress);

@@ -14,6 +14,7 @@
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/core/interrupt.hpp"
+#include "formpursuit/model/input_limit.hpp"
 
 namespace formpursuit::cli {
 namespace {
@@ -27,6 +28,8 @@ struct SweepArguments {
   std::string values;  ///< --values V1,V2,...: the values themselves instead of --from/--to/--count
   bool simulate{false};
   bool force{false};
+  std::string anti_windup;  ///< --anti-windup NAME: overrides limits.anti_windup for the runs
+  CLI::Option* anti_windup_opt{nullptr};
   std::string out;
   bool resume{false};
   ProgressFlags progress;
@@ -151,7 +154,8 @@ std::vector<double> parse_values(const std::string& text, const std::string& par
 
 int run_command(const SweepArguments& args) {
   require_resume_target(args.resume, args.out);
-  const Scenario scenario = load_scenario_or_default(args.scenario);
+  Scenario scenario = load_scenario_or_default(args.scenario);
+  if (args.anti_windup_opt->count() > 0) scenario = with_anti_windup(scenario, args.anti_windup, args.simulate, "--anti-windup");
   SweepSpec spec;
   spec.param = args.param;
   spec.from = args.from;
@@ -194,7 +198,7 @@ constexpr const char* kDescription =
     "of Abar_ci(w_i, tau), --simulate runs the lagged loop.\n"
     "--param u_max: every drone's actuator limit in m/s^2 per axis (> 0; --values also takes inf, no limit;\n"
     "model.md section 12); needs --simulate: each point runs simulate --u-max V (the file's limits.anti_windup\n"
-    "applies) and saturated_fraction is its share of saturated outputs; the abscissae and stable are the base\n"
+    "applies, or --anti-windup's) and saturated_fraction is its share of saturated outputs; the abscissae and stable are the base\n"
     "scenario's linear certificate, the same at every point (a limit is not in it). See docs/flight-loop.md.\n"
     "--out is appended and flushed point by point: after Ctrl-C (exit 130) the file holds every finished\n"
     "point and --resume completes it without repeating or losing a row (the header and the first and\n"
@@ -238,6 +242,10 @@ Action register_sweep(CLI::App& app) {
   cmd->add_flag("--force", a->force,
                 "with --simulate: run a design that is not certified (refused otherwise, exit 4), and simulate "
                 "points whose design is not certified");
+  a->anti_windup_opt = cmd->add_option("--anti-windup", a->anti_windup,
+                  "with --simulate: the runs' anti-windup scheme (none or observer), overriding limits.anti_windup "
+                  "(docs/flight-loop.md)")
+      ->type_name("NAME");
   cmd->add_option("--out", a->out, "write the sweep as CSV")->type_name("FILE.csv");
   cmd->add_flag("--resume", a->resume, "complete an interrupted --out file instead of starting over");
   add_progress_flags(*cmd, a->progress);

@@ -1,5 +1,6 @@
 #include "formpursuit/model/input_limit.hpp"
 
+#include "formpursuit/core/enum_names.hpp"
 #include "formpursuit/core/errors.hpp"
 
 namespace formpursuit {
@@ -8,6 +9,18 @@ Scenario with_u_max(const Scenario& scenario, double u_max) {
   Scenario s = scenario;
   s.limits.u_max = u_max;
   for (Drone& d : s.drones) d.u_max.reset();
+  return s;
+}
+
+Scenario with_anti_windup(const Scenario& scenario, std::string_view name, bool simulate, const std::string& option) {
+  const auto scheme = parse_enum<AntiWindup>(name);
+  if (!scheme)
+    throw UsageError(option + ": expected one of " + enum_choices<AntiWindup>(", ") + ", got '" + std::string(name) + "'");
+  if (!simulate) throw UsageError(option +
+                                  " acts on the simulated runs (the abscissae do not depend on it): add --simulate (Python: "
+                                  "simulate=True)");
+  Scenario s = scenario;
+  s.limits.anti_windup = *scheme;
   return s;
 }
 

@@ -22,6 +22,7 @@
 #include "formpursuit/batch/launcher.hpp"
 #include "formpursuit/batch/montecarlo.hpp"
 #include "formpursuit/batch/sweep.hpp"
+#include "formpursuit/model/input_limit.hpp"
 #include "formpursuit/model/switch_seed.hpp"
 #include "formpursuit/core/enum_names.hpp"
 #include "formpursuit/core/errors.hpp"
@@ -433,8 +434,11 @@ RobustHandle run_robust(const ScenarioHandle& h, double w_min, double w_max) {
 
 py::dict run_sweep_points(const ScenarioHandle& h, const std::string& param, double from, double to, int count,
                           bool simulate_points, const std::string& out, bool resume, bool force,
-                          std::vector<double> given_values) {
+                          std::vector<double> given_values, std::optional<std::string> anti_windup) {
   require_resume_target(resume, out);
+  // anti_windup overrides limits.anti_windup for the runs, as the CLI's --anti-windup (model/input_limit.hpp).
+  const Scenario scenario =
+      anti_windup ? with_anti_windup(*h.scenario, *anti_windup, simulate_points, "anti_windup") : *h.scenario;
   const Cancellation cancel;
   std::vector<double> values;
   std::string header;
@@ -450,7 +454,7 @@ py::dict run_sweep_points(const ScenarioHandle& h, const std::string& param, dou
     spec.simulate = simulate_points;
     spec.force = force;
     spec.values = std::move(given_values);
-    const SweepEvaluator ev(*h.scenario, spec);
+    const SweepEvaluator ev(scenario, spec);
     header = ev.header();
     // Under an MPI launcher (mpirun -n P python3 script.py) the points are split across the
     // ranks as by the CLI; rank 0 gets every row, the other ranks none (root false).
@@ -492,7 +496,8 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
                                 const std::string& w_dist, const std::string& mu_eta_dist,
                                 const std::string& mu_theta_dist, unsigned threads, bool simulate_samples,
                                 const std::string& out, bool resume, bool force, const std::string& loss_dist,
-                                bool vary_seeds, const std::string& tau_dist, const std::string& u_max_dist) {
+                                bool vary_seeds, const std::string& tau_dist, const std::string& u_max_dist,
+                                std::optional<std::string> anti_windup) {
   // The CLI's order of checks (src/cli/montecarlo_command.cpp): counts and distributions
   // before the scenario's design.
   check_sample_count(samples);
@@ -508,6 +513,8 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
   spec.vary_seeds = vary_seeds;
   spec.tau = Distribution::parse(tau_dist, "tau_dist");
   spec.u_max = Distribution::parse(u_max_dist, "u_max_dist");
+  const Scenario scenario =
+      anti_windup ? with_anti_windup(*h.scenario, *anti_windup, simulate_samples, "anti_windup") : *h.scenario;
   const Cancellation cancel;
   std::string header, rows_text;
   std::vector<double> values;
@@ -517,7 +524,7 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
   int rank = 0, size = 1;
   {
     const py::gil_scoped_release release;
-    const MonteCarloEvaluator ev(*h.scenario, spec);
+    const MonteCarloEvaluator ev(scenario, spec);
     header = ev.header();
     // Under an MPI launcher (mpirun -n P python3 script.py) the samples are split across the
     // ranks as by the CLI (1 thread per rank unless threads); rank 0 gets every row.
@@ -688,9 +695,9 @@ PYBIND11_MODULE(_core, m) {
   m.def("check_curve_points", &check_curve_points, py::arg("points"));
   m.def("sweep", &run_sweep_points, py::arg("scenario"), py::arg("param"), py::arg("start"), py::arg("stop"),
         py::arg("count"), py::arg("simulate"), py::arg("out"), py::arg("resume"), py::arg("force"),
-        py::arg("values"));
+        py::arg("values"), py::arg("anti_windup"));
   m.def("montecarlo", &run_montecarlo_samples, py::arg("scenario"), py::arg("samples"), py::arg("seed"),
         py::arg("w_dist"), py::arg("mu_eta_dist"), py::arg("mu_theta_dist"), py::arg("threads"), py::arg("simulate"),
         py::arg("out"), py::arg("resume"), py::arg("force"), py::arg("loss_dist"), py::arg("vary_seeds"), py::arg("tau_dist"),
-        py::arg("u_max_dist"));
+        py::arg("u_max_dist"), py::arg("anti_windup"));
 }
