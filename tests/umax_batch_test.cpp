@@ -314,5 +314,33 @@ TEST(SwitchSeedMonteCarlo, ASwitchingScenarioIsDesignedOnItsReferenceGraph) {
   EXPECT_THROW(MonteCarloEvaluator(shorter, spec), UsageError);
 }
 
+TEST(SwitchingSweep, AParameterPointRunsTheSwitchedLoopOnTheReferenceDesign) {
+  // sweep --param w_1 --simulate on the periodic fixture (no top-level edges): the point's run is
+  // the switched loop of the scenario with w_1 = v (simulate of that scenario), designed on the
+  // reference graph; before, the sweep designed on the top-level `edges` and ran a static loop.
+  Scenario s = load_scenario(test::source_path("tests/data/switching/joint.json"));
+  s.simulation.t_end = 4.0;
+  SweepSpec spec;
+  spec.param = "w_1";
+  spec.values = {0.1};
+  spec.simulate = true;
+  const SweepEvaluator ev(s, spec);
+  const SweepPoint p = ev.evaluate(0);
+  ASSERT_TRUE(p.simulation);
+  std::vector<double> w;
+  for (const auto& d : s.drones) w.push_back(d.w);
+  w[0] = 0.1;
+  const SimulationSummary direct = umax_direct(with_parameters(s, w, s.gains.mu_eta, s.gains.mu_theta), std::nullopt);
+  EXPECT_GT(direct.switches, 0u);
+  expect_umax_same_run(*p.simulation, direct);
+  // The sampled-law radii are one fixed graph's: refused on a switching scenario (exit 2).
+  for (const char* param : {"T", "loss", "delay", "sigma_p"}) {
+    SweepSpec bad;
+    bad.param = param;
+    bad.values = {0.01};
+    EXPECT_THROW(SweepEvaluator(s, bad), UsageError) << param;
+  }
+}
+
 }  // namespace
 }  // namespace formpursuit

@@ -128,8 +128,20 @@ std::vector<double> given_values(const SweepSpec& s, const SweepParameter& p, co
   return s.values;
 }
 
+/// A switching scenario's points are designed on its reference graph and run with its signal
+/// (as simulate and montecarlo do); the sampled law's radii (T, loss, delay, sigma_p) are of one
+/// fixed graph's transition, which a switching loop does not have: refused, not computed on
+/// the top-level `edges`.
+void validate_switching_scenario(const SweepSpec& s, const SweepParameter& p, const Scenario& scenario) {
+  if (scenario.switching && (p.kind == SweepParameter::Kind::sample_period || p.unreliable()))
+    throw UsageError("--param " + s.param + ": the sampled-data radii are those of one fixed graph's transition; with a "
+                     "switching topology there is no such certificate (model.md section 10): remove the `switching` "
+                     "block, or sweep period, dwell, w, mu_eta, mu_theta or tau");
+}
+
 /// The swept values, checked: --count equally spaced from --from to --to, both included.
 std::vector<double> sweep_values(const SweepSpec& s, const SweepParameter& p, const Scenario& scenario) {
+  validate_switching_scenario(s, p, scenario);
   if (!s.values.empty()) return given_values(s, p, scenario);
   // The command line's words (model/ranges.hpp), for library callers too.
   if (const auto why = count_text_violation(ranges::sweep_count, std::to_string(s.count))) throw UsageError("--count: " + *why);
@@ -244,10 +256,11 @@ SweepEvaluator::SweepEvaluator(const Scenario& scenario, SweepSpec spec)
     : spec_(std::move(spec)),
       parameter_(SweepParameter::parse(spec_.param, scenario)),
       values_(sweep_values(spec_, parameter_, scenario)),
-      // period, dwell: the static stages on the reference graph, as a switched simulate does
-      // (rescaling a period or a dwell leaves the time-averaged graph unchanged).
-      model_(prepare_network_model(parameter_.switching() ? reference_scenario(scenario) : scenario)) {
-  if (parameter_.switching()) switching_scenario_ = scenario;
+      // A switching scenario: the static stages on the reference graph, as a switched simulate
+      // does (rescaling a period or a dwell leaves the time-averaged graph unchanged), and
+      // every run with the scenario's signal (switching_scenario_).
+      model_(prepare_network_model(scenario.switching ? reference_scenario(scenario) : scenario)) {
+  if (scenario.switching) switching_scenario_ = scenario;
   if (has_radii()) certificate_ = certify_network(scenario);
   if (has_switched()) certificate_ = certify_network(model_.scenario, model_.graph, model_.design, 1);
   require_certified_base(model_, spec_.simulate, spec_.force, "sweep");
@@ -279,9 +292,11 @@ SweepPoint SweepEvaluator::evaluate(std::uint64_t k, const std::function<bool()>
     if (spec_.simulate) p.simulation = simulation_metrics(variant, model_, cancelled, std::nullopt, spec_.force);
     return p;
   }
+  // What a point's run starts from: the scenario as given (with its switching signal).
+  const Scenario& run_base = switching_scenario_ ? *switching_scenario_ : scenario;
   if (parameter_.kind == SweepParameter::Kind::tau) {
     // Every drone's lag = the point's tau: Abar_ci(w_i, tau) per drone (certify/robustness.hpp).
-    const Scenario variant = with_lag(scenario, p.value);
+    const Scenario variant = with_lag(run_base, p.value);
     std::vector<double> drones;
     for (std::size_t i = 0; i < scenario.drones.size(); ++i)
       drones.push_back(drone_abscissa_evaluator(model_.design.drones[i], scenario.drones[i].k_nominal, p.value)
@@ -334,7 +349,7 @@ SweepPoint SweepEvaluator::evaluate(std::uint64_t k, const std::function<bool()>
   }
   if (spec_.simulate)
     p.simulation = sampled() ? simulation_metrics(scenario, model_, cancelled, p.value, spec_.force)
-                             : simulation_metrics(with_parameters(scenario, pt.w, pt.mu_eta, pt.mu_theta), model_, cancelled,
+                             : simulation_metrics(with_parameters(run_base, pt.w, pt.mu_eta, pt.mu_theta), model_, cancelled,
                                                   std::nullopt, spec_.force);
   return p;
 }

@@ -149,7 +149,7 @@ class SweepEvaluator {
   std::vector<double> values_;
   NetworkModel model_;
   std::optional<NetworkCertificate> certificate_;  ///< --param T, loss, delay, sigma_p; period (the reference graph's)
-  std::optional<Scenario> switching_scenario_;     ///< period, dwell: the scenario as given (model_ is its reference)
+  std::optional<Scenario> switching_scenario_;     ///< a switching scenario as given (model_ is its reference)
 };
 
 /// The sweep as a batch of one point per chunk: the rows as text, their numbers as values; a
