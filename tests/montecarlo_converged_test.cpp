@@ -12,6 +12,7 @@
 
 #include "formpursuit/batch/montecarlo.hpp"
 #include "formpursuit/batch/resume_file.hpp"
+#include "formpursuit/model/scenario.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {
@@ -54,6 +55,46 @@ TEST(MonteCarloConverged, SummaryCountsTheRunsWithTheirWilsonInterval) {
   EXPECT_TRUE(std::isnan(z.p_converged));
 }
 
+TEST(MonteCarloRmsError, MeanSdAndIntervalOfTheRunsInClosedForm) {
+  SummaryAccumulator acc;
+  const double rms[] = {1.0, 2.0, std::nan(""), 4.0, HUGE_VAL};
+  for (std::uint64_t k = 0; k < 5; ++k) {
+    acc.add({k, -0.1, true});
+    acc.add_run(true, rms[k]);
+  }
+  const MonteCarloSummary s = acc.finish();
+  EXPECT_EQ(s.runs, 5u);
+  EXPECT_EQ(s.rms_runs, 3u);  // the nan run (a rejected sample) is left out, the inf one counted apart
+  EXPECT_EQ(s.rms_infinite, 1u);
+  // mean 7/3; squared deviations 16/9 + 1/9 + 25/9 = 42/9 over n - 1 = 2: sd = sqrt(7/3).
+  // Welford's update rounds differently from the two-pass formula: a few ulps, hence 1e-15.
+  EXPECT_NEAR(s.rms_mean, 7.0 / 3.0, 1e-15);
+  EXPECT_NEAR(s.rms_sd, std::sqrt(7.0 / 3.0), 1e-15);
+  const double half = kZ * std::sqrt(7.0 / 3.0) / std::sqrt(3.0);
+  EXPECT_NEAR(s.rms_ci_lo, 7.0 / 3.0 - half, 1e-14);
+  EXPECT_NEAR(s.rms_ci_hi, 7.0 / 3.0 + half, 1e-14);
+  // One run: no spread, no interval.
+  SummaryAccumulator one;
+  one.add({0, -0.1, true});
+  one.add_run(true, 0.5);
+  const MonteCarloSummary o = one.finish();
+  EXPECT_EQ(o.rms_mean, 0.5);
+  EXPECT_TRUE(std::isnan(o.rms_sd) && std::isnan(o.rms_ci_lo) && std::isnan(o.rms_ci_hi));
+  // Per unit sigma_p: only with noise (sigma_p > 0) and no actuator limit (the clipped loop is
+  // not linear in its noise).
+  Scenario paper = paper_scenario();
+  EXPECT_FALSE(rms_per_sigma(s, paper));
+  paper.noise = NoiseSettings{};
+  paper.noise->sigma_p = 0.25;
+  const auto c = rms_per_sigma(s, paper);
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->per_sigma, s.rms_mean / 0.25);
+  EXPECT_EQ(c->lo, s.rms_ci_lo / 0.25);
+  EXPECT_EQ(c->hi, s.rms_ci_hi / 0.25);
+  paper.limits.u_max = 300.0;
+  EXPECT_FALSE(rms_per_sigma(s, paper));
+}
+
 std::string converged_tmp(const std::string& name) {
   return (std::filesystem::temp_directory_path() / ("formpursuit-mcconv-" + std::to_string(::getpid()) + "-" + name))
       .string();
@@ -93,6 +134,9 @@ TEST(MonteCarloConvergedCli, TextSummaryMatchesTheColumnAndSurvivesAResume) {
   const std::size_t at = r.out.find("P(converged)");
   ASSERT_NE(at, std::string::npos);
   const std::string summary_line = r.out.substr(at, r.out.find('\n', at) - at);
+  const std::size_t rms_at = r.out.find("rms_error: mean ");
+  ASSERT_NE(rms_at, std::string::npos) << r.out;
+  const std::string rms_line = r.out.substr(rms_at, r.out.find('\n', rms_at) - rms_at);
   // Resumed after four rows: the resumed rows' converged column is read back.
   const std::string text = test::slurp(full);
   std::size_t end = 0;
@@ -103,6 +147,8 @@ TEST(MonteCarloConvergedCli, TextSummaryMatchesTheColumnAndSurvivesAResume) {
   const auto resumed = test::run_cli(args + " --resume --out " + cut);
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_NE(resumed.out.find(summary_line), std::string::npos) << resumed.out;
+  // The resumed rows' rms_error is read back exactly: the same mean and interval, bit for bit.
+  EXPECT_NE(resumed.out.find(rms_line), std::string::npos) << resumed.out;
   EXPECT_EQ(test::slurp(cut), text);
   // Without --simulate: no P(converged) line.
   const auto plain = test::run_cli("montecarlo --samples 8 --seed 2 --w-dist normal:0.5:1");

@@ -667,7 +667,12 @@ class MonteCarlo(_Table):
         summary: P(stable) with its 95 % Wilson interval, the 5/50/95 % quantiles of the
             network margin, the worst sample and its parameters (dict); with simulate also
             ``runs``, ``converged``, ``p_converged`` and ``converged_wilson_interval`` (the
-            runs' P(converged), model.md section 11; None without simulate, ``runs`` 0);
+            runs' P(converged), model.md section 11; None without simulate, ``runs`` 0),
+            ``rms_error_mean``, ``rms_error_sd``, ``rms_error_interval`` (the 95 %
+            confidence interval of the mean; None below 2 runs; over the finite values,
+            ``rms_error_diverged`` counts the runs with rms_error inf) and ``rms_error_per_sigma_p``
+            (the mean per unit ``noise.sigma_p`` where the loop is linear in its noise: a
+            noise block, no actuator limit; else None);
             None on the ranks other than 0 of an MPI run.
         rank, ranks: this process's rank and the number of ranks (0 and 1 unless an MPI
             launcher started it: docs/python.md "MPI"); only rank 0 (``root``) holds the rows.

@@ -205,8 +205,20 @@ def test_montecarlo_p_converged_like_the_cli(cli, paper, tmp_path):
     lo, hi = s["converged_wilson_interval"]
     assert f"P(converged) = {r.p_converged:.6g} ({converged} of 6 runs" in text
     assert f"95 % Wilson interval [{lo:.6g}, {hi:.6g}]" in text
+    # The runs' rms_error: mean, sd and the 95 % interval of the mean, as the CLI prints them.
+    rms = values[:, columns.index("rms_error")]
+    assert s["rms_error_diverged"] == int(np.isinf(rms).sum())  # counted apart, not in the mean
+    rms = rms[np.isfinite(rms)]
+    assert s["rms_error_mean"] == pytest.approx(rms.mean(), rel=1e-13)  # summation order differs
+    assert s["rms_error_sd"] == pytest.approx(rms.std(ddof=1), rel=1e-12)
+    lo, hi = s["rms_error_interval"]
+    assert f"rms_error: mean {s['rms_error_mean']:.6g} m" in text
+    assert f"95 % confidence interval of the mean [{lo:.6g}, {hi:.6g}] m" in text
+    assert (f"{s['rms_error_diverged']} diverged runs" in text) == (s["rms_error_diverged"] > 0)
+    assert s["rms_error_per_sigma_p"] is None  # no noise block
     plain = fp.montecarlo(paper, 6, seed=2, w_dist="normal:0.5:1")
     assert plain.summary["runs"] == 0 and plain.p_converged is None
+    assert plain.summary["rms_error_mean"] is None and plain.summary["rms_error_interval"] is None
 
 
 def _short_file(scenario, tmp_path, name, t_end):

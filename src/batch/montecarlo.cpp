@@ -12,6 +12,7 @@
 #include "formpursuit/core/format.hpp"
 #include "formpursuit/core/limits.hpp"
 #include "formpursuit/core/rng.hpp"
+#include "formpursuit/loop/saturation.hpp"
 #include "formpursuit/model/input_limit.hpp"
 #include "formpursuit/model/lag.hpp"
 #include "formpursuit/model/ranges.hpp"
@@ -289,9 +290,20 @@ void SummaryAccumulator::add(const SampleOutcome& o) {
   if (!s_.worst || o.network_abscissa > s_.worst_abscissa) s_.worst = o.index, s_.worst_abscissa = o.network_abscissa;
 }
 
-void SummaryAccumulator::add_run(bool converged) {
+void SummaryAccumulator::add_run(bool converged, double rms_error) {
   ++s_.runs;
   s_.converged += converged;
+  if (std::isnan(rms_error)) return;
+  if (std::isinf(rms_error)) {  // a diverged run: counted, kept out of the mean (it would be inf)
+    ++s_.rms_infinite;
+    return;
+  }
+  // Welford: the mean and the squared deviations without cancellation.
+  ++s_.rms_runs;
+  const double mean = s_.rms_runs == 1 ? 0.0 : s_.rms_mean;
+  const double delta = rms_error - mean;
+  s_.rms_mean = mean + delta / static_cast<double>(s_.rms_runs);
+  rms_m2_ += delta * (rms_error - s_.rms_mean);
 }
 
 MonteCarloSummary SummaryAccumulator::finish() {
@@ -300,12 +312,26 @@ MonteCarloSummary SummaryAccumulator::finish() {
   s.interval = wilson_interval(s.stable, s.samples);
   s.p_converged = s.runs ? static_cast<double>(s.converged) / static_cast<double>(s.runs) : kNaN;
   s.converged_interval = wilson_interval(s.converged, s.runs);
+  if (s.rms_runs >= 2) {
+    const auto n = static_cast<double>(s.rms_runs);
+    s.rms_sd = std::sqrt(rms_m2_ / (n - 1.0));
+    const double half = 1.959963984540054 * s.rms_sd / std::sqrt(n);
+    s.rms_ci_lo = s.rms_mean - half;
+    s.rms_ci_hi = s.rms_mean + half;
+  }
   const double ps[3] = {0.05, 0.50, 0.95};
   const std::vector<double> q = margins_.quantiles(ps);
   s.margin_q05 = q[0];
   s.margin_q50 = q[1];
   s.margin_q95 = q[2];
   return s;
+}
+
+std::optional<RmsPerSigma> rms_per_sigma(const MonteCarloSummary& summary, const Scenario& scenario) {
+  if (summary.rms_runs == 0 || !scenario.noise || !(scenario.noise->sigma_p > 0.0)) return std::nullopt;
+  if (any_input_limit(drone_input_limits(scenario, std::nullopt))) return std::nullopt;
+  const double sp = scenario.noise->sigma_p;
+  return RmsPerSigma{sp, summary.rms_mean / sp, summary.rms_ci_lo / sp, summary.rms_ci_hi / sp};
 }
 
 void check_sample_count(std::uint64_t samples) {
@@ -324,13 +350,15 @@ MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes) {
 
 namespace {
 
-/// The numbers a chunk carries per sample: network abscissa, stable, and with simulate converged.
-std::size_t values_per_sample(const MonteCarloEvaluator& ev) { return ev.spec().simulate ? 3 : 2; }
+/// The numbers a chunk carries per sample: network abscissa, stable, and with simulate
+/// converged and rms_error.
+std::size_t values_per_sample(const MonteCarloEvaluator& ev) { return ev.spec().simulate ? 4 : 2; }
 
 /// The CSV column of `converged` (simulate): the simulation metrics follow stable, and converged
 /// is the first of RunMetrics's after final_error, settling_time, peak_u.
 std::size_t converged_column(const MonteCarloEvaluator& ev) { return ev.network_column() + 2 + 3; }
 static_assert(kRunMetricNames[0] == "converged");
+static_assert(kRunMetricNames[1] == "rms_error");  // the column after converged
 
 Chunk evaluate_samples(const MonteCarloEvaluator& ev, std::uint64_t first, std::uint64_t last,
                        const std::function<bool()>& cancelled) {
@@ -345,7 +373,10 @@ Chunk evaluate_samples(const MonteCarloEvaluator& ev, std::uint64_t first, std::
     c.text += ev.row(r);
     c.values.push_back(r.abscissa.network);
     c.values.push_back(r.abscissa.stable() ? 1.0 : 0.0);
-    if (r.simulation) c.values.push_back(!r.simulation->rejected && r.simulation->run.converged ? 1.0 : 0.0);
+    if (r.simulation) {
+      c.values.push_back(!r.simulation->rejected && r.simulation->run.converged ? 1.0 : 0.0);
+      c.values.push_back(r.simulation->rejected ? std::numeric_limits<double>::quiet_NaN() : r.simulation->run.rms_error);
+    }
     ++c.count;
   }
   return c;
@@ -361,6 +392,14 @@ std::string parse_sample_row(const MonteCarloEvaluator& ev, std::uint64_t k, std
     return "the converged column must be 0, 1 or nan";
   }
   values.push_back(converged == "1" ? 1.0 : 0.0);  // nan: the design check rejected the sample
+  const std::string_view rms_field = csv_fields(line)[converged_column(ev) + 1];
+  const auto rms = rms_field == "nan" ? std::optional<double>(std::numeric_limits<double>::quiet_NaN())
+                                      : parse_decimal(rms_field, true);
+  if (!rms) {
+    values.resize(values.size() - 3);
+    return "the rms_error column is not a number";
+  }
+  values.push_back(*rms);
   return {};
 }
 
@@ -399,7 +438,7 @@ MonteCarloRun run_montecarlo(const MonteCarloEvaluator& ev, const MonteCarloRunO
     if (o.on_chunk) o.on_chunk(c);
     for (std::uint64_t i = 0; i < c.count; ++i) {
       summary.add({c.first + i, c.values[per * i], c.values[per * i + 1] != 0.0});
-      if (per == 3) summary.add_run(c.values[per * i + 2] != 0.0);
+      if (per == 4) summary.add_run(c.values[per * i + 2] != 0.0, c.values[per * i + 3]);
     }
   });
   run.complete = run.batch.root && run.batch.rows() == o.samples;

@@ -80,6 +80,17 @@ void print_statistics(const MonteCarloEvaluator& ev, const MonteCarloSummary& s)
     std::cout << "P(converged) = " << format_significant(s.p_converged) << " (" << s.converged << " of " << s.runs
               << " runs: max|e|(t_end) <= 1 % of max|e|(0)), 95 % Wilson interval [" << format_significant(s.converged_interval.lo)
               << ", " << format_significant(s.converged_interval.hi) << "]\n";
+  if (s.rms_runs >= 2) {
+    std::cout << "rms_error: mean " << format_significant(s.rms_mean) << " m (sd " << format_significant(s.rms_sd) << " m, "
+              << s.rms_runs << " runs), 95 % confidence interval of the mean [" << format_significant(s.rms_ci_lo) << ", "
+              << format_significant(s.rms_ci_hi) << "] m";
+    if (s.rms_infinite) std::cout << "; " << s.rms_infinite << " diverged runs (rms_error inf) not included";
+    std::cout << "\n";
+    if (const auto c = rms_per_sigma(s, ev.model().scenario))
+      std::cout << "rms_error per unit noise.sigma_p: " << format_significant(c->per_sigma) << " m per m, 95 % ["
+                << format_significant(c->lo) << ", " << format_significant(c->hi)
+                << "] (the unlimited sampled loop is linear in its noise: at this sigma_v / sigma_p, rms_error = c sigma_p)\n";
+  }
   std::cout << "network margin (-network abscissa) quantiles: 5 % " << format_significant(s.margin_q05) << ", 50 % "
             << format_significant(s.margin_q50) << ", 95 % " << format_significant(s.margin_q95) << '\n';
   if (s.nan_samples) std::printf("samples with a nan abscissa (counted unstable): %llu\n", static_cast<unsigned long long>(s.nan_samples));

@@ -520,6 +520,7 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
   std::vector<double> values;
   MonteCarloRun run;
   std::optional<SampleParameters> worst;
+  std::optional<RmsPerSigma> per_sigma;  // rms_error per unit noise.sigma_p (needs the evaluator's scenario)
   unsigned used_threads = 0;
   int rank = 0, size = 1;
   {
@@ -545,6 +546,7 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
         parse_rows(read_text_file(out), ev.columns(), values, 1);
       }
       if (run.complete && run.summary.worst) worst = ev.parameters(*run.summary.worst);
+      if (run.complete) per_sigma = rms_per_sigma(run.summary, ev.model().scenario);
       return 0;
     });
   }
@@ -564,6 +566,14 @@ py::dict run_montecarlo_samples(const ScenarioHandle& h, std::uint64_t samples, 
   summary["p_converged"] = s.runs ? py::object(py::float_(s.p_converged)) : py::none();
   summary["converged_wilson_interval"] =
       s.runs ? py::object(py::make_tuple(s.converged_interval.lo, s.converged_interval.hi)) : py::none();
+  // With simulate: the runs' rms_error mean, sd and the 95 % interval of the mean (None below
+  // 2 runs), and per unit noise.sigma_p where the loop is linear in its noise.
+  const bool rms = s.rms_runs >= 2;
+  summary["rms_error_mean"] = rms ? py::object(py::float_(s.rms_mean)) : py::none();
+  summary["rms_error_diverged"] = s.rms_infinite;
+  summary["rms_error_sd"] = rms ? py::object(py::float_(s.rms_sd)) : py::none();
+  summary["rms_error_interval"] = rms ? py::object(py::make_tuple(s.rms_ci_lo, s.rms_ci_hi)) : py::none();
+  summary["rms_error_per_sigma_p"] = rms && per_sigma ? py::object(py::float_(per_sigma->per_sigma)) : py::none();
   summary["margin_q05"] = s.margin_q05;
   summary["margin_q50"] = s.margin_q50;
   summary["margin_q95"] = s.margin_q95;

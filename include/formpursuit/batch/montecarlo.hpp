@@ -188,7 +188,30 @@ struct MonteCarloSummary {
   std::uint64_t converged{0};
   double p_converged{std::numeric_limits<double>::quiet_NaN()};
   WilsonInterval converged_interval;
+  /// With --simulate, the runs' finite rms_error (extensions.md section 4; nan runs, rejected
+  /// by the design check, left out; rms_infinite runs diverged, rms_error inf, counted apart):
+  /// rms_runs of them, their mean m and sample standard deviation s (Welford's update in index
+  /// order, so the same bits for any thread count), and the 95 % confidence interval of the
+  /// mean m -+ 1.96 s / sqrt(rms_runs) (the central limit theorem; nan below 2 runs). Over
+  /// noise seeds (--vary-seeds) this is the noise-driven RMS error of model.md section 12.
+  std::uint64_t rms_runs{0};
+  std::uint64_t rms_infinite{0};
+  double rms_mean{std::numeric_limits<double>::quiet_NaN()};
+  double rms_sd{std::numeric_limits<double>::quiet_NaN()};
+  double rms_ci_lo{std::numeric_limits<double>::quiet_NaN()}, rms_ci_hi{std::numeric_limits<double>::quiet_NaN()};
 };
+
+/// The error per unit noise (model.md section 12): without a limit the sampled loop is linear
+/// in its noise, so at a fixed ratio sigma_v / sigma_p the noise-driven RMS error is
+/// c sigma_p; c = rms_mean / sigma_p, with the interval scaled alike.
+struct RmsPerSigma {
+  double sigma_p{0.0};
+  double per_sigma{0.0}, lo{0.0}, hi{0.0};  ///< m per m of sigma_p
+};
+
+/// rms_mean / sigma_p when the summary has rms runs and the scenario's noise has sigma_p > 0
+/// and no actuator limit (a clipped loop is not linear in the noise); nullopt otherwise.
+std::optional<RmsPerSigma> rms_per_sigma(const MonteCarloSummary& summary, const Scenario& scenario);
 
 /// The summary built sample by sample, in index order: counts and the worst sample as they
 /// come, and the margins for exact quantiles in an OrderStatistics (numerics/
@@ -199,8 +222,10 @@ class SummaryAccumulator {
  public:
   /// @throws std::runtime_error if the scratch file cannot be created or written.
   void add(const SampleOutcome& o);
-  /// A simulated sample's `converged` (--simulate), in the same index order as add().
-  void add_run(bool converged);
+  /// A simulated sample's `converged` and `rms_error` (--simulate), in the same index order
+  /// as add(); a nan rms_error (a rejected sample) is not counted in the rms statistics, an
+  /// infinite one (a diverged run) only in rms_infinite.
+  void add_run(bool converged, double rms_error = std::numeric_limits<double>::quiet_NaN());
   /// The summary of the samples added so far (selects the margins' order statistics).
   /// @throws std::runtime_error if the scratch file cannot be read.
   MonteCarloSummary finish();
@@ -208,6 +233,7 @@ class SummaryAccumulator {
  private:
   MonteCarloSummary s_;
   OrderStatistics margins_;
+  double rms_m2_{0.0};  ///< Welford's sum of squared deviations of the rms_error values
 };
 
 MonteCarloSummary summarize(std::span<const SampleOutcome> outcomes);
