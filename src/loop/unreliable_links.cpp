@@ -51,7 +51,8 @@ struct Message {
 class UnreliableSampledIntegrator final : public Integrator {
  public:
   UnreliableSampledIntegrator(const Scenario& scenario, const NetworkDesign& design, const ClosedLoopSystem& system,
-                              double T, const LinkSettings& links, const NoiseSettings& noise)
+                              double T, const LinkSettings& links, const NoiseSettings& noise,
+                              std::vector<SaturationChannel> saturation)
       : layout_(system.layout()),
         Ad_(sampled_transition(scenario, GraphAnalysis{}, design, system, T)),
         hold_(sampled_hold_generator(system)),
@@ -62,10 +63,12 @@ class UnreliableSampledIntegrator final : public Integrator {
         Pi_(target_Pi(scenario.target.order)),
         F_(design.riccati.F),
         mu_eta_(scenario.gains.mu_eta),
-        mu_theta_(scenario.gains.mu_theta) {
+        mu_theta_(scenario.gains.mu_theta),
+        saturation_(std::move(saturation)) {
     for (const auto& o : layout_.drones) blind_.push_back(o.theta >= 0);
     for (std::size_t i = 0; i < layout_.drones.size(); ++i)
       Gin_d_.push_back(blind_[i] ? MatrixXd() : discretise_controller(design.drones[i], T).Gin_d);
+    if (!saturation_.empty()) prepare_saturation();
   }
 
   IntegrationResult integrate(const Eigen::Ref<const VectorXd>& x0, const std::vector<double>& times,
@@ -98,6 +101,8 @@ class UnreliableSampledIntegrator final : public Integrator {
           done = 0;
         } else {
           between.noalias() = partial(p.tau, r.stats) * x;
+          // The held, clipped input acts from the sample on: the flow's share up to kT + tau.
+          if (!saturation_.empty() && clip_deficit(x)) between.noalias() += partial_gamma(p.tau) * deficit_;
           out = &between;
         }
       }
@@ -175,6 +180,74 @@ class UnreliableSampledIntegrator final : public Integrator {
             T_ * noise_.sigma_v * noise_normal3(noise_.seed, k, velocity_noise_stream(edges_.size(), N, i));
       if (noisy_p && !blind_[i]) next.segment(o.z, o.z_dim) += Gin_d_[i] * seer_noise[i];  // ehat_i = e_i + n_i
     }
+    // The clipped held input of sample k: Gamma(T) (flow) plus the update's jumps, per channel
+    // that clips (none clips: nothing is added, the unlimited run bit for bit).
+    if (!saturation_.empty() && clip_deficit(x)) next.noalias() += clip_map_ * deficit_;
+  }
+
+  /// The flow input Bf (the channels' entries at continuous states, n x c), the jumps J (at the
+  /// discrete states eta_i, theta_i, z_i) and clip_map_ = Gamma(T) + J, Gamma(tau) =
+  /// int_0^tau expm(hold s) ds Bf read off expm([[hold, Bf], [0, 0]] tau).
+  void prepare_saturation() {
+    const Index n = Ad_.rows(), c = static_cast<Index>(saturation_.size());
+    std::vector<char>& discrete = discrete_;
+    discrete.assign(static_cast<std::size_t>(n), 0);
+    for (const auto& o : layout_.drones) {
+      for (Index r = 0; r < 3; ++r) discrete[static_cast<std::size_t>(o.eta + r)] = 1;
+      if (o.theta >= 0)
+        for (Index r = 0; r < layout_.v0_dim; ++r) discrete[static_cast<std::size_t>(o.theta + r)] = 1;
+      for (Index r = 0; r < o.z_dim; ++r) discrete[static_cast<std::size_t>(o.z + r)] = 1;
+    }
+    flow_input_ = MatrixXd::Zero(n, c);
+    MatrixXd jumps = MatrixXd::Zero(n, c);
+    for (Index q = 0; q < c; ++q)
+      for (const auto& [j, b] : saturation_[static_cast<std::size_t>(q)].input) {
+        if (j < 0 || j >= n) throw std::invalid_argument("sampled integrator (links): a saturation input index is out of range");
+        (discrete[static_cast<std::size_t>(j)] ? jumps : flow_input_)(j, q) += b;
+      }
+    for (const SaturationChannel& ch : saturation_)
+      for (const auto& [j, g] : ch.gain)
+        if (j < 0 || j >= n || !discrete[static_cast<std::size_t>(j)])
+          throw std::invalid_argument("sampled integrator (links): a saturated input must read discrete states only");
+    clip_map_ = flow_gamma(T_) + jumps;
+    deficit_ = VectorXd::Zero(c);
+  }
+
+  /// int_0^tau expm(hold s) ds Bf. Its discrete rows are 0 in exact arithmetic (hold's rows and
+  /// Bf's entries there are); they are set to 0 so that the held states stay exactly held.
+  MatrixXd flow_gamma(double tau) const {
+    const Index n = hold_.rows(), c = flow_input_.cols();
+    MatrixXd M = MatrixXd::Zero(n + c, n + c);
+    M.topLeftCorner(n, n) = hold_ * tau;
+    M.topRightCorner(n, c) = flow_input_ * tau;
+    MatrixXd G = M.exp().topRightCorner(n, c);
+    for (Index r = 0; r < n; ++r)
+      if (discrete_[static_cast<std::size_t>(r)]) G.row(r).setZero();
+    return G;
+  }
+
+  /// deficit_ = sat(u) - u per channel at the sampled state x (u = g . x, held over the
+  /// period); true if some channel clips.
+  bool clip_deficit(const VectorXd& x) {
+    bool any = false;
+    for (std::size_t q = 0; q < saturation_.size(); ++q) {
+      const SaturationChannel& ch = saturation_[q];
+      double u = 0.0;
+      for (const auto& [j, g] : ch.gain) u += g * x(j);
+      const double clipped = std::max(-ch.limit, std::min(ch.limit, u));
+      deficit_(static_cast<Index>(q)) = clipped - u;
+      any = any || clipped != u;
+    }
+    return any;
+  }
+
+  /// Gamma(tau) for an output between samples, cached per distinct tau like partial().
+  const MatrixXd& partial_gamma(double tau) {
+    for (const auto& [tc, G] : gamma_cache_)
+      if (std::abs(tau - tc) <= 1e-12 * T_) return G;
+    if (gamma_cache_.size() >= 64) gamma_cache_.clear();  // bounded: n x c each
+    gamma_cache_.emplace_back(tau, flow_gamma(tau));
+    return gamma_cache_.back().second;
   }
 
   /// expm(hold tau), cached per distinct tau (to 1e-12 T), as in make_sampled_integrator.
@@ -206,6 +279,11 @@ class UnreliableSampledIntegrator final : public Integrator {
   std::vector<Message> held_;                  ///< per edge, the last delivered message (hold)
   std::vector<std::pair<double, MatrixXd>> cache_;
   MatrixXd scratch_;
+  std::vector<SaturationChannel> saturation_;  ///< the clipped held inputs (sampled_saturation_channels)
+  std::vector<char> discrete_;  ///< per state: eta_i, theta_i or z_i (held between samples)
+  MatrixXd flow_input_, clip_map_;
+  VectorXd deficit_;
+  std::vector<std::pair<double, MatrixXd>> gamma_cache_;
 };
 
 }  // namespace
@@ -232,10 +310,14 @@ Vector3d noise_normal3(std::uint64_t seed, std::uint64_t k, std::uint64_t stream
 
 std::unique_ptr<Integrator> make_unreliable_sampled_integrator(const Scenario& scenario, const NetworkDesign& design,
                                                                const ClosedLoopSystem& system, double T,
-                                                               const LinkSettings& links, const NoiseSettings& noise) {
+                                                               const LinkSettings& links, const NoiseSettings& noise,
+                                                               std::vector<SaturationChannel> saturation) {
   require_physical_robust(system, "make_unreliable_sampled_integrator");
   if (links.delay_samples < 0) throw std::invalid_argument("make_unreliable_sampled_integrator: delay must be >= 0");
-  return std::make_unique<UnreliableSampledIntegrator>(scenario, design, system, T, links, noise);
+  for (const SaturationChannel& c : saturation)
+    if (!(std::isfinite(c.limit) && c.limit > 0.0))
+      throw std::invalid_argument("make_unreliable_sampled_integrator: a saturation limit must be positive and finite");
+  return std::make_unique<UnreliableSampledIntegrator>(scenario, design, system, T, links, noise, std::move(saturation));
 }
 
 MatrixXd delayed_sampled_transition(const Scenario& scenario, const NetworkDesign& design, const ClosedLoopSystem& system,

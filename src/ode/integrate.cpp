@@ -358,6 +358,8 @@ class SampledCvodeIntegrator final : public Integrator {
                                       std::to_string(j));
     }
     D_.makeCompressed();
+    discrete_row_.assign(static_cast<std::size_t>(n), -1);
+    for (std::size_t i = 0; i < discrete_.size(); ++i) discrete_row_[static_cast<std::size_t>(discrete_[i])] = static_cast<Index>(i);
     for (const SaturationChannel& c : saturation_) {
       if (!(std::isfinite(c.limit) && c.limit > 0.0))
         throw std::invalid_argument("make_sampled_cvode_integrator: a saturation limit must be positive and finite");
@@ -385,19 +387,29 @@ class SampledCvodeIntegrator final : public Integrator {
   double T_;
   std::vector<SaturationChannel> saturation_;
   CvodeOptions options_;
+  std::vector<Index> discrete_row_;  ///< per state, its row in D (-1: continuous)
 
  public:
-  /// The clipped held inputs' forcing of the period that starts at the sampled state x
-  /// (LinearOde::forcing): sum_c b_c (sat(u_c) - u_c), u_c = g_c . x; empty when none clips.
-  void set_forcing(const Eigen::Ref<const VectorXd>& x) {
+  /// The clipped held inputs of the period that starts at the sampled state x, u_c = g_c . x:
+  /// the flow's forcing (LinearOde::forcing) sum_c b_c (sat(u_c) - u_c) over the continuous
+  /// entries of b_c, and the update's jump over its discrete entries (added to d, the discrete
+  /// update D x: the sampled anti-windup term); both left empty when none clips.
+  void set_forcing(const Eigen::Ref<const VectorXd>& x, VectorXd& d) {
     ode_.forcing.resize(0);
     for (const SaturationChannel& c : saturation_) {
       double u = 0.0;
       for (const auto& [j, g] : c.gain) u += g * x(j);
       const double clipped = std::max(-c.limit, std::min(c.limit, u));
       if (clipped == u) continue;
-      if (ode_.forcing.size() == 0) ode_.forcing = VectorXd::Zero(ode_.dim());
-      for (const auto& [j, b] : c.input) ode_.forcing(j) += b * (clipped - u);
+      for (const auto& [j, b] : c.input) {
+        const Index row = discrete_row_[static_cast<std::size_t>(j)];
+        if (row >= 0) {
+          d(row) += b * (clipped - u);
+          continue;
+        }
+        if (ode_.forcing.size() == 0) ode_.forcing = VectorXd::Zero(ode_.dim());
+        ode_.forcing(j) += b * (clipped - u);
+      }
     }
   }
 };
@@ -492,7 +504,7 @@ IntegrationResult SampledCvodeIntegrator::integrate(const Eigen::Ref<const Vecto
       const std::size_t inside = last ? R.inside : 0, at_end = last ? R.at_end : 0;
       const bool tail = last && q + 1 == plan.size() && at_end == 0;  // the run ends inside this period
       d.noalias() = D_ * y;  // the discrete update from the sampled state s(t_a)
-      if (!saturation_.empty()) set_forcing(y);  // the held u(k) = K z(k), clipped
+      if (!saturation_.empty()) set_forcing(y, d);  // the held u(k) = K z(k), clipped
       session.restart(ta);   // the held input jumped at t_a: no multistep history across it
       session.set_stop_time(tb);
       const IntegratorStatistics before = session.counters();

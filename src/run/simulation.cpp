@@ -14,6 +14,7 @@
 #include "formpursuit/loop/feedforward.hpp"
 #include "formpursuit/loop/loop_factory.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "formpursuit/loop/sampled_saturation.hpp"
 #include "formpursuit/loop/saturation.hpp"
 #include "formpursuit/loop/unreliable_links.hpp"
 #include "formpursuit/loop/switched_sampled.hpp"
@@ -107,21 +108,17 @@ void validate_lag_combinations(const Scenario& scenario) {
                      "yet; remove the `switching` block or the lag (--tau 0)");
 }
 
-/// Actuator limits (model.md section 12) were built for the fixed graph's continuous loop and
-/// its CVODE sampled loop only: with a switching topology, or with links / noise (propagated by
-/// the exact sampled transition, which cannot clip), the limit would be silently ignored, so
-/// the combination is refused (exit 2).
-/// @throws UsageError for a finite limit with `switching`, `links` or `noise`.
+/// Actuator limits (model.md section 12) were built for the fixed graph's loops (continuous,
+/// CVODE sampled, and the exact sampled law with links / noise, which clips the held input):
+/// with a switching topology the limit would be silently ignored, so the combination is
+/// refused (exit 2).
+/// @throws UsageError for a finite limit with `switching`.
 void validate_limit_combinations(const Scenario& scenario, const SimulationOptions& o) {
   if (!any_input_limit(drone_input_limits(scenario, o.u_max))) return;
   const std::string why = "the actuator limit (limits.u_max / u_max / --u-max) ";
   if (scenario.switching)
     throw UsageError(why + "is not supported with a switching topology yet (the saturated loop runs on one fixed "
                            "graph); remove the `switching` block or the limit (--u-max inf)");
-  if (run_links(scenario, o) || run_noise(scenario, o))
-    throw UsageError(why + "is not supported with unreliable links or sensor noise yet (they are propagated by the "
-                           "exact sampled transition, which cannot clip the input); remove the `links` / `noise` "
-                           "block (or options) or the limit (--u-max inf)");
 }
 
 void validate(const Scenario& scenario, const SimulationOptions& o) {
@@ -221,7 +218,8 @@ void validate_sampled(const SimulationOptions& o, Index dim) {
 /// the dense exact transition (expm).
 std::unique_ptr<Integrator> make_sampled_main_integrator(const Scenario& scenario, const NetworkCertificate& cert,
                                                          const ClosedLoopSystem& system, const SimulationOptions& o,
-                                                         bool unstable, const std::vector<double>& input_limits) {
+                                                         bool unstable, const std::vector<double>& input_limits,
+                                                         AntiWindup anti_windup) {
   const double T = *o.sample_period;
   // The clipped held input is not linear: only CVODE (re-initialised at every sample) runs it.
   const bool exact = input_limits.empty() &&
@@ -234,7 +232,7 @@ std::unique_ptr<Integrator> make_sampled_main_integrator(const Scenario& scenari
   if (input_limits.empty())
     return make_sampled_cvode_integrator(scenario, cert.design, system, T, cvode_options(system, cert.graph, o, m, !unstable));
   SampledLinearSystem sampled = sampled_system(scenario, cert.design, system, T);
-  sampled.saturation = saturation_channels(system, cert.design, input_limits, AntiWindup::none);
+  sampled.saturation = sampled_saturation_channels(system, cert.design, input_limits, anti_windup, T);
   return make_sampled_cvode_integrator(std::move(sampled), cvode_options(system, cert.graph, o, m, !unstable));
 }
 
@@ -467,10 +465,14 @@ std::unique_ptr<Integrator> run_integrator(const Scenario& scenario, const Netwo
                        std::to_string(system.dim()) + " states (limit " +
                        std::to_string(o.method == SimulationMethod::expm ? o.dense_limit : o.auto_sampled_exact_states) +
                        (o.method == SimulationMethod::expm ? ")" : " for auto; --method expm up to " + std::to_string(o.dense_limit) + ")"));
+    // With a limit the held input is clipped sample by sample (loop/sampled_saturation.hpp).
+    std::vector<SaturationChannel> clip;
+    if (!s.input_limits.empty())
+      clip = sampled_saturation_channels(system, cert.design, s.input_limits, s.anti_windup, *o.sample_period);
     return make_unreliable_sampled_integrator(scenario, cert.design, system, *o.sample_period, s.links.value_or(LinkSettings{}),
-                                              s.noise.value_or(NoiseSettings{}));
+                                              s.noise.value_or(NoiseSettings{}), std::move(clip));
   }
-  return make_sampled_main_integrator(scenario, cert, system, o, s.unstable, s.input_limits);
+  return make_sampled_main_integrator(scenario, cert, system, o, s.unstable, s.input_limits, s.anti_windup);
 }
 
 /// Switching instants in (0, t_end] (the intervals start at or before t_end).
@@ -616,7 +618,10 @@ void validate_limits(const Scenario& scenario, const SimulationOptions& o) {
   const std::string why = "the actuator limit (limits.u_max / u_max / --u-max) makes the loop nonlinear; ";
   if (o.coords == Coordinates::error)
     throw UsageError(why + "error coordinates need the linear loop: use --coords physical (or --u-max inf)");
-  if (o.method == SimulationMethod::expm)
+  // The sampled law with links / noise is the exact sampled propagator, which clips the held
+  // input: --method expm is its method there (auto takes it too).
+  const bool exact_sampled = o.sample_period && (run_links(scenario, o) || run_noise(scenario, o));
+  if (o.method == SimulationMethod::expm && !exact_sampled)
     throw UsageError(why + "the exact propagator (--method expm) needs the linear loop: use --method auto, bdf or adams (or --u-max inf)");
   if (o.linear_solver == LinearSolverKind::gmres)
     throw UsageError(why + "--linear-solver gmres is not supported with it: use --linear-solver klu");
@@ -625,8 +630,6 @@ void validate_limits(const Scenario& scenario, const SimulationOptions& o) {
   const AntiWindup aw = o.anti_windup.value_or(scenario.limits.anti_windup);
   if (aw != AntiWindup::none && o.controller != Controller::robust)
     throw UsageError("--anti-windup " + std::string(enum_name(aw)) + " acts on the robust law's z_i; it cannot be combined with --controller feedforward");
-  if (aw != AntiWindup::none && o.sample_period)
-    throw UsageError("--anti-windup " + std::string(enum_name(aw)) + " is implemented for the continuous law only; drop --sample-period or use --anti-windup none");
 }
 
 /// The checks of a run's options that need the assembled loop, and the loop itself.

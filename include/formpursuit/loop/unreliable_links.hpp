@@ -54,10 +54,23 @@ Eigen::Vector3d noise_normal3(std::uint64_t seed, std::uint64_t k, std::uint64_t
 /// "sampled-exact-links"): the exact transition stepped sample by sample with the realised
 /// losses, delays and draws of each sample; rows between samples are expm(hold tau) s(k) as in
 /// make_sampled_integrator. Sample k counts from times[0]. Dense (the lossless Ad).
-/// @throws std::invalid_argument unless the system is the robust loop in physical coordinates.
+///
+/// Actuator limits (`saturation`: sampled_saturation_channels, model.md section 12): the
+/// realised held input u(k) = K_i z_i(k) (z_i carries the noise and losses of the past samples)
+/// is clipped per axis, sat(u) = max(-u_max_i, min(u_max_i, u)); it is still constant over the
+/// period, so the exact step stays affine:
+///     s(k+1) = Ad s(k) + c(k) + (Gamma(T) Bf + J) (sat(u(k)) - u(k)),
+///     Gamma(tau) Bf = int_0^tau expm(hold s) ds Bf = the top-right block of expm([[hold, Bf], [0, 0]] tau),
+/// Bf the channels' flow inputs (e_{v_ia}; e_{a_ia} / tau_i with a lag, whose input is sat(u))
+/// and J their jumps of the update (the sampled anti-windup term Lambda_d; none without it).
+/// An output at kT + tau is expm(hold tau) s(k) + Gamma(tau) Bf (sat(u(k)) - u(k)). A sample
+/// where nothing clips adds nothing: a limit that never binds is the unlimited run bit for bit.
+/// @throws std::invalid_argument unless the system is the robust loop in physical coordinates,
+///         every limit is positive and finite and every gain reads discrete states only.
 std::unique_ptr<Integrator> make_unreliable_sampled_integrator(const Scenario& scenario, const NetworkDesign& design,
                                                                const ClosedLoopSystem& system, double T,
-                                                               const LinkSettings& links, const NoiseSettings& noise);
+                                                               const LinkSettings& links, const NoiseSettings& noise,
+                                                               std::vector<SaturationChannel> saturation = {});
 
 /// The lifted one-sample map of the delayed, lossless loop: col(s, m(k-1), ..., m(k-d)) with
 /// m(k) = col over drones of (eta_j(k), rhat_j(k)) (6 per drone); d = 0 gives Ad itself.

@@ -174,7 +174,9 @@ struct SampledLinearSystem {
   double period{0.0};                   ///< T > 0
   /// Clipped held inputs (model.md section 12): each channel's gain reads discrete states
   /// only, so u = g . x is constant over a period; the period's flow then gets the constant
-  /// forcing b (sat(u) - u) of the sample. Empty: no limit (the flow is x' = H x exactly).
+  /// forcing b (sat(u) - u) of the sample. An entry of b at a discrete state j is a jump of the
+  /// update instead, x_j(t_k + T) = (D x(t_k))_j + b_j (sat(u) - u) (the sampled anti-windup
+  /// term, loop/sampled_saturation.hpp). Empty: no limit (the flow is x' = H x exactly).
   std::vector<SaturationChannel> saturation;
 };
 
