@@ -322,9 +322,10 @@ TEST(Saturation, AutoNeverTakesAnExactPropagatorForASaturatedLoop) {
   EXPECT_EQ(simulate(scenario, o).integrator, "sampled-exact");
 }
 
-// Limits were not built with switching topologies nor with lossy links / noise: refused (exit
-// 2), never silently run without the limit.
-TEST(Saturation, RefusedWithSwitchingLinksAndNoise) {
+// Limits were not built with switching topologies: refused (exit 2), never silently run
+// without the limit. With lossy links and noise they run (the exact sampled propagator clips
+// the held input: tests/sampled_saturation_test.cpp).
+TEST(Saturation, RefusedWithSwitchingRunWithLinksAndNoise) {
   using nlohmann::json;
   json j = json::parse(test::slurp(test::source_path("data/scenarios/paper-sec4.json")), nullptr, true, true);
   j["switching"] = {{"graphs", json::array({{{"name", "only"}, {"edges", j["edges"]}}})},
@@ -348,21 +349,24 @@ TEST(Saturation, RefusedWithSwitchingLinksAndNoise) {
   p.u_max = 50.0;
   p.links = LinkSettings{};
   p.links->loss = 0.1;
-  expect_usage_error([&] { simulate(scenario, p); }, "unreliable links or sensor noise");
+  EXPECT_EQ(simulate(scenario, p).integrator, "sampled-exact-links");
   p.links.reset();
   p.noise = NoiseSettings{};
   p.noise->sigma_p = 0.01;
-  expect_usage_error([&] { simulate(scenario, p); }, "unreliable links or sensor noise");
-  p.u_max = ranges::kInfinity;  // no limit: the noisy run is allowed
+  EXPECT_GT(simulate(scenario, p).metrics.saturated_fraction, 0.0);
+  p.u_max = ranges::kInfinity;  // no limit: the noisy run
   EXPECT_NO_THROW(simulate(scenario, p));
 }
 
-TEST(Saturation, CliRefusesALimitWithLinksOrNoise) {
-  for (const char* extra : {"--loss 0.1", "--noise-p 0.01"}) {
+TEST(Saturation, CliRunsALimitWithLinksOrNoise) {
+  for (const char* extra : {"--loss 0.1", "--noise-p 0.01", "--noise-p 0.01 --method expm --anti-windup observer"}) {
     const auto r = test::run_cli(std::string("simulate --t-end 1 --sample-period 0.01 --u-max 50 ") + extra);
-    EXPECT_EQ(r.exit_code, 2) << extra << ": " << r.err;
-    EXPECT_NE(r.err.find("the actuator limit"), std::string::npos) << r.err;
+    EXPECT_EQ(r.exit_code, 0) << extra << ": " << r.err;
+    EXPECT_NE(r.out.find("actuator limit: u_max 50 m/s^2"), std::string::npos) << r.out;
   }
+  // The CVODE sampled integrator does not run links / noise, limited or not.
+  const auto bdf = test::run_cli("simulate --t-end 1 --sample-period 0.01 --u-max 50 --noise-p 0.01 --method bdf");
+  EXPECT_EQ(bdf.exit_code, 2) << bdf.err;
 }
 
 TEST(Saturation, SampledClipMatchesAHandPropagation) {
@@ -427,10 +431,14 @@ TEST(Saturation, RefusesWhatNeedsTheLinearLoop) {
   e = o;
   e.u_max = 0.0;
   EXPECT_THROW(prepare_simulation(scenario, e), UsageError);
-  e = o;
+  e = o;  // the sampled law without links / noise: the exact propagator is linear only
+  e.sample_period = 0.01;
+  e.method = SimulationMethod::expm;
+  EXPECT_THROW(prepare_simulation(scenario, e), UsageError);
+  e = o;  // the sampled observer scheme exists (loop/sampled_saturation.hpp)
   e.anti_windup = AntiWindup::observer;
   e.sample_period = 0.01;
-  EXPECT_THROW(prepare_simulation(scenario, e), UsageError);
+  EXPECT_NO_THROW(prepare_simulation(scenario, e));
 }
 
 TEST(Saturation, ScenarioFieldsAndOptions) {

@@ -72,6 +72,15 @@ def test_shapes_dtypes_views_and_pandas(paper):
           noise_p=0.1, noise_v=0.05, noise_seed=3),
      ["--sample-period", 0.01, "--t-end", 2, "--loss", 0.3, "--loss-policy", "hold", "--delay-samples", 2,
       "--link-seed", 4, "--noise-p", 0.1, "--noise-v", 0.05, "--noise-seed", 3]),
+    # A limit with noise and lossy links (the exact sampled propagator clips the held input),
+    # with and without the sampled observer anti-windup.
+    (dict(sample_period=0.01, t_end=2, u_max=50, noise_p=0.1, noise_v=0.05, noise_seed=3),
+     ["--sample-period", 0.01, "--t-end", 2, "--u-max", 50, "--noise-p", 0.1, "--noise-v", 0.05, "--noise-seed", 3]),
+    (dict(sample_period=0.01, t_end=2, u_max=50, anti_windup="observer", loss=0.2, noise_p=0.1, tau=0.05),
+     ["--sample-period", 0.01, "--t-end", 2, "--u-max", 50, "--anti-windup", "observer", "--loss", 0.2,
+      "--noise-p", 0.1, "--tau", 0.05]),
+    (dict(u_max=50, anti_windup="observer", sample_period=0.01, t_end=3),
+     ["--u-max", 50, "--anti-windup", "observer", "--sample-period", 0.01, "--t-end", 3]),
 ])
 def test_options_like_the_cli(cli, paper, tmp_path, options, args):
     csv = tmp_path / "cli.csv"
@@ -114,10 +123,13 @@ def test_actuator_limit_summary(paper):
         fp.simulate(paper, t_end=3, u_max=50, coords="error")
 
 
-def test_actuator_limit_refuses_links(paper):
-    # The lossy / noisy sampled law runs on the exact transition, which cannot clip u.
-    with pytest.raises(fp.UsageError, match="actuator limit"):
-        fp.simulate(paper, t_end=1, sample_period=0.01, loss=0.1, u_max=50)
+def test_actuator_limit_with_noise(paper):
+    # The lossy / noisy sampled law runs on the exact transition, which clips the held input.
+    s = fp.simulate(paper, t_end=1, sample_period=0.01, loss=0.1, noise_p=0.1, u_max=50).summary
+    assert s["integrator"] == "sampled-exact-links" and s["input_limits"] == [50.0] * 4
+    assert 0 < s["saturated_fraction"] <= 1 and s["last_saturation_time"] is not None
+    with pytest.raises(fp.UsageError):  # the CVODE sampled integrator runs neither links nor noise
+        fp.simulate(paper, t_end=1, sample_period=0.01, noise_p=0.1, u_max=50, method="bdf")
 
 
 def test_run_metrics_in_the_summary(paper):

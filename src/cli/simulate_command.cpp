@@ -251,13 +251,15 @@ Action register_simulate(CLI::App& app) {
                                  "actuator limit in m/s^2 per axis, every drone (model.md section 12): the drone\n"
                                  "receives sat(u_i); overrides the file's limits.u_max and drones' u_max; inf: off.\n"
                                  "Continuous runs: CVODE with root functions at the kinks |u_ia| = u_max (physical\n"
-                                 "coordinates, not --method expm); --sample-period: the held u(k) is clipped")
+                                 "coordinates, not --method expm); --sample-period: the held u(k) is clipped (also\n"
+                                 "with --loss / --noise-p / --noise-v: the exact sampled propagator clips it)")
                      ->type_name("A")
                      ->check(real_in(ranges::u_max));
   a->anti_windup_opt = cmd->add_option("--anti-windup", a->anti_windup,
                                        "anti-windup of the IMC law under --u-max (docs/flight-loop.md): none, or observer\n"
                                        "(z_i' gains Lambda_i (sat(u_i) - u_i), Lambda_i placing eig(Gc - Lambda K) at the\n"
-                                       "controller poles); overrides limits.anti_windup; continuous law only")
+                                       "controller poles; --sample-period: z_i(k+1) gains Lambda_d (sat(u(k)) - u(k)), the\n"
+                                       "ZOH of Lambda_i); overrides limits.anti_windup")
                            ->type_name("NAME")
                            ->check(CLI::IsMember(enum_names<AntiWindup>()));
   a->tau_opt = cmd->add_option("--tau", a->tau,
