@@ -209,7 +209,9 @@ TEST(SampledSaturation, OneClippedSampleByHand) {
         for (const auto& o : s.drones) EXPECT_TRUE(got[r].segment(o.z, o.z_dim) == free_rows[r].segment(o.z, o.z_dim));
       }
     }
-    if (scheme == AntiWindup::observer) EXPECT_GT(jump.lpNorm<Eigen::Infinity>(), 0.0);
+    if (scheme == AntiWindup::observer) {
+      EXPECT_GT(jump.lpNorm<Eigen::Infinity>(), 0.0);
+    }
   }
 }
 
