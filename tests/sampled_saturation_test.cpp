@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
@@ -92,6 +93,7 @@ TEST(SampledSaturation, NeverBindingLimitIsTheUnlimitedRunBitForBit) {
   c.t_end = 3.0;
   c.dt = 0.015;
   c.sample_period = 0.01;
+  c.method = SimulationMethod::bdf;  // auto takes the exact transition for the unlimited loop
   const std::string plain = satnoise_csv(scenario, c, "satcvode-free.csv");
   c.u_max = 1e4;
   c.anti_windup = AntiWindup::observer;
@@ -103,7 +105,8 @@ TEST(SampledSaturation, NoiselessClippedRunMatchesTheCvodeSampledPath) {
   // the same held, clipped input (no kink inside a period). CVODE integrates each period to
   // rtol = atol = 1e-10; over the 300 periods of 3 s the local errors add up, and the clip
   // of each sample is a Lipschitz function of the state, so the rows agree to ~300 x 1e-10
-  // relative: 1e-7 allows the loop's growth while winding up (max|e| grows 10-fold here).
+  // relative (measured 3.8e-8 without anti-windup, 8.4e-9 with it): 1e-7 allows the loop's
+  // growth while winding up (max|e| grows 10-fold here).
   const Scenario scenario = paper_scenario();
   for (const AntiWindup scheme : {AntiWindup::none, AntiWindup::observer}) {
     SimulationOptions o = satnoise_options();
@@ -283,6 +286,7 @@ TEST(SampledSaturation, SmallPeriodTendsToTheContinuousObserverRun) {
     ASSERT_EQ(rows.rows(), continuous.rows());
     dist.push_back(relative_max(rows, continuous));
   }
+  std::cout << "distance to the continuous run at T = 4, 2, 1 ms: " << dist[0] << " " << dist[1] << " " << dist[2] << "\n";
   EXPECT_GT(dist[1] / dist[0], 0.35) << dist[0] << " " << dist[1];
   EXPECT_LT(dist[1] / dist[0], 0.65) << dist[0] << " " << dist[1];
   EXPECT_GT(dist[2] / dist[1], 0.35) << dist[1] << " " << dist[2];
