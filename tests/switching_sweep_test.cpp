@@ -36,11 +36,7 @@ json random_json() {
 }
 
 SweepSpec period_spec(std::vector<double> values, bool simulate = false) {
-  SweepSpec s;
-  s.param = "period";
-  s.values = std::move(values);
-  s.simulate = simulate;
-  return s;
+  return test::sweep_at("period", std::move(values), simulate);
 }
 
 TEST(SwitchVariants, PeriodRescalesEveryTimeInProportion) {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "formpursuit/batch/sweep.hpp"
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/model/generate.hpp"
 #include "formpursuit/model/scenario.hpp"
@@ -65,6 +66,15 @@ inline double distance_to_spectrum(std::complex<double> l, const std::vector<std
   double best = std::numeric_limits<double>::infinity();
   for (const auto& m : spectrum) best = std::min(best, std::abs(m - l));
   return best;
+}
+
+/// A sweep over `param` at the given values (SweepSpec::values), with or without --simulate.
+inline SweepSpec sweep_at(const std::string& param, std::vector<double> values, bool simulate) {
+  SweepSpec spec;
+  spec.param = param;
+  spec.values = std::move(values);
+  spec.simulate = simulate;
+  return spec;
 }
 
 inline std::string uncertified_scenario_path() { return source_path("tests/data/uncertified/order-12-target.json"); }

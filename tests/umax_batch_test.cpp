@@ -58,13 +58,7 @@ void expect_umax_same_run(const SimulationMetrics& m, const SimulationSummary& s
   EXPECT_EQ(m.run.saturated_fraction, s.metrics.saturated_fraction);
 }
 
-SweepSpec umax_spec(std::vector<double> values, bool simulate = true) {
-  SweepSpec spec;
-  spec.param = "u_max";
-  spec.values = std::move(values);
-  spec.simulate = simulate;
-  return spec;
-}
+SweepSpec umax_spec(std::vector<double> values, bool simulate = true) { return test::sweep_at("u_max", std::move(values), simulate); }
 
 TEST(UmaxSweep, EachPointIsTheDirectRunWithThatLimit) {
   const Scenario s = umax_paper();
@@ -320,11 +314,7 @@ TEST(SwitchingSweep, AParameterPointRunsTheSwitchedLoopOnTheReferenceDesign) {
   // reference graph; before, the sweep designed on the top-level `edges` and ran a static loop.
   Scenario s = load_scenario(test::source_path("tests/data/switching/joint.json"));
   s.simulation.t_end = 4.0;
-  SweepSpec spec;
-  spec.param = "w_1";
-  spec.values = {0.1};
-  spec.simulate = true;
-  const SweepEvaluator ev(s, spec);
+  const SweepEvaluator ev(s, test::sweep_at("w_1", {0.1}, true));
   const SweepPoint p = ev.evaluate(0);
   ASSERT_TRUE(p.simulation);
   std::vector<double> w;
@@ -335,10 +325,7 @@ TEST(SwitchingSweep, AParameterPointRunsTheSwitchedLoopOnTheReferenceDesign) {
   expect_umax_same_run(*p.simulation, direct);
   // The sampled-law radii are one fixed graph's: refused on a switching scenario (exit 2).
   for (const char* param : {"T", "loss", "delay", "sigma_p"}) {
-    SweepSpec bad;
-    bad.param = param;
-    bad.values = {0.01};
-    EXPECT_THROW(SweepEvaluator(s, bad), UsageError) << param;
+    EXPECT_THROW(SweepEvaluator(s, test::sweep_at(param, {0.01}, false)), UsageError) << param;
   }
 }
 
