@@ -455,7 +455,7 @@ std::unique_ptr<Integrator> run_integrator(const Scenario& scenario, const Netwo
     return make_saturated_cvode_integrator(saturated_system(system, cert.design, s.input_limits, s.anti_windup),
                                            cvode_options(system, cert.graph, o, o.method == SimulationMethod::adams ? IntegrationMethod::adams : IntegrationMethod::bdf, !s.unstable));
   if (!o.sample_period) return make_main_integrator(system, cert.graph, o, s.unstable);
-  const SampledStability st = sampled_stability(scenario, cert, *o.sample_period);
+  const SampledStability st = sampled_stability(scenario, cert, system, *o.sample_period);  // the run's loop, not a second one
   s.sample_period = o.sample_period;
   s.sampled_spectral_radius = st.spectral_radius;
   s.unstable = !st.stable();
