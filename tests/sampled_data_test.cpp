@@ -142,6 +142,32 @@ TEST(SampledData, RadiusIsTheWholeLoopsNotTheBlocks) {
   }
 }
 
+// The radius is taken block by block over the strongly connected components of the deflated
+// map, and the map's exponential by the loop's structure: on the paper loop (acyclic graph,
+// blocks of one drone's axis) the result is the radius of the whole dense Ad.
+TEST(SampledData, BlockRadiusOfTheStructuredTransitionIsTheDenseMapsRadius) {
+  const Scenario s = paper_scenario();
+  const NetworkCertificate cert = certify_network(s);
+  const ClosedLoopSystem system(s, cert.graph, cert.design, Coordinates::physical);
+  for (double T : {0.004, 0.01, 0.03}) {
+    const MatrixXd dense = sampled_transition(s, cert.graph, cert.design, system, T);
+    const MatrixXd structured =
+        sampled_transition(s, cert.graph, cert.design, system, T, TransitionExponential::structured);
+    // Both are expm of the same generator to rounding (Pade 13 on 144 or on <= 52 states):
+    // 1e-13 of the largest entry is a few hundred ulps, far below any eigenvalue effect here.
+    EXPECT_LE((dense - structured).cwiseAbs().maxCoeff(), 1e-13 * dense.cwiseAbs().maxCoeff()) << "T = " << T;
+    const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(dense, false).eigenvalues();
+    double rho = 0.0;
+    for (Index k = 0; k < ev.size(); ++k)
+      if (std::abs(std::abs(ev(k)) - 1.0) > 1e-4) rho = std::max(rho, std::abs(ev(k)));
+    const double blockwise = radius_without_neutral_modes(structured, system.layout(), 0);
+    // The dense 144 x 144 nonnormal eigenvalues carry ~1e-12 of rounding; 1e-10 is above it and
+    // far below the gaps between the loop's radii (the drones differ by 1e-4).
+    EXPECT_NEAR(blockwise, rho, 1e-10) << "T = " << T;
+    EXPECT_EQ(sampled_stability(s, cert, system, T).spectral_radius, blockwise);
+  }
+}
+
 double dense_radius(const MatrixXd& M) { return Eigen::EigenSolver<MatrixXd>(M, false).eigenvalues().cwiseAbs().maxCoeff(); }
 
 // The network radii come from the graph's spectrum; here they are checked against the dense

@@ -16,6 +16,8 @@
 #include "formpursuit/model/lag.hpp"
 #include "formpursuit/model/ranges.hpp"
 #include "formpursuit/numerics/spectral.hpp"
+#include "formpursuit/numerics/strong_components.hpp"
+#include "formpursuit/ode/structured_propagator.hpp"
 
 namespace formpursuit {
 
@@ -144,7 +146,7 @@ MatrixXd sampled_hold_generator(const ClosedLoopSystem& system) {
 }
 
 MatrixXd sampled_transition(const Scenario& scenario, const GraphAnalysis&, const NetworkDesign& design,
-                            const ClosedLoopSystem& system, double T) {
+                            const ClosedLoopSystem& system, double T, TransitionExponential exponential) {
   if (!(T > 0.0) || !std::isfinite(T)) throw std::invalid_argument("sampled_transition: T must be positive");
   if (system.coordinates() != Coordinates::physical || system.controller() != Controller::robust)
     throw std::invalid_argument("sampled_transition: the robust loop in physical coordinates is needed");
@@ -155,7 +157,14 @@ MatrixXd sampled_transition(const Scenario& scenario, const GraphAnalysis&, cons
     euler.emplace_back(o.eta, 3);
     if (o.theta >= 0) euler.emplace_back(o.theta, s.v0_dim);
   }
-  MatrixXd Ad = (sampled_hold_generator(system) * T).exp();
+  MatrixXd Ad;
+  if (exponential == TransitionExponential::dense) {
+    Ad = (sampled_hold_generator(system) * T).exp();
+  } else {
+    StructuredPropagator propagator(SparseMatrixCSR(sampled_hold_generator(system).sparseView()));
+    propagator.select(T);
+    Ad = propagator.dense();
+  }
   for (auto [off, n] : euler) {  // forward Euler: s(k+1) = s(k) + T f(s(k))
     Ad.middleRows(off, n) = T * A.middleRows(off, n);
     Ad.block(off, off, n, n) += MatrixXd::Identity(n, n);
@@ -201,9 +210,37 @@ double radius_without_neutral_modes(const MatrixXd& M, const StateLayout& s, lon
         V(where[static_cast<std::size_t>(base + 3 + a)], a) = 1.0;
       }
   }
-  const MatrixXd W = V * (V.transpose() * V).inverse();
+  // Wielandt deflation R - V W^T with W^T V = I moves the three eigenvalues 1 to 0 and keeps
+  // every other one, for any such W. W's column a is supported on the first strongly connected
+  // component of R (dependencies first) that holds a state of V's column a: the update then
+  // only adds entries of rows downstream of that component in its columns, so R stays block
+  // triangular over the same components and its spectrum is the union of small diagonal
+  // blocks' (per drone and axis on an acyclic graph) instead of one k x k eigenvalue problem.
+  const auto components = strongly_connected_components(SparseMatrixCSR(R.sparseView()));
+  std::vector<Index> component_of(static_cast<std::size_t>(k), 0);
+  for (std::size_t c = 0; c < components.size(); ++c)
+    for (Index r : components[c]) component_of[static_cast<std::size_t>(r)] = static_cast<Index>(c);
+  MatrixXd W = MatrixXd::Zero(k, 3);
+  for (Index a = 0; a < 3; ++a) {
+    Index first = static_cast<Index>(components.size());
+    for (Index r = 0; r < k; ++r)
+      if (V(r, a) != 0.0) first = std::min(first, component_of[static_cast<std::size_t>(r)]);
+    if (first == static_cast<Index>(components.size()))
+      throw std::logic_error("radius_without_neutral_modes: no consensus state on an axis");
+    for (Index r : components[static_cast<std::size_t>(first)]) W(r, a) = V(r, a);
+    W.col(a) /= W.col(a).squaredNorm();
+  }
   R -= V * W.transpose();
-  return spectral_radius(R);
+  // Any matrix is block triangular over its own components: take them again on the deflated
+  // matrix (the same ones, by the argument above, but this needs no argument to be exact).
+  double rho = 0.0;
+  for (const auto& c : strongly_connected_components(SparseMatrixCSR(R.sparseView()))) {
+    MatrixXd block(static_cast<Index>(c.size()), static_cast<Index>(c.size()));
+    for (std::size_t a = 0; a < c.size(); ++a)
+      for (std::size_t b = 0; b < c.size(); ++b) block(static_cast<Index>(a), static_cast<Index>(b)) = R(c[a], c[b]);
+    rho = std::max(rho, spectral_radius(block));
+  }
+  return rho;
 }
 
 SampledStability sampled_stability(const Scenario& scenario, const NetworkCertificate& cert, double T) {
@@ -262,7 +299,8 @@ SampledStability sampled_stability(const Scenario& scenario, const NetworkCertif
   }
   r.exact = system.dim() <= kExactSampledStates;
   if (r.exact)
-    r.spectral_radius = radius_without_neutral_modes(sampled_transition(scenario, cert.graph, cert.design, system, T), system.layout(), 0);
+    r.spectral_radius = radius_without_neutral_modes(
+        sampled_transition(scenario, cert.graph, cert.design, system, T, TransitionExponential::structured), system.layout(), 0);
   return r;
 }
 

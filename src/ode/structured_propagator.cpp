@@ -1,5 +1,7 @@
 #include "formpursuit/ode/structured_propagator.hpp"
 
+#include "formpursuit/numerics/strong_components.hpp"
+
 #include <unsupported/Eigen/MatrixFunctions>
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -26,69 +28,6 @@ using Eigen::VectorXd;
 /// (callgrind, `simulate --method expm`): 28.5 M at 4 rows, 22.4 M at 8, 19.9 M at 16, 22.3 M
 /// at 64 (one panel per axis); docs/performance.md section 11.
 constexpr Index kPanelRows = 16;
-
-/// Tarjan's SCC algorithm, iterative, on "i depends on j" (the nonzero columns of row i).
-/// Emits each component after every component it depends on: a topological order with
-/// dependencies first.
-std::vector<std::vector<Index>> strongly_connected(const SparseMatrixCSR& A) {
-  const Index n = A.rows();
-  const int* outer = A.outerIndexPtr();
-  const int* inner = A.innerIndexPtr();
-  const double* value = A.valuePtr();
-  std::vector<Index> index(static_cast<std::size_t>(n), -1), low(static_cast<std::size_t>(n), 0);
-  std::vector<char> on_stack(static_cast<std::size_t>(n), 0);
-  std::vector<Index> stack;
-  std::vector<std::pair<Index, int>> call;  // (node, next position in its row)
-  std::vector<std::vector<Index>> components;
-  Index counter = 0;
-  for (Index root = 0; root < n; ++root) {
-    if (index[static_cast<std::size_t>(root)] >= 0) continue;
-    call.emplace_back(root, outer[root]);
-    index[static_cast<std::size_t>(root)] = low[static_cast<std::size_t>(root)] = counter++;
-    stack.push_back(root);
-    on_stack[static_cast<std::size_t>(root)] = 1;
-    while (!call.empty()) {
-      auto& [v, pos] = call.back();
-      const auto vs = static_cast<std::size_t>(v);
-      bool descended = false;
-      while (pos < outer[v + 1]) {
-        const int p = pos++;
-        const Index w = inner[p];
-        if (w == v || value[p] == 0.0) continue;
-        const auto ws = static_cast<std::size_t>(w);
-        if (index[ws] < 0) {
-          index[ws] = low[ws] = counter++;
-          stack.push_back(w);
-          on_stack[ws] = 1;
-          call.emplace_back(w, outer[w]);
-          descended = true;
-          break;
-        }
-        if (on_stack[ws]) low[vs] = std::min(low[vs], index[ws]);
-      }
-      if (descended) continue;
-      if (low[vs] == index[vs]) {
-        std::vector<Index> component;
-        Index w;
-        do {
-          w = stack.back();
-          stack.pop_back();
-          on_stack[static_cast<std::size_t>(w)] = 0;
-          component.push_back(w);
-        } while (w != v);
-        std::sort(component.begin(), component.end());
-        components.push_back(std::move(component));
-      }
-      const Index done = v;
-      call.pop_back();
-      if (!call.empty()) {
-        const auto us = static_cast<std::size_t>(call.back().first);
-        low[us] = std::min(low[us], low[static_cast<std::size_t>(done)]);
-      }
-    }
-  }
-  return components;
-}
 
 Index find_root(std::vector<Index>& parent, Index v) {
   while (parent[static_cast<std::size_t>(v)] != v) {
@@ -193,7 +132,7 @@ PropagatorStructure PropagatorStructure::of(const SparseMatrixCSR& A) {
   if (A.rows() != A.cols()) throw std::invalid_argument("StructuredPropagator: A must be square");
   const Index n = A.rows();
   PropagatorStructure s;
-  s.components = strongly_connected(A);
+  s.components = strongly_connected_components(A);
   std::vector<Index> component_of(static_cast<std::size_t>(n), -1);
   for (std::size_t c = 0; c < s.components.size(); ++c)
     for (Index v : s.components[c]) component_of[static_cast<std::size_t>(v)] = static_cast<Index>(c);

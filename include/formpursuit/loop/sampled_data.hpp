@@ -45,18 +45,33 @@ struct DiscreteController {
 /// Gc_d, Gin_d read off expm([[Gc, Gin], [0, 0]] T).
 DiscreteController discretise_controller(const DroneDesign& design, double T);
 
+/// How sampled_transition evaluates expm(hold T) of the continuous part.
+enum class TransitionExponential {
+  /// One dense exponential of the whole loop (the bits every sampled run's Ad has had).
+  dense,
+  /// By the loop's block structure (ode/structured_propagator.hpp: per axis, ~1/3 of the
+  /// states, exact zeros elsewhere): exact to rounding, the same matrix to ~1e-13 relative, a
+  /// fraction of the cost. For the spectral radius, where the last bits of Ad do not matter.
+  structured,
+};
+
 /// The exact one-period transition Ad (dense, physical robust layout) of the sampled loop.
 /// @throws std::invalid_argument unless T > 0 and the system is the robust loop in physical coordinates.
 Eigen::MatrixXd sampled_transition(const Scenario& scenario, const GraphAnalysis& graph, const NetworkDesign& design,
-                                   const ClosedLoopSystem& system, double T);
+                                   const ClosedLoopSystem& system, double T,
+                                   TransitionExponential exponential = TransitionExponential::dense);
 
 /// The spectral radius of a sampled loop's one-sample map M (the physical layout `layout`,
 /// followed by d message buffers of 6 N states, loop/unreliable_links.hpp; d = 0: M = Ad)
 /// without the neutral modes: the exosystem (v0, h_i), a source block, removed as a principal
 /// submatrix; the consensus-neutral eigenvalue 1, whose three eigenvectors (one per axis:
 /// every eta_i, every blind theta_i's position entries and every buffered message shifted by
-/// one unit) are removed by Wielandt deflation M - V (V^T V)^-1 V^T, which keeps every other
-/// eigenvalue.
+/// one unit) are removed by Wielandt deflation M - V W^T (W^T V = I), which keeps every other
+/// eigenvalue. The radius is taken block by block over the strongly connected components of
+/// the deflated matrix (numerics/strong_components.hpp; W is chosen to keep them those of M):
+/// sigma of a block triangular matrix is the union of its diagonal blocks', so this is the
+/// radius of the whole matrix, from eigenvalue problems of a drone's axis (~12 states) on an
+/// acyclic graph instead of one of the whole loop.
 /// @throws NumericalError if the QR iteration does not converge.
 double radius_without_neutral_modes(const Eigen::MatrixXd& M, const StateLayout& layout, long d);
 
@@ -75,11 +90,13 @@ struct SampledStability {
   bool stable() const { return spectral_radius < 1.0; }
 };
 
-/// The largest physical loop whose sampled radius is computed from the dense Ad: an expm and a
-/// nonsymmetric eigenvalue problem of this size per evaluation, and largest_stable_period
-/// evaluates ~30 periods (analyze --sample-period: 0.4 s of CPU on the paper's 144 states,
-/// 1.9 s on 8 generated drones, 288 states; 21 s at 720 states, hence the bound).
-inline constexpr Eigen::Index kExactSampledStates = 300;
+/// The largest physical loop whose sampled radius is computed from the dense Ad (the dense
+/// sampled transition's limit, SimulationOptions::auto_sampled_exact_states): per evaluation
+/// a structured expm, an n x n matrix and the eigenvalue problems of its strongly connected
+/// components; largest_stable_period evaluates ~30 periods (analyze --sample-period, CPU: 0.05 s
+/// on the paper's 144 states, 0.15 s on 8 generated drones, 288 states, 0.6 s at 720, 1.3 s at
+/// 972; the whole-matrix eigenvalue problem of before took 0.4 s, 1.9 s and ~21 s).
+inline constexpr Eigen::Index kExactSampledStates = 1000;
 
 /// The shortest sample period whose radii are resolved: below it 1 - T |rate| rounds to 1 for
 /// the slow modes, and "stable" could not be told from "neutral".
