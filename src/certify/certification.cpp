@@ -163,14 +163,30 @@ std::vector<double> positive_crossings(const Eigen::VectorXd& f, Complex lambda)
 
 }  // namespace
 
-RegulatorSolution solve_regulator(const DroneDesign& design, double k_nominal, double w, double tau) {
-  const Eigen::MatrixXd A = Abar_c_lag(design, k_nominal, w, tau);
+namespace {
+
+/// The regulator equations at A = Abar_ci(w, tau) (solve_regulator). `eigenvalues`, if given,
+/// receives sigma(A) sorted (sorted_eigenvalues' order): read from the real Schur form the
+/// Sylvester solver computed (the same bits as sorted_eigenvalues(A): SylvesterSolution::
+/// eigenvalues_A), so that certify_drone does not compute a second Schur form of A; computed
+/// by sorted_eigenvalues(A) if the solver fell back to the complex method.
+/// @throws NumericalError (from sorted_eigenvalues) if no Schur iteration converges.
+RegulatorSolution regulator_at(const DroneDesign& design, const Eigen::MatrixXd& A, std::vector<Complex>* eigenvalues,
+                               SylvesterMethod method = SylvesterMethod::schur) {
   const int nz = design.controller_dim();
   const Eigen::MatrixXd& U = design.leader.Ups_i;
   const auto d = U.rows();
   Eigen::MatrixXd R = Eigen::MatrixXd::Zero(A.rows(), d);
   R.middleRows(6, nz) = design.Gin * design.leader.Pi_i;
-  const SylvesterSolution S = solve_sylvester(A, U, R);
+  SylvesterSolution S = solve_sylvester(A, U, R, method);
+  if (eigenvalues) {
+    if (S.eigenvalues_A.empty()) {
+      *eigenvalues = sorted_eigenvalues(A);
+    } else {
+      *eigenvalues = std::move(S.eigenvalues_A);
+      sort_eigenvalues(*eigenvalues);
+    }
+  }
   RegulatorSolution sol;
   // sigma(Abar) and sigma(Ups_i) must be disjoint; closer than 1e-10 (relative to the
   // matrix scale) the solution is meaningless: report it as not solvable.
@@ -181,6 +197,13 @@ RegulatorSolution solve_regulator(const DroneDesign& design, double k_nominal, d
   sol.residual = S.residual;
   sol.output_residual = (drone_C() * sol.X - design.leader.Pi_i).norm();
   return sol;
+}
+
+}  // namespace
+
+RegulatorSolution solve_regulator(const DroneDesign& design, double k_nominal, double w, double tau,
+                                  SylvesterMethod method) {
+  return regulator_at(design, Abar_c_lag(design, k_nominal, w, tau), nullptr, method);
 }
 
 NominalDroneCertificate certify_drone_nominal(const DroneDesign& design, double k_nominal) {
@@ -202,11 +225,12 @@ DroneCertificate certify_drone(const Scenario& scenario, const DroneDesign& desi
   c.id = drone.id;
   c.tau = drone_lag(scenario, index);
   c.eigenvalues_nominal = nominal.eigenvalues_nominal;
-  c.eigenvalues = sorted_eigenvalues(Abar_c_lag(design, drone.k_nominal, drone.w, c.tau));
+  // One real Schur form of Abar_ci(w_i, tau_i) gives both its eigenvalues and the regulator
+  // equations' solution (regulator_at).
+  c.regulator = regulator_at(design, Abar_c_lag(design, drone.k_nominal, drone.w, c.tau), &c.eigenvalues);
   c.abscissa_nominal = nominal.abscissa_nominal;
   c.abscissa = spectral_abscissa(c.eigenvalues);
   c.placement_error = nominal.placement_error;
-  c.regulator = solve_regulator(design, drone.k_nominal, drone.w, c.tau);
   return c;
 }
 

@@ -32,9 +32,11 @@ double spectral_abscissa(const std::vector<Complex>& eigenvalues) {
 
 std::vector<Complex> sorted_eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& M) {
   std::vector<Complex> eig = real_eigenvalues(M);
-  std::sort(eig.begin(), eig.end(), eigen_order);
+  sort_eigenvalues(eig);
   return eig;
 }
+
+void sort_eigenvalues(std::vector<Complex>& eigenvalues) { std::sort(eigenvalues.begin(), eigenvalues.end(), eigen_order); }
 
 std::vector<Complex> complex_eigenvalues(const Eigen::Ref<const Eigen::MatrixXcd>& M) {
   if (M.rows() == 0) return {};

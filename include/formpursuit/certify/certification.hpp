@@ -11,6 +11,7 @@
 #include "formpursuit/core/parallel.hpp"
 #include "formpursuit/design/design.hpp"
 #include "formpursuit/numerics/spectral.hpp"
+#include "formpursuit/numerics/sylvester.hpp"
 #include "formpursuit/network/graph.hpp"
 
 namespace formpursuit {
@@ -28,8 +29,10 @@ struct RegulatorSolution {
 };
 
 /// Solves the regulator equations for drone design `design` at damping k* + w and lag tau
-/// (0: none, Abar_ci(w) of section 6).
-RegulatorSolution solve_regulator(const DroneDesign& design, double k_nominal, double w, double tau = 0.0);
+/// (0: none, Abar_ci(w) of section 6), by `method` (the real Schur Bartels-Stewart solve by
+/// default; complex_schur is the method of the reports before it, kept for comparison).
+RegulatorSolution solve_regulator(const DroneDesign& design, double k_nominal, double w, double tau = 0.0,
+                                  SylvesterMethod method = SylvesterMethod::schur);
 
 struct DroneCertificate {
   int id{0};

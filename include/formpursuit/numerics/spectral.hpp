@@ -17,6 +17,10 @@ double spectral_abscissa(const std::vector<std::complex<double>>& eigenvalues);
 /// @throws NumericalError if the QR iteration does not converge.
 std::vector<std::complex<double>> sorted_eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& M);
 
+/// Sorts eigenvalues in sorted_eigenvalues' order (real part descending, then imag ascending):
+/// for eigenvalues computed elsewhere (e.g. from a real Schur form another solver computed).
+void sort_eigenvalues(std::vector<std::complex<double>>& eigenvalues);
+
 /// Eigenvalues of a complex square matrix (unsorted).
 /// @throws NumericalError if the QR iteration does not converge.
 std::vector<std::complex<double>> complex_eigenvalues(const Eigen::Ref<const Eigen::MatrixXcd>& M);
