@@ -122,12 +122,13 @@ TEST(RegulatorSchur, EigenvaluesAreEigenSolversBitForBit) {
 // regulator equations agree to the equations' conditioning, both residuals are at rounding
 // level, and every verdict (solvable, the residual and output-residual checks) is the same.
 //
-// Tolerances: both solvers are backward stable, so each solution's error is about
-// eps ||Abar|| ||S|| / sep(Abar, Ups_i); measured on these points the two differ by at most
-// REGSOLVE_MAX_DIFFERENCE (printed below) relative to ||S||, with ||Abar|| up to ~1e3 and sep
-// down to ~0.3, i.e. cond ~ 3e3 and eps * cond ~ 7e-13. 1e-10 leaves two orders of magnitude
-// over that bound; the residuals are compared with 1e-11 ||R|| (rounding of a product of
-// 24 x 24 matrices with entries up to ~1e3: ~24 * eps * ||Abar|| ||S||, far below it).
+// Tolerances: both solvers are backward stable (their residuals, checked here, are at rounding
+// level: measured <= 3.2e-12 ||R||), so the two solutions differ by rounding amplified by the
+// equations' conditioning. Measured over these 468 drones: at most 1.8e-11 relative to ||S||
+// (REGSOLVE_MAX_DIFFERENCE, printed below); 1e-10 leaves a factor ~5 for other compilers' and
+// LAPACKs' rounding, and is 7 orders of magnitude below what would move a reported verdict.
+// The residual bound 1e-11 ||R|| leaves a factor ~4 over the measured 2.7e-12 (against the
+// verdict's tolerance 1e-9 max(1, ||Gin||)).
 TEST(RegulatorSchur, AgreesWithTheComplexSchurSolveAndKeepsEveryVerdict) {
   double worst_difference = 0.0, worst_residual = 0.0, worst_complex_residual = 0.0;
   std::size_t drones = 0;
