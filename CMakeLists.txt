@@ -60,12 +60,17 @@ add_library(formpursuit_lib STATIC ${FORMPURSUIT_LIB_SOURCES} ${CMAKE_CURRENT_BI
 target_include_directories(formpursuit_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Private headers of a layer (src/<layer>/*.hpp) are included as "<layer>/name.hpp".
 target_include_directories(formpursuit_lib PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# The numerical libraries, shared; the executable links them from static archives instead
+# (FORMPURSUIT_STATIC_DEPS, "Start-up" below): the library chooses per consumer.
+add_library(formpursuit_deps_shared INTERFACE)
+target_link_libraries(formpursuit_deps_shared INTERFACE
+  SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixsparse_shared
+  SUNDIALS::sunlinsolklu_shared SUNDIALS::sunlinsolspgmr_shared ${FORMPURSUIT_KLU_LIBRARY}
+  ${LAPACKE_LIBRARY} ${LAPACK_LIBRARY})
 target_link_libraries(formpursuit_lib
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE formpursuit_options
-          SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixsparse_shared
-          SUNDIALS::sunlinsolklu_shared SUNDIALS::sunlinsolspgmr_shared ${FORMPURSUIT_KLU_LIBRARY}
-          ${LAPACKE_LIBRARY} ${LAPACK_LIBRARY})
+          $<IF:$<BOOL:$<TARGET_PROPERTY:FORMPURSUIT_STATIC_DEPS>>,formpursuit_deps_static,formpursuit_deps_shared>)
 target_include_directories(formpursuit_lib PRIVATE ${FORMPURSUIT_KLU_INCLUDE_DIR})
 target_link_libraries(formpursuit_lib PUBLIC formpursuit_options)
 # -fPIC, so that the Python extension module (a shared object) can link the static library.
@@ -95,6 +100,8 @@ if(MPI_C_FOUND)
   target_compile_definitions(formpursuit_mpi PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
   add_dependencies(formpursuit formpursuit_mpi)  # `--target formpursuit` builds what mpirun needs
 endif()
+
+include(cmake/static_deps.cmake)  # FORMPURSUIT_STATIC_DEPS: the executable's static archives
 
 # ---- Build time: precompiled headers and unity batches (scripts/test, docs/building.md) -----
 # Eigen, GoogleTest and CLI11 take 1-3 s of parsing in every translation unit that includes

@@ -53,3 +53,10 @@ if(NOT FORMPURSUIT_SANITIZE)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paper_summary_test.sh $<TARGET_FILE:formpursuit> ${PROJECT_SOURCE_DIR})
   set_tests_properties(paper_summary PROPERTIES TIMEOUT 300)
 endif()
+
+# FORMPURSUIT_STATIC_DEPS (cmake/static_deps.cmake): the executable needs none of the shared
+# libraries whose archives it links (the MPI tests above run it under mpirun, with the module).
+if(FORMPURSUIT_STATIC_DEPS)
+  add_test(NAME static_deps
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/static_deps_test.sh $<TARGET_FILE:formpursuit> ${FORMPURSUIT_STATIC_REPLACED})
+endif()
