@@ -22,7 +22,8 @@
 # BLAS and LAPACK wherever it is built, as the shared executable does on a machine whose
 # alternatives choose the reference libraries (this project's machines: the only alternative).
 
-if(CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT FORMPURSUIT_SANITIZE)
+string(TOUPPER "${CMAKE_BUILD_TYPE}" formpursuit_build_type)
+if(formpursuit_build_type STREQUAL "RELEASE" AND NOT FORMPURSUIT_SANITIZE)
   set(FORMPURSUIT_STATIC_DEPS_DEFAULT ON)
 else()
   set(FORMPURSUIT_STATIC_DEPS_DEFAULT OFF)
