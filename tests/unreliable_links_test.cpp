@@ -87,7 +87,9 @@ SimulationOptions sampled_options(double T = 0.01) {
 TEST(UnreliableLinks, OffEqualsTheLosslessSampledRunBitForBit) {
   const Scenario s = paper_scenario();
   SimulationOptions plain = sampled_options();
-  plain.dt = 0.0037;  // rows between samples too
+  // Rows between samples too, at three offsets (each distinct offset costs a dense exponential,
+  // minutes under the sanitizers at 0.0037's hundred offsets; the arithmetic is the same).
+  plain.dt = 0.0025;
   const std::string reference = csv_of(s, plain, "plain");
   SimulationOptions zero = plain;
   zero.links = LinkSettings{};  // loss 0, delay 0
