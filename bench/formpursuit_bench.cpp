@@ -279,4 +279,43 @@ BENCHMARK(BM_LinearSolver)
 }  // namespace
 }  // namespace formpursuit
 
+// ---------------------------------------------------------------------------------------
+// The machine's memory-streaming bound (docs/performance.md section 15): STREAM's triad
+// a_i = b_i + s c_i and a read-only sum over arrays far larger than the caches (each of
+// state.range(0) doubles; 2^24 doubles = 128 MiB). bytes_per_second counts the bytes the
+// kernel names (24 per element for the triad, 8 for the sum), as STREAM does; a triad's
+// write-allocate adds 8 more per element of real traffic.
+void BM_StreamTriad(benchmark::State& state) {
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  std::vector<double> a(n, 0.0), b(n, 1.0), c(n, 2.0);
+  const double s = 3.0;
+  for (auto _ : state) {
+    double* __restrict pa = a.data();
+    const double* __restrict pb = b.data();
+    const double* __restrict pc = c.data();
+    for (std::size_t i = 0; i < n; ++i) pa[i] = pb[i] + s * pc[i];
+    benchmark::ClobberMemory();
+  }
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(24 * n));
+}
+BENCHMARK(BM_StreamTriad)->Arg(1 << 24)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_StreamSum(benchmark::State& state) {
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  std::vector<double> b(n, 1.0);
+  for (auto _ : state) {
+    // Four partial sums, so the adds' latency does not bound the loop.
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    for (std::size_t i = 0; i + 4 <= n; i += 4) {
+      s0 += b[i];
+      s1 += b[i + 1];
+      s2 += b[i + 2];
+      s3 += b[i + 3];
+    }
+    benchmark::DoNotOptimize(s0 + s1 + s2 + s3);
+  }
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(8 * n));
+}
+BENCHMARK(BM_StreamSum)->Arg(1 << 24)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 BENCHMARK_MAIN();

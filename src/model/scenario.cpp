@@ -221,20 +221,13 @@ void require_shape(const Field& f, const Eigen::MatrixXd& m, Eigen::Index rows, 
 /// which the parser reports without a position.
 class ParsePathTracker {
  public:
-  bool operator()(int /*depth*/, json::parse_event_t event, json& parsed) {
-    switch (event) {
-      case json::parse_event_t::object_start: frames_.push_back({true, {}, {}, 0}); break;
-      case json::parse_event_t::array_start: frames_.push_back({false, {}, {}, 0}); break;
-      case json::parse_event_t::key: on_key(parsed.get<std::string>()); break;
-      case json::parse_event_t::object_end:
-      case json::parse_event_t::array_end:
-        frames_.pop_back();
-        next_element();
-        break;
-      case json::parse_event_t::value: next_element(); break;
-    }
-    return true;
+  void start(bool is_object) { frames_.push_back({is_object, {}, {}, 0}); }
+  void end() {
+    frames_.pop_back();
+    next_element();
   }
+  void value() { next_element(); }
+  void key(const std::string& key) { on_key(key); }
 
   std::string path() const {
     std::string out;
@@ -266,6 +259,63 @@ class ParsePathTracker {
   std::vector<Frame> frames_;
 };
 
+/// nlohmann's DOM builder with the tracker beside it, as a SAX handler. (json::parse with a
+/// callback builds the DOM by json_sax_dom_callback_parser, whose end_object scans the parent
+/// for discarded values: quadratic in the length of an array of objects, hours for the
+/// 1 000 000 drones of `generate --drones 1000000`; docs/performance.md section 15. The plain
+/// DOM parser builds the same value in linear time.) Same events in the same order as the
+/// callback saw them, so the same duplicate-key errors and overflow paths.
+class TrackingDomSax {
+ public:
+  using number_integer_t = json::number_integer_t;
+  using number_unsigned_t = json::number_unsigned_t;
+  using number_float_t = json::number_float_t;
+  using string_t = json::string_t;
+  using binary_t = json::binary_t;
+
+  TrackingDomSax(json& result, ParsePathTracker& tracker) : dom_(result, /*allow_exceptions=*/true), tracker_(tracker) {}
+
+  bool null() { return value(dom_.null()); }
+  bool boolean(bool v) { return value(dom_.boolean(v)); }
+  bool number_integer(number_integer_t v) { return value(dom_.number_integer(v)); }
+  bool number_unsigned(number_unsigned_t v) { return value(dom_.number_unsigned(v)); }
+  bool number_float(number_float_t v, const string_t& s) { return value(dom_.number_float(v, s)); }
+  bool string(string_t& v) { return value(dom_.string(v)); }
+  bool binary(binary_t& v) { return value(dom_.binary(v)); }
+  bool start_object(std::size_t n) {
+    tracker_.start(true);
+    return dom_.start_object(n);
+  }
+  bool key(string_t& k) {
+    tracker_.key(k);
+    return dom_.key(k);
+  }
+  bool end_object() {
+    tracker_.end();
+    return dom_.end_object();
+  }
+  bool start_array(std::size_t n) {
+    tracker_.start(false);
+    return dom_.start_array(n);
+  }
+  bool end_array() {
+    tracker_.end();
+    return dom_.end_array();
+  }
+  template <class Exception>
+  bool parse_error(std::size_t position, const std::string& last_token, const Exception& ex) {
+    return dom_.parse_error(position, last_token, ex);  // throws ex (allow_exceptions)
+  }
+
+ private:
+  bool value(bool ok) {
+    tracker_.value();
+    return ok;
+  }
+  nlohmann::detail::json_sax_dom_parser<json> dom_;
+  ParsePathTracker& tracker_;
+};
+
 /// The parser's message without its "[json.exception.parse_error.101] " prefix.
 std::string parser_message(const json::exception& e) {
   const std::string what = e.what();
@@ -278,8 +328,11 @@ json parse_json(std::string_view text, const std::string& source) {
     throw ScenarioError("", source + ": the file is empty; expected a JSON object describing the scenario");
   ParsePathTracker tracker;
   try {
-    return json::parse(text.begin(), text.end(), std::ref(tracker), /*allow_exceptions=*/true,
-                       /*ignore_comments=*/true);
+    json result;
+    TrackingDomSax sax(result, tracker);
+    json::sax_parse(text.begin(), text.end(), &sax, nlohmann::detail::input_format_t::json, /*strict=*/true,
+                    /*ignore_comments=*/true);
+    return result;
   } catch (const json::parse_error& e) {
     throw ScenarioError("", source + ": not valid JSON (byte " + std::to_string(e.byte) + "): " + parser_message(e));
   } catch (const json::out_of_range& e) {

@@ -42,9 +42,16 @@ void check_times(const Eigen::Ref<const VectorXd>& x0, Index n, const std::vecto
 /// indices within each row), and the callbacks, whose user data is this object.
 class LinearOde {
  public:
-  LinearOde(const SparseMatrixCSR& A, const char* who) : A_(checked_compressed(A, who)), pattern_(A_, keep_all) {}
+  /// Keeps no copy of A: the pattern of M holds A's values and serves the right-hand side
+  /// too (ShiftedPattern::a_product, bit for bit Eigen's A * x). With options.linear_solver
+  /// == gmres the block preconditioner, which reads A itself, is built here.
+  LinearOde(const SparseMatrixCSR& A, const char* who, const CvodeOptions& options)
+      : n_(checked_square(A, who)), pattern_(A, keep_all) {
+    if (options.linear_solver == LinearSolverKind::gmres)
+      preconditioner_ = std::make_unique<detail::BlockPreconditioner>(A, options.groups);
+  }
 
-  Index dim() const { return A_.rows(); }
+  Index dim() const { return n_; }
 
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data);
   static int linsys(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix M, sunbooleantype jok,
@@ -57,9 +64,9 @@ class LinearOde {
   static int psolve(sunrealtype t, N_Vector y, N_Vector fy, N_Vector r, N_Vector z, sunrealtype gamma,
                     sunrealtype delta, int lr, void* user_data);
 
-  /// Builds the GMRES preconditioner (once per LinearOde; groups as CvodeOptions::groups).
-  void enable_preconditioner(const std::vector<int>& groups) {
-    if (!preconditioner_) preconditioner_ = std::make_unique<detail::BlockPreconditioner>(A_, groups);
+  /// The GMRES preconditioner must have been built (options.linear_solver == gmres at construction).
+  void require_preconditioner() const {
+    if (!preconditioner_) throw std::logic_error("LinearOde: gmres session on a LinearOde built for klu");
   }
 
   /// Writes the pattern of M into a CSR SUNMatrix of nonzeros() entries.
@@ -77,25 +84,28 @@ class LinearOde {
 
  private:
   static bool keep_all(Index, Index) { return true; }
-  static SparseMatrixCSR checked_compressed(const SparseMatrixCSR& A, const char* who) {
+  static Index checked_square(const SparseMatrixCSR& A, const char* who) {
     check_square(A, who);
-    SparseMatrixCSR C = A;
-    C.makeCompressed();
-    return C;
+    if (A.nonZeros() + A.rows() > std::numeric_limits<int>::max())
+      throw std::invalid_argument(std::string(who) + ": more than 2^31 - 1 nonzeros in I - gamma A");
+    return A.rows();
   }
 
-  SparseMatrixCSR A_;
+  Index n_;
   std::unique_ptr<detail::BlockPreconditioner> preconditioner_;
-  detail::ShiftedPattern<sunindextype> pattern_;  ///< M = I - gamma A on A's pattern + the diagonal
+  /// M = I - gamma A on A's pattern + the diagonal. 32-bit indices (widened to sunindextype
+  /// when copied into the SUNMatrix): 4 bytes per entry less than sunindextype's 8, 0.7 kB
+  /// per drone (checked_square bounds nnz + n).
+  detail::ShiftedPattern<int> pattern_;
 };
 
 int LinearOde::rhs(sunrealtype, N_Vector y, N_Vector ydot, void* user_data) {
   const auto* self = static_cast<const LinearOde*>(user_data);
-  const Index n = self->A_.rows();
-  Eigen::Map<const VectorXd> x(N_VGetArrayPointer(y), n);
-  Eigen::Map<VectorXd> f(N_VGetArrayPointer(ydot), n);
-  f.noalias() = self->A_ * x;  // CSR mat-vec, one pass over the nonzeros
-  if (self->forcing.size() > 0) f += self->forcing;
+  self->pattern_.a_product(N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));  // one pass over the nonzeros
+  if (self->forcing.size() > 0) {
+    Eigen::Map<VectorXd> f(N_VGetArrayPointer(ydot), self->n_);
+    f += self->forcing;
+  }
   return 0;
 }
 
@@ -116,10 +126,7 @@ int LinearOde::linsys(sunrealtype, N_Vector, N_Vector, SUNMatrix M, sunbooleanty
 
 int LinearOde::jtimes(N_Vector v, N_Vector Jv, sunrealtype, N_Vector, N_Vector, void* user_data, N_Vector) {
   const auto* self = static_cast<const LinearOde*>(user_data);
-  const Index n = self->A_.rows();
-  Eigen::Map<const VectorXd> x(N_VGetArrayPointer(v), n);
-  Eigen::Map<VectorXd> f(N_VGetArrayPointer(Jv), n);
-  f.noalias() = self->A_ * x;  // the Jacobian of x' = A x (+ a constant forcing) is A
+  self->pattern_.a_product(N_VGetArrayPointer(v), N_VGetArrayPointer(Jv));  // the Jacobian of x' = A x (+ forcing) is A
   return 0;
 }
 
@@ -171,12 +178,16 @@ class CvodeSession {
     state() = x0;
     const bool gmres = options_.linear_solver == LinearSolverKind::gmres;
     if (gmres) {
-      ode_.enable_preconditioner(options_.groups);
+      ode_.require_preconditioner();
       LS_ = make_spgmr(y_.get(), options_.gmres_max_krylov, ctx_);
     } else {
       M_ = make_csr_matrix(n, ode_.nonzeros(), ctx_);
       ode_.write_pattern(M_.get());
       LS_ = make_klu(y_.get(), M_.get(), ctx_);
+      if (options_.klu_ordering != 0 && options_.klu_ordering != 1)
+        throw std::invalid_argument("CvodeOptions::klu_ordering must be 0 (AMD) or 1 (COLAMD)");
+      if (options_.klu_ordering != 1)  // 1 is SUNLinSol_KLU's own default: left untouched
+        sundials::check_cvls(SUNLinSol_KLUSetOrdering(LS_.get(), options_.klu_ordering), "SUNLinSol_KLUSetOrdering");
     }
     mem_ = make_cvode(options_.method == IntegrationMethod::bdf ? CV_BDF : CV_ADAMS, ctx_);
     void* cv = mem_.get();
@@ -269,7 +280,7 @@ std::string failure_detail(double target, double reached, const std::string& las
 class CvodeIntegrator final : public Integrator {
  public:
   CvodeIntegrator(const SparseMatrixCSR& A, const CvodeOptions& options)
-      : ode_(A, "make_cvode_integrator"), options_(options) {}
+      : ode_(A, "make_cvode_integrator", options), options_(options) {}
 
   std::string name() const override {
     return std::string(options_.method == IntegrationMethod::bdf ? "cvode-bdf" : "cvode-adams") +
@@ -334,7 +345,7 @@ IntegrationResult CvodeIntegrator::integrate(const Eigen::Ref<const VectorXd>& x
 class SampledCvodeIntegrator final : public Integrator {
  public:
   SampledCvodeIntegrator(SampledLinearSystem system, const CvodeOptions& options)
-      : ode_(system.hold, "make_sampled_cvode_integrator"),
+      : ode_(system.hold, "make_sampled_cvode_integrator", options),
         D_(std::move(system.update)),
         discrete_(std::move(system.discrete)),
         T_(system.period),

@@ -92,11 +92,15 @@ void validate_unreliable(const Scenario& scenario, const SimulationOptions& o) {
 }
 
 /// The scenario a run integrates: the file's with --tau (SimulationOptions::tau) applied.
+/// Without --tau it is the file's own, not a copy (a scenario is linear in N: 0.9 kB per
+/// generated drone, alive through the integration; docs/performance.md section 15);
+/// `lagged` holds the copy with --tau.
 /// @throws UsageError for a tau outside ranges::tau.
-Scenario run_scenario(const Scenario& file_scenario, const SimulationOptions& o) {
-  if (o.tau)
-    if (const auto why = range_violation(ranges::tau, *o.tau)) throw UsageError("--tau: " + *why);
-  return with_lag(file_scenario, o.tau);
+const Scenario& run_scenario(const Scenario& file_scenario, const SimulationOptions& o, std::optional<Scenario>& lagged) {
+  if (!o.tau) return file_scenario;  // with_lag(s, nullopt) == s
+  if (const auto why = range_violation(ranges::tau, *o.tau)) throw UsageError("--tau: " + *why);
+  lagged = with_lag(file_scenario, o.tau);
+  return *lagged;
 }
 
 /// The inner-loop lag (model.md section 12) is built for the fixed graph's robust loop: with a
@@ -656,7 +660,8 @@ constexpr const char* kRefusal = "simulate refuses to run it; --force runs it an
 PreparedSimulation prepare_simulation(const Scenario& file_scenario, NetworkCertificate certificate,
                                       const SimulationOptions& o) {
   const auto start = Clock::now();
-  const Scenario scenario = run_scenario(file_scenario, o);  // --tau: every drone's lag
+  std::optional<Scenario> lagged;
+  const Scenario& scenario = run_scenario(file_scenario, o, lagged);  // --tau: every drone's lag
   // The lag changes the per-drone certificate (Abar_ci(w_i, tau_i)), not the graph or the design.
   if (o.tau && drone_lags(scenario) != drone_lags(file_scenario))
     certificate = certify_network(scenario, certificate.graph, certificate.design, o.threads);
@@ -672,7 +677,8 @@ PreparedSimulation prepare_simulation(const Scenario& file_scenario, NetworkCert
 
 PreparedSimulation prepare_simulation(const Scenario& file_scenario, const SimulationOptions& o) {
   const auto start = Clock::now();
-  const Scenario scenario = run_scenario(file_scenario, o);  // --tau: every drone's lag
+  std::optional<Scenario> lagged;
+  const Scenario& scenario = run_scenario(file_scenario, o, lagged);  // --tau: every drone's lag
   validate(scenario, o);
   if (scenario.switching) validate_switched(o);
   // With switching the static stages run on the reference graph (model/switching.hpp).
@@ -689,7 +695,8 @@ PreparedSimulation prepare_simulation(const Scenario& file_scenario, const Simul
 SimulationSummary simulate(const Scenario& file_scenario, const PreparedSimulation& prepared, const SimulationOptions& o,
                            OutputSink& sink) {
   const auto start = Clock::now();
-  const Scenario scenario = run_scenario(file_scenario, o);  // as prepare_simulation assembled it
+  std::optional<Scenario> lagged;
+  const Scenario& scenario = run_scenario(file_scenario, o, lagged);  // as prepare_simulation assembled it
   const NetworkCertificate& cert = prepared.certificate;
   const ClosedLoopSystem& system = prepared.system;
   if (system.coordinates() != o.coords || system.controller() != o.controller)

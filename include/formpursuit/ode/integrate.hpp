@@ -81,6 +81,13 @@ struct CvodeOptions {
   /// let the inexact solves cost steps here (2066 instead of KLU's 1159 on a 1 000-drone
   /// undirected lattice); 0.005 takes KLU's step count with fewer Krylov iterations in all.
   double gmres_eps_lin{0.005};
+  /// klu only: KLU's fill-reducing ordering of the diagonal blocks (SUNLinSol_KLUSetOrdering):
+  /// 1 = COLAMD (SUNDIALS' default, what every CLI run uses), 0 = AMD. KLU's analysis
+  /// workspace is about 2.2 nnz + 10 n integers for COLAMD against nnz + 1 for AMD (59 MB
+  /// against 14 MB at N = 10 000, the transient peak of a large run: docs/performance.md
+  /// section 15). Other pivots, so the trajectory differs in the last bits.
+  /// @throws std::invalid_argument (at integration) unless 0 or 1.
+  int klu_ordering{1};
 };
 
 /// Counters of one integration (CVODE's, or the exact propagator's few).
