@@ -104,6 +104,7 @@ int main(int argc, char** argv) {
   scale_stage("start");
 
   auto scenario = std::make_unique<Scenario>(generate_scenario(g));
+  malloc_trim(0);  // the JSON text and document are gone: return their pages
   scale_stage("generate_scenario (text + parse)");
   auto graph = std::make_unique<GraphAnalysis>(analyze_graph(*scenario));
   scale_stage("analyze_graph");

@@ -79,8 +79,10 @@ std::vector<std::vector<int>> tarjan(int n, const std::vector<std::vector<int>>&
   return components;
 }
 
-Eigen::MatrixXd dense_block(const Eigen::SparseMatrix<double>& M, const std::vector<int>& idx) {
-  std::vector<int> local(static_cast<std::size_t>(M.rows()), -1);
+/// `local`: M.rows() entries, all -1 on entry and again on return (one workspace for all the
+/// blocks: a fresh one per block made block_spectrum quadratic in N, the acyclic graphs having
+/// one component per drone; 2 x 10^12 bytes cleared at N = 10^6, docs/performance.md section 15).
+Eigen::MatrixXd dense_block(const Eigen::SparseMatrix<double>& M, const std::vector<int>& idx, std::vector<int>& local) {
   for (std::size_t k = 0; k < idx.size(); ++k) local[static_cast<std::size_t>(idx[k])] = static_cast<int>(k);
   const auto n = static_cast<Eigen::Index>(idx.size());
   Eigen::MatrixXd block = Eigen::MatrixXd::Zero(n, n);
@@ -90,6 +92,7 @@ Eigen::MatrixXd dense_block(const Eigen::SparseMatrix<double>& M, const std::vec
       if (r >= 0) block(r, local[static_cast<std::size_t>(j)]) = it.value();
     }
   }
+  for (int i : idx) local[static_cast<std::size_t>(i)] = -1;
   return block;
 }
 
@@ -136,7 +139,8 @@ void append_block_eigenvalues(const Eigen::MatrixXd& block, std::vector<std::com
 std::vector<std::complex<double>> block_spectrum(const Eigen::SparseMatrix<double>& M,
                                                  const std::vector<std::vector<int>>& components) {
   std::vector<std::complex<double>> eig;
-  for (const auto& component : components) append_block_eigenvalues(dense_block(M, component), eig);
+  std::vector<int> local(static_cast<std::size_t>(M.rows()), -1);
+  for (const auto& component : components) append_block_eigenvalues(dense_block(M, component, local), eig);
   std::sort(eig.begin(), eig.end(), [](auto a, auto b) {
     return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag();
   });
