@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -40,6 +41,12 @@ double scale_peak_rss_mb() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+double scale_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 double scale_current_rss_mb() {
@@ -148,6 +155,7 @@ int main(int argc, char** argv) {
   std::vector<double> max_e;
   double subsystem_error = 0.0, subsystem_scale = 0.0;
   const auto t0 = Clock::now();
+  const double cpu0 = scale_cpu_seconds();
   const IntegrationResult r = integrator->integrate(a.x0_physical, times, [&](std::size_t k, double, const Eigen::Ref<const Eigen::VectorXd>& x) {
     const Eigen::VectorXd e = E * x;
     max_e.push_back(e.cwiseAbs().maxCoeff());
@@ -159,6 +167,7 @@ int main(int argc, char** argv) {
     return true;
   });
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double cpu = scale_cpu_seconds() - cpu0;
   scale_stage("integration");
 
   const double peak = scale_peak_rss_mb();
@@ -167,7 +176,8 @@ int main(int argc, char** argv) {
   std::printf("steps %ld, rhs evals %ld, linear setups %ld, newton iterations %ld, error test failures %ld\n",
               r.stats.steps, r.stats.rhs_evals, r.stats.linear_setups, r.stats.nonlinear_iterations,
               r.stats.error_test_failures);
-  std::printf("integration %.2f s wall, %.3f ms per step\n", seconds, 1e3 * seconds / std::max(1L, r.stats.steps));
+  std::printf("integration %.2f s wall (%.2f s CPU), %.3f ms per step (%.3f ms CPU)\n", seconds, cpu,
+              1e3 * seconds / std::max(1L, r.stats.steps), 1e3 * cpu / std::max(1L, r.stats.steps));
   std::printf("max|e| at t = 0, %g, %g: %.6g, %.6g, %.6g m\n", times[1], times[2], max_e.at(0), max_e.size() > 1 ? max_e[1] : 0.0,
               max_e.size() > 2 ? max_e[2] : 0.0);
   std::printf("eta_c* = (%.6f, %.6f, %.6f) m\n", eta_c(0), eta_c(1), eta_c(2));
