@@ -57,10 +57,11 @@ TEST(SweepBatchCli, ResumeCompletesAFileCutMidRowAndPrintsTheWholeTable) {
 TEST(SweepBatchCli, InterruptKeepsEveryFinishedPointAndExits130) {
   const std::string path = tmp("sigint");
   std::filesystem::remove(path);
-  // A simulated point takes ~0.1 s: SIGINT once two points are in the file (see the Monte
-  // Carlo test for why not earlier), `timeout` bounds a lost signal.
+  // A simulated point takes ~2 ms: a 400-point run (0.7 s) can end within a few polls of the
+  // file, before the signal; 100,000 points (minutes) cannot. SIGINT once two points are in the file (see
+  // the Monte Carlo test for why not earlier), `timeout` bounds a lost signal.
   const std::string cmd = "timeout -k 10 300 sh -c '" + std::string(FORMPURSUIT_BINARY) +
-                          " sweep --param w_3 --from -3 --to 6 --count 400 --simulate --out " + path +
+                          " sweep --param w_3 --from -3 --to 6 --count 100000 --simulate --out " + path +
                           " >/dev/null 2>" + path + ".err & pid=$!; i=0; while [ $i -lt 1200 ]; do"
                           " [ \"$(wc -l 2>/dev/null < " + path + " || echo 0)\" -ge 3 ] && break;"
                           " sleep 0.1; i=$((i+1)); done; kill -INT $pid; wait $pid'";
@@ -68,13 +69,13 @@ TEST(SweepBatchCli, InterruptKeepsEveryFinishedPointAndExits130) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);
   const std::string text = slurp(path), err = slurp(path + ".err");
-  EXPECT_NE(err.find("of 400 points; " + path + " holds every finished row"), std::string::npos) << err;
+  EXPECT_NE(err.find("of 100000 points; " + path + " holds every finished row"), std::string::npos) << err;
   ASSERT_FALSE(text.empty());
   EXPECT_EQ(text.back(), '\n');
   const auto rows = static_cast<std::uint64_t>(std::count(text.begin(), text.end(), '\n') - 1);
   ASSERT_GT(rows, 0u);
-  ASSERT_LT(rows, 400u);
-  const SweepEvaluator ev(paper_scenario(), SweepSpec{"w_3", -3.0, 6.0, 400, true});
+  ASSERT_LT(rows, 100000u);
+  const SweepEvaluator ev(paper_scenario(), SweepSpec{"w_3", -3.0, 6.0, 100000, true});
   std::string expected = ev.header();
   for (std::uint64_t k = 0; k < rows; ++k) expected += ev.row(ev.evaluate(k));
   EXPECT_EQ(text, expected);

@@ -22,10 +22,14 @@ def interrupt_after(seconds):
     return timer, sent
 
 
+# Each call runs for many seconds uninterrupted on any machine (measured on this 2-core box:
+# montecarlo ~45 s, simulate ~14 s, sweep ~60 s), far beyond the 0.5 s timer, so "DID NOT RAISE"
+# can only mean the interrupt was lost. A 200-point sweep once took 0.39 s: the sweep then finished
+# before the signal (CI failure of session 9), hence 20,000 points.
 @pytest.mark.parametrize("call", [
     lambda: fp.montecarlo(None, 2_000_000, w_dist="uniform:-2:5", threads=2),
-    lambda: fp.simulate(None, t_end=20000.0, dt=0.05, method="bdf"),
-    lambda: fp.sweep(None, "w", -1, 1, 200, simulate=True),
+    lambda: fp.simulate(None, t_end=100000.0, dt=1.0, method="bdf"),
+    lambda: fp.sweep(None, "w", -1, 1, 20_000, simulate=True),
 ], ids=["montecarlo", "simulate", "sweep"])
 def test_sigint_raises_keyboard_interrupt_within_a_second(call):
     timer, sent = interrupt_after(0.5)
