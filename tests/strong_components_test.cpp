@@ -47,5 +47,32 @@ TEST(StrongComponents, CyclesAreComponentsAndDependenciesComeFirst) {
   EXPECT_THROW(strongly_connected_components(SparseMatrixCSR(2, 3)), std::invalid_argument);
 }
 
+// The graph form: arcs in slot order, -1 slots skipped, components in emission order (each after
+// every component it reaches), the roots tried 0, 1, ... .
+struct ListArcs {
+  std::vector<std::vector<Index>> out;
+  std::size_t degree(Index v) const { return out[static_cast<std::size_t>(v)].size(); }
+  Index target(Index v, Index k) const { return out[static_cast<std::size_t>(v)][static_cast<std::size_t>(k)]; }
+};
+
+TEST(StrongComponents, GraphFormEmitsEachComponentAfterTheOnesItReaches) {
+  // 0 -> 1 -> 2 -> 1 (the cycle {1, 2}), 0 -> 3 (a slot -1 before it: no arc), 4 alone.
+  const ListArcs g{{{1, -1, 3}, {2}, {1}, {}, {}}};
+  const auto c = tarjan_components(5, g);
+  const std::vector<std::vector<Index>> expected{{1, 2}, {3}, {0}, {4}};
+  EXPECT_EQ(c, expected);
+  // The matrix form is the graph form on "row reads column": the same components.
+  const SparseMatrixCSR A = from_entries(5, {{0, 1, 1.0}, {0, 3, 1.0}, {1, 2, 1.0}, {2, 1, 1.0}, {4, 4, 2.0}});
+  EXPECT_EQ(strongly_connected_components(A), expected);
+  // A long chain: no recursion, so no stack overflow at 200,000 nodes (a recursive walk overflows the 8 MB stack well before).
+  ListArcs chain;
+  chain.out.resize(200'000);
+  for (Index v = 0; v + 1 < 200'000; ++v) chain.out[static_cast<std::size_t>(v)] = {v + 1};
+  const auto long_chain = tarjan_components(200'000, chain);
+  ASSERT_EQ(long_chain.size(), 200'000u);
+  EXPECT_EQ(long_chain.front(), std::vector<Index>{199'999});
+  EXPECT_EQ(long_chain.back(), std::vector<Index>{0});
+}
+
 }  // namespace
 }  // namespace formpursuit

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "formpursuit/core/errors.hpp"
+#include "formpursuit/numerics/strong_components.hpp"
 
 namespace formpursuit {
 namespace {
@@ -24,58 +25,22 @@ std::vector<std::vector<int>> successors(int n, const Triplets& arcs) {
   return out;
 }
 
-// Iterative Tarjan (no recursion: swarms may have thousands of drones in one chain).
-std::vector<std::vector<int>> tarjan(int n, const std::vector<std::vector<int>>& succ) {
-  std::vector<int> index(static_cast<std::size_t>(n), -1), low(index.size(), 0);
-  std::vector<char> on_stack(index.size(), 0);
-  std::vector<int> stack;
-  std::vector<std::vector<int>> components;
-  int counter = 0;
-  struct Frame { int v; std::size_t next; };
-  for (int root = 0; root < n; ++root) {
-    if (index[static_cast<std::size_t>(root)] >= 0) continue;
-    std::vector<Frame> frames{{root, 0}};
-    index[static_cast<std::size_t>(root)] = low[static_cast<std::size_t>(root)] = counter++;
-    stack.push_back(root);
-    on_stack[static_cast<std::size_t>(root)] = 1;
-    while (!frames.empty()) {
-      Frame& f = frames.back();
-      const auto v = static_cast<std::size_t>(f.v);
-      if (f.next < succ[v].size()) {
-        const int w = succ[v][f.next++];
-        const auto wu = static_cast<std::size_t>(w);
-        if (index[wu] < 0) {
-          index[wu] = low[wu] = counter++;
-          stack.push_back(w);
-          on_stack[wu] = 1;
-          frames.push_back({w, 0});
-        } else if (on_stack[wu]) {
-          low[v] = std::min(low[v], index[wu]);
-        }
-        continue;
-      }
-      if (low[v] == index[v]) {
-        std::vector<int> component;
-        int w = -1;
-        do {
-          w = stack.back();
-          stack.pop_back();
-          on_stack[static_cast<std::size_t>(w)] = 0;
-          component.push_back(w);
-        } while (w != f.v);
-        std::sort(component.begin(), component.end());
-        components.push_back(std::move(component));
-      }
-      const int finished = f.v;
-      frames.pop_back();
-      if (!frames.empty()) {
-        const auto parent = static_cast<std::size_t>(frames.back().v);
-        low[parent] = std::min(low[parent], low[static_cast<std::size_t>(finished)]);
-      }
-    }
+/// The successor lists as the graph of numerics' Tarjan.
+struct SuccessorArcs {
+  const std::vector<std::vector<int>>& succ;
+  std::size_t degree(Eigen::Index v) const { return succ[static_cast<std::size_t>(v)].size(); }
+  Eigen::Index target(Eigen::Index v, Eigen::Index k) const {
+    return succ[static_cast<std::size_t>(v)][static_cast<std::size_t>(k)];
   }
-  // Tarjan emits sinks first; reverse for sources first.
-  std::reverse(components.begin(), components.end());
+};
+
+// Tarjan (numerics/strong_components) on the successor lists, in their order; it emits sinks
+// first: reversed, sources first.
+std::vector<std::vector<int>> tarjan(int n, const std::vector<std::vector<int>>& succ) {
+  const auto emitted = tarjan_components(n, SuccessorArcs{succ});
+  std::vector<std::vector<int>> components;
+  components.reserve(emitted.size());
+  for (auto c = emitted.rbegin(); c != emitted.rend(); ++c) components.emplace_back(c->begin(), c->end());
   return components;
 }
 
