@@ -135,15 +135,29 @@ class PiecewiseExact {
           t += step;
           continue;
         }
-        double lo = 0.0, hi = step;  // the first kink lies in (lo, hi]
-        while (hi - lo > 1e-8) {
-          const double mid = 0.5 * (lo + hi);
-          if (sides_after(propagate(x, side, mid), side) == side) lo = mid;
-          else hi = mid;
+        // Bisection: the first kink lies in (lo, lo + step 2^-(j-1)] before halving j, so the
+        // midpoints are lo + step 2^-j and x(mid) = expm(M step 2^-j) x(lo): a ladder of J
+        // exponentials from the finest one by squaring (one exponential and J products per
+        // kink instead of J exponentials; the squarings' rounding, ~2^J eps ~ 1e-9 relative
+        // at J = 23, is far below the comparison's 1e-7).
+        int J = 0;
+        while (std::ldexp(step, -J) > 1e-8) ++J;
+        std::vector<MatrixXd> ladder(static_cast<std::size_t>(J) + 1);
+        ladder[static_cast<std::size_t>(J)] = (augmented(side) * std::ldexp(step, -J)).exp();
+        for (int j = J - 1; j >= 1; --j)
+          ladder[static_cast<std::size_t>(j)] = ladder[static_cast<std::size_t>(j) + 1] * ladder[static_cast<std::size_t>(j) + 1];
+        double lo = 0.0;
+        VectorXd x_lo = x;
+        for (int j = 1; j <= J; ++j) {
+          VectorXd y = apply(ladder[static_cast<std::size_t>(j)], x_lo);
+          if (sides_after(y, side) == side) {
+            lo += std::ldexp(step, -j);
+            x_lo = std::move(y);
+          }
         }
-        x = propagate(x, side, hi);
+        x = apply(ladder[static_cast<std::size_t>(J)], x_lo);  // at hi = lo + step 2^-J
         side = sides_after(x, side);
-        t += hi;
+        t += lo + std::ldexp(step, -J);
         ++kinks;
       }
       out.push_back(x);
@@ -179,6 +193,12 @@ class PiecewiseExact {
     VectorXd xa(x.size() + 1);
     xa << x, 1.0;
     return (it->second * xa).head(x.size());
+  }
+  /// E [x; 1] without the last entry: x propagated by an augmented exponential E.
+  static VectorXd apply(const MatrixXd& E, const VectorXd& x) {
+    VectorXd xa(x.size() + 1);
+    xa << x, 1.0;
+    return (E * xa).head(x.size());
   }
   VectorXd propagate(const VectorXd& x, const std::vector<int>& side, double tau) {
     const Index n = A_.rows();
