@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <tuple>
@@ -18,6 +19,7 @@
 #include "formpursuit/numerics/spectral.hpp"
 #include "formpursuit/numerics/strong_components.hpp"
 #include "formpursuit/ode/structured_propagator.hpp"
+#include "loop/held_flow.hpp"
 
 namespace formpursuit {
 
@@ -57,16 +59,18 @@ MatrixXd ehat_map(const Scenario& scenario, const StateLayout& s, std::size_t i)
 
 /// The sampled-loop integrator: s(k+1) = Ad s(k) at the samples; between them (when a hold
 /// generator is given) the row at t = t_k + tau is expm(Ac tau) s(k): the continuous part
-/// propagated exactly under the held input, the discrete states constant.
+/// propagated exactly under the held input, the discrete states constant (detail::HeldFlow).
 class SampledIntegrator final : public Integrator {
  public:
-  SampledIntegrator(MatrixXd Ad, MatrixXd hold, double T) : Ad_(std::move(Ad)), hold_(std::move(hold)), T_(T) {}
+  SampledIntegrator(MatrixXd Ad, const MatrixXd& hold, double T) : Ad_(std::move(Ad)), T_(T) {
+    if (hold.size() != 0) flow_.emplace(hold, T);
+  }
 
   IntegrationResult integrate(const Eigen::Ref<const VectorXd>& x0, const std::vector<double>& times,
                               const Observer& observer) override {
     if (x0.size() != Ad_.rows()) throw std::invalid_argument("sampled integrator: state size mismatch");
     IntegrationResult r;
-    cache_.clear();
+    if (flow_) flow_->clear();
     // Samples are counted from the last output time that was one (`anchor`), as when every
     // output was a sample: those rows are the same products Ad^n s as before.
     VectorXd x = x0, next(x.size()), between(x.size());
@@ -77,7 +81,7 @@ class SampledIntegrator final : public Integrator {
       if (k > 0) {
         if (!(times[k] > times[k - 1])) throw std::invalid_argument("sampled integrator: output times must be increasing");
         const SamplePosition p = sample_position(times[k], anchor, T_);
-        if (p.tau > 0.0 && hold_.size() == 0)
+        if (p.tau > 0.0 && !flow_)
           throw std::invalid_argument("sampled integrator: output times must be increasing multiples of T "
                                       "(no hold generator for the rows between samples)");
         for (long j = done; j < p.samples; ++j) { next.noalias() = Ad_ * x; x.swap(next); }
@@ -87,7 +91,7 @@ class SampledIntegrator final : public Integrator {
           anchor = times[k];
           done = 0;
         } else {
-          between.noalias() = partial(p.tau, r.stats) * x;
+          flow_->apply(p.tau, x, between, r.stats);
           out = &between;
         }
       }
@@ -101,26 +105,9 @@ class SampledIntegrator final : public Integrator {
   std::string name() const override { return "sampled-exact"; }
 
  private:
-  /// expm(Ac tau), cached per distinct tau (to 1e-12 T: the same fraction of a period up to
-  /// the rounding of t - t_k); at most ~256 MB of cached matrices, computed afresh beyond.
-  const MatrixXd& partial(double tau, IntegratorStatistics& stats) {
-    for (const auto& [tc, E] : cache_)
-      if (std::abs(tau - tc) <= 1e-12 * T_) return E;
-    ++stats.expm_evaluations;
-    MatrixXd E = (hold_ * tau).exp();
-    const double bytes = 8.0 * static_cast<double>(E.size()) * static_cast<double>(cache_.size() + 1);
-    if (bytes > 256e6 && !cache_.empty()) {
-      scratch_ = std::move(E);
-      return scratch_;
-    }
-    cache_.emplace_back(tau, std::move(E));
-    return cache_.back().second;
-  }
-
-  MatrixXd Ad_, hold_;
+  MatrixXd Ad_;
   double T_;
-  std::vector<std::pair<double, MatrixXd>> cache_;
-  MatrixXd scratch_;
+  std::optional<detail::HeldFlow> flow_;  ///< the rows between samples (none without a hold generator)
 };
 
 }  // namespace

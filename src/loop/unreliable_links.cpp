@@ -13,6 +13,7 @@
 #include "formpursuit/loop/sampled_data.hpp"
 #include "formpursuit/model/exosystem.hpp"
 #include "formpursuit/numerics/spectral.hpp"
+#include "loop/held_flow.hpp"
 
 namespace formpursuit {
 namespace {
@@ -56,6 +57,7 @@ class UnreliableSampledIntegrator final : public Integrator {
       : layout_(system.layout()),
         Ad_(sampled_transition(scenario, GraphAnalysis{}, design, system, T)),
         hold_(sampled_hold_generator(system)),
+        flow_(hold_, T),
         T_(T),
         links_(links),
         noise_(noise),
@@ -75,7 +77,7 @@ class UnreliableSampledIntegrator final : public Integrator {
                               const Observer& observer) override {
     if (x0.size() != Ad_.rows()) throw std::invalid_argument("sampled integrator (links): state size mismatch");
     IntegrationResult r;
-    cache_.clear();
+    flow_.clear();
     const std::size_t N = layout_.drones.size();
     const long d = links_.delay_samples;
     history_.assign(N, std::vector<Message>(static_cast<std::size_t>(d + 1)));
@@ -100,7 +102,7 @@ class UnreliableSampledIntegrator final : public Integrator {
           anchor = times[q];
           done = 0;
         } else {
-          between.noalias() = partial(p.tau, r.stats) * x;
+          flow_.apply(p.tau, x, between, r.stats);
           // The held, clipped input acts from the sample on: the flow's share up to kT + tau.
           if (!saturation_.empty() && clip_deficit(x)) between.noalias() += partial_gamma(p.tau) * deficit_;
           out = &between;
@@ -241,7 +243,7 @@ class UnreliableSampledIntegrator final : public Integrator {
     return any;
   }
 
-  /// Gamma(tau) for an output between samples, cached per distinct tau like partial().
+  /// Gamma(tau) for an output between samples, cached per distinct tau like the flow's blocks.
   const MatrixXd& partial_gamma(double tau) {
     for (const auto& [tc, G] : gamma_cache_)
       if (std::abs(tau - tc) <= 1e-12 * T_) return G;
@@ -250,23 +252,9 @@ class UnreliableSampledIntegrator final : public Integrator {
     return gamma_cache_.back().second;
   }
 
-  /// expm(hold tau), cached per distinct tau (to 1e-12 T), as in make_sampled_integrator.
-  const MatrixXd& partial(double tau, IntegratorStatistics& stats) {
-    for (const auto& [tc, E] : cache_)
-      if (std::abs(tau - tc) <= 1e-12 * T_) return E;
-    ++stats.expm_evaluations;
-    MatrixXd E = (hold_ * tau).exp();
-    const double bytes = 8.0 * static_cast<double>(E.size()) * static_cast<double>(cache_.size() + 1);
-    if (bytes > 256e6 && !cache_.empty()) {
-      scratch_ = std::move(E);
-      return scratch_;
-    }
-    cache_.emplace_back(tau, std::move(E));
-    return cache_.back().second;
-  }
-
   StateLayout layout_;
   MatrixXd Ad_, hold_;
+  detail::HeldFlow flow_;  ///< the rows between samples, as the lossless integrator's
   double T_;
   LinkSettings links_;
   NoiseSettings noise_;
@@ -277,8 +265,6 @@ class UnreliableSampledIntegrator final : public Integrator {
   std::vector<MatrixXd> Gin_d_;
   std::vector<std::vector<Message>> history_;  ///< per drone, slot k mod (d + 1)
   std::vector<Message> held_;                  ///< per edge, the last delivered message (hold)
-  std::vector<std::pair<double, MatrixXd>> cache_;
-  MatrixXd scratch_;
   std::vector<SaturationChannel> saturation_;  ///< the clipped held inputs (sampled_saturation_channels)
   std::vector<char> discrete_;  ///< per state: eta_i, theta_i or z_i (held between samples)
   MatrixXd flow_input_, clip_map_;

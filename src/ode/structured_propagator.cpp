@@ -243,6 +243,10 @@ StructuredPropagator::Blocks StructuredPropagator::compute(double h) const {
   return b;
 }
 
+bool StructuredPropagator::cached(double h, double same_step) const {
+  return std::any_of(cache_.begin(), cache_.end(), [&](const auto& c) { return std::abs(h - c->h) <= same_step; });
+}
+
 bool StructuredPropagator::select(double h, double same_step) {
   for (const auto& c : cache_)
     if (std::abs(h - c->h) <= same_step) {

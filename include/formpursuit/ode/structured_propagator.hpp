@@ -77,6 +77,10 @@ class StructuredPropagator {
   /// out = expm(A h) x for the selected h; x and out must not alias.
   /// @throws std::logic_error if no step was selected.
   void apply(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> out);
+  /// True when a cached step is within `same_step` of h (select(h, same_step) computes nothing).
+  bool cached(double h, double same_step = 0.0) const;
+  /// The number of cached steps.
+  std::size_t cached_steps() const { return cache_.size(); }
   /// Forgets every cached step.
   void clear() { cache_.clear(); current_ = nullptr; }
   /// expm(A h) as a dense matrix (for tests): the blocks of the selected h, zeros elsewhere.
