@@ -20,6 +20,7 @@
 #include "formpursuit/run/simulation.hpp"
 #include "formpursuit/ode/integrate.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "loop/held_flow.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {
@@ -427,6 +428,39 @@ std::vector<VectorXd> rows_of(Integrator& integrator, const VectorXd& x0, const 
   });
   EXPECT_EQ(r.outputs, times.size());
   return rows;
+}
+
+// The held flow by H's structure is the dense expm(H tau) x (Eigen's scaling and squaring on
+// the whole loop) to rounding: 1e-13 of the state (the structured propagator's bound against
+// the dense exponential, docs/performance.md section 11); the held states are the sample's bit
+// for bit (their rows of H are zero: exact sources, expm(0) = 1). One exponential per distinct
+// tau; a cache bounded to one tau recomputes on every change and stays exact.
+TEST(SampledData, HeldFlowIsTheDenseExponentialOfTheHoldGenerator) {
+  const Paper p;
+  const double T = 0.01;
+  const MatrixXd H = sampled_hold_generator(p.system);
+  const VectorXd x = p.Ad(T) * p.system.initial_state();
+  const std::vector<double> taus{0.0037, 0.0074, 0.0037, 0.0011, 0.0037 + 1e-16};
+  for (const double budget : {256e6, 1.0}) {
+    detail::HeldFlow flow(H, T, budget);
+    IntegratorStatistics stats;
+    VectorXd out(x.size());
+    for (double tau : taus) {
+      flow.apply(tau, x, out, stats);
+      const VectorXd want = (H * tau).exp() * x;
+      EXPECT_LT((out - want).lpNorm<Eigen::Infinity>(), 1e-13 * want.lpNorm<Eigen::Infinity>()) << tau;
+      for (Index r = 0; r < H.rows(); ++r)
+        if (H.row(r).isZero(0.0)) {
+          EXPECT_EQ(out(r), x(r)) << r;
+        }
+      EXPECT_LE(flow.cached_taus(), budget == 1.0 ? 1u : 3u);
+    }
+    // 3 distinct taus (the last is the first's within 1e-12 T); a one-tau cache holds only the
+    // previous tau, and every tau differs from its predecessor: 5 computations.
+    EXPECT_EQ(stats.expm_evaluations, budget == 1.0 ? 5L : 3L);
+    flow.clear();
+    EXPECT_EQ(flow.cached_taus(), 0u);
+  }
 }
 
 std::unique_ptr<Integrator> exact_sampled(const Paper& p, double T) {

@@ -23,12 +23,12 @@ namespace formpursuit::detail {
 
 /// out = expm(H tau) x, the blocks cached per distinct tau (taus within 1e-12 T share one:
 /// the same fraction of a period up to the rounding of t - t_k). The cache is bounded: beyond
-/// ~256 MB of blocks it starts afresh.
+/// `cache_bytes` of blocks (256 MB unless told) it starts afresh.
 class HeldFlow {
  public:
   /// @throws std::invalid_argument unless H is square.
-  HeldFlow(const Eigen::MatrixXd& H, double T)
-      : propagator_(SparseMatrixCSR(H.sparseView())), T_(T), max_cached_(cache_budget(propagator_.structure())) {}
+  HeldFlow(const Eigen::MatrixXd& H, double T, double cache_bytes = 256e6)
+      : propagator_(SparseMatrixCSR(H.sparseView())), T_(T), max_cached_(cache_budget(propagator_.structure(), cache_bytes)) {}
 
   /// out = expm(H tau) x; out must not alias x. Counts a newly computed exponential in stats.
   void apply(double tau, const Eigen::VectorXd& x, Eigen::VectorXd& out, IntegratorStatistics& stats) {
@@ -39,17 +39,19 @@ class HeldFlow {
   }
   /// Forgets every cached tau (a new run).
   void clear() { propagator_.clear(); }
+  /// The number of taus whose blocks are kept.
+  std::size_t cached_taus() const { return propagator_.cached_steps(); }
 
  private:
-  /// Taus that fit in 256 MB: a step's blocks hold about sum over subsystems of
-  /// |W| (|Src(W)| + |W|) doubles, plus the sources' squares.
-  static std::size_t cache_budget(const PropagatorStructure& s) {
+  /// Taus that fit in `bytes` (at least one): a step's blocks hold about sum over subsystems
+  /// of |W| (|Src(W)| + |W|) doubles, plus the sources' squares.
+  static std::size_t cache_budget(const PropagatorStructure& s, double bytes) {
     double doubles = 0.0;
     for (const auto& w : s.subsystems)
       doubles += static_cast<double>(w.states.size()) * static_cast<double>(w.inputs.size() + w.states.size());
     for (std::size_t c : s.sources) doubles += static_cast<double>(s.components[c].size() * s.components[c].size());
     const double per_step = 8.0 * std::max(doubles, 1.0);
-    return static_cast<std::size_t>(std::max(1.0, 256e6 / per_step));
+    return static_cast<std::size_t>(std::max(1.0, bytes / per_step));
   }
 
   StructuredPropagator propagator_;
