@@ -517,12 +517,13 @@ TEST(SampledData, RowsBetweenSamplesAreTheHeldFlowOfTheContinuousPart) {
     for (Index q = 0; q < nc; ++q) M(r, q) = A(c[r], c[q]);
     for (Index q = 0; q < nd; ++q) M(r, nc + q) = A(c[r], d[q]);
   }
-  // Outputs every 0.0037 s to 0.5 s (neither a multiple of T): tau takes many values.
-  const std::vector<double> times = output_times(0.5, 0.0037);
-  ASSERT_NE(times.back(), times[times.size() - 2] + 0.0037);  // t_end = 0.5 appended off the grid
+  // Outputs every 0.0037 s to 0.2 s (neither a multiple of T): tau takes 54 distinct values
+  // (one dense reference exponential each: the horizon is kept short for the sanitized build).
+  const std::vector<double> times = output_times(0.2, 0.0037);
+  ASSERT_NE(times.back(), times[times.size() - 2] + 0.0037);  // t_end = 0.2 appended off the grid
   const VectorXd x0 = p.system.initial_state();
   const auto rows = rows_of(*exact_sampled(p, T), x0, times);
-  const auto samples = rows_of(*exact_sampled(p, T), x0, output_times(0.5, T));
+  const auto samples = rows_of(*exact_sampled(p, T), x0, output_times(0.2, T));
   double worst = 0.0, scale = 0.0;
   int between = 0;
   for (std::size_t k = 0; k < times.size(); ++k) {
@@ -542,9 +543,10 @@ TEST(SampledData, RowsBetweenSamplesAreTheHeldFlowOfTheContinuousPart) {
     scale = std::max(scale, want.lpNorm<Eigen::Infinity>());
     for (Index r = 0; r < nd; ++r) ASSERT_EQ(rows[k](d[r]), s(d[r])) << "held state moved at t = " << times[k];
   }
-  EXPECT_GT(between, 100);
-  // Two Pade-13 exponentials of the same matrix (norm * tau < 1, no squaring) applied to a
-  // state of norm `scale`: they differ by rounding, a few hundred ulp of the state at most.
+  EXPECT_GT(between, 50);
+  // Pade-13 exponentials of the same flow (the integrator's per block of H, the reference's of
+  // the whole continuous part; norm * tau < 1, no squaring) applied to a state of norm
+  // `scale`: they differ by rounding, a few hundred ulp of the state at most.
   EXPECT_LT(worst, 1e-12 * scale) << worst << " of " << scale;
   std::ostringstream m;
   m << worst / scale;

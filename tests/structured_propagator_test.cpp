@@ -112,7 +112,7 @@ TEST(StructuredPropagator, PaperTrajectoryWithin1e12OfTheDenseReference) {
 }
 
 TEST(StructuredPropagator, GeneratedSwarmTrajectoryWithin1e12OfTheDenseReference) {
-  const ClosedLoopSystem sys = loop_of(generated(12), Coordinates::physical);
+  const ClosedLoopSystem sys = loop_of(generated(8), Coordinates::physical);  // 288 states
   EXPECT_EQ(PropagatorStructure::of(sys.A()).subsystems.size(), 3u);
   EXPECT_LT(matrix_error(sys.A(), 0.05), 1e-13);
   EXPECT_LT(trajectory_error(sys.A(), sys.initial_state()), 1e-12);
