@@ -14,6 +14,11 @@
 #include <limits>
 #include <vector>
 
+#include <Eigen/SVD>
+#include <cstdlib>
+#include <utility>
+
+#include "formpursuit/core/errors.hpp"
 #include "formpursuit/numerics/affine_family.hpp"
 #include "formpursuit/numerics/spectral.hpp"
 #include "formpursuit/numerics/sylvester.hpp"
@@ -109,6 +114,36 @@ TEST(ImaginaryAxisCrossings, ConstantFamilyHasNone) {
 TEST(ImaginaryAxisCrossings, RejectsMismatchedSizes) {
   EXPECT_THROW(imaginary_axis_crossings(AffineFamily{MatrixXd::Zero(2, 2), MatrixXd::Zero(3, 3)}),
                std::invalid_argument);
+}
+
+// sigma_min by LAPACK against closed forms (a unitary times a known diagonal: its singular
+// values are the diagonal's moduli) and against Eigen's JacobiSVD, to the backward error of
+// both, a few eps ||M||_2 (1e-14 of the largest here).
+TEST(SmallestSingularValue, ClosedFormsAndJacobiAgree) {
+  const Complex i(0.0, 1.0);
+  // A 2 x 2 rotation (unitary) times diag(3, 0.25 i): singular values 3 and 0.25.
+  const double c = std::cos(0.7), s = std::sin(0.7);
+  MatrixXcd U(2, 2);
+  U << c, -s * i, -s * i, c;
+  MatrixXcd D = MatrixXcd::Zero(2, 2);
+  D(0, 0) = 3.0;
+  D(1, 1) = 0.25 * i;
+  EXPECT_NEAR(smallest_singular_value(U * D), 0.25, 1e-14 * 3.0);
+  // A singular matrix: sigma_min 0 to rounding.
+  MatrixXcd S(3, 3);
+  S << 1.0, 2.0 + i, 3.0, 2.0, 4.0 + 2.0 * i, 6.0, i, 0.5, -1.0;
+  EXPECT_LT(smallest_singular_value(S), 1e-14 * S.norm());
+  // Random square and rectangular matrices: JacobiSVD's smallest value.
+  std::srand(7);
+  for (const auto& [m, n] : {std::pair{6, 6}, std::pair{7, 4}, std::pair{4, 7}}) {
+    const MatrixXcd M = MatrixXcd::Random(m, n);
+    const double jacobi = Eigen::JacobiSVD<MatrixXcd>(M).singularValues().minCoeff();
+    EXPECT_NEAR(smallest_singular_value(M), jacobi, 1e-14 * M.norm()) << m << " x " << n;
+  }
+  EXPECT_EQ(smallest_singular_value(MatrixXcd(0, 3)), 0.0);
+  MatrixXcd bad = MatrixXcd::Identity(2, 2);
+  bad(1, 0) = Complex(kNaN, 0.0);
+  EXPECT_THROW(smallest_singular_value(bad), NumericalError);
 }
 
 TEST(MaxAbscissa, NanAnywhereIsNan) {

@@ -9,6 +9,7 @@
 
 #include "formpursuit/core/errors.hpp"
 #include "formpursuit/core/format.hpp"
+#include "formpursuit/numerics/spectral.hpp"
 
 namespace formpursuit {
 namespace {
@@ -52,7 +53,7 @@ void verify_placement(const Eigen::MatrixXd& closed_loop, const PoleList& poles,
   const Eigen::MatrixXcd M = closed_loop.cast<Complex>();
   for (const Complex& p : poles) {
     const Eigen::MatrixXcd D = M - p * Eigen::MatrixXcd::Identity(n, n);
-    const double residual = Eigen::JacobiSVD<Eigen::MatrixXcd>(D).singularValues()(n - 1);
+    const double residual = smallest_singular_value(D);
     if (!(residual <= kPlacementResidualTol * scale)) {
       throw DesignError("place_single_input: the requested pole " + format_complex(p) +
                         " is not achieved to working precision: sigma_min(A + b k - p I) = " +

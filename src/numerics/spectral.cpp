@@ -1,8 +1,12 @@
 #include "formpursuit/numerics/spectral.hpp"
 
+#include <lapacke.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <vector>
 
 #include "formpursuit/core/errors.hpp"
 
@@ -53,6 +57,22 @@ double spectral_radius(const Eigen::Ref<const Eigen::MatrixXd>& M) {
   double r = 0.0;
   for (const Complex& l : real_eigenvalues(M)) r = std::max(r, std::abs(l));
   return r;
+}
+
+double smallest_singular_value(const Eigen::Ref<const Eigen::MatrixXcd>& M) {
+  const Eigen::Index m = M.rows(), n = M.cols(), k = std::min(m, n);
+  if (k == 0) return 0.0;
+  if (!M.allFinite()) throw NumericalError("smallest singular value: the matrix has a non-finite entry");
+  Eigen::MatrixXcd a = M;  // zgesvd overwrites its input
+  std::vector<double> s(static_cast<std::size_t>(k)), superb(static_cast<std::size_t>(std::max<Eigen::Index>(k - 1, 1)));
+  lapack_complex_double unused{};  // no singular vectors (jobu = jobvt = 'N')
+  const lapack_int info = LAPACKE_zgesvd(LAPACK_COL_MAJOR, 'N', 'N', static_cast<lapack_int>(m), static_cast<lapack_int>(n),
+                                         reinterpret_cast<lapack_complex_double*>(a.data()), static_cast<lapack_int>(m),
+                                         s.data(), &unused, 1, &unused, 1, superb.data());
+  if (info != 0)
+    throw NumericalError("smallest singular value: LAPACKE_zgesvd failed (info " + std::to_string(info) + ") on a " +
+                         std::to_string(m) + " x " + std::to_string(n) + " matrix");
+  return s.back();  // descending
 }
 
 double max_abscissa(std::span<const double> abscissas) {

@@ -34,6 +34,13 @@ double matrix_abscissa(const Eigen::Ref<const Eigen::MatrixXd>& M);
 /// @throws NumericalError if the QR iteration does not converge.
 double spectral_radius(const Eigen::Ref<const Eigen::MatrixXd>& M);
 
+/// sigma_min(M) of a complex m x n matrix, the smallest of its min(m, n) singular values (0 for
+/// an empty matrix): LAPACK's zgesvd without singular vectors (bidiagonalisation and implicit
+/// QR, backward stable: the result is within ~eps ||M||_2 of the exact one, as Eigen's
+/// JacobiSVD's, at a fraction of its cost).
+/// @throws NumericalError if the QR iteration does not converge or M has a non-finite entry.
+double smallest_singular_value(const Eigen::Ref<const Eigen::MatrixXcd>& M);
+
 /// The abscissa of a block-triangular (or block-diagonal) system from the abscissas of its
 /// diagonal blocks: their maximum, -inf for none, and NaN if any is NaN. Why NaN-safe:
 /// std::max silently drops a NaN depending on the argument order, and a NaN abscissa (an
