@@ -13,9 +13,9 @@
 namespace formpursuit {
 namespace {
 
-// Exact (==) comparison of everything a DroneDesign holds.
+// Exact (==) comparison of everything a DroneDesign holds but the id (a shared design carries
+// the first sharing drone's id).
 void expect_bit_identical(const DroneDesign& a, const DroneDesign& b, int id) {
-  EXPECT_EQ(a.id, b.id);
   EXPECT_EQ(a.K, b.K) << "drone " << id;
   EXPECT_EQ(a.L, b.L) << "drone " << id;
   EXPECT_EQ(a.Gc, b.Gc) << "drone " << id;
@@ -41,9 +41,20 @@ TEST(DesignCache, SharedParametersGiveTheSeparateDesignsBitForBit) {
   ASSERT_EQ(net.drones.size(), s.drones.size());
   EXPECT_EQ(net.distinct_designs, 3u);
   for (std::size_t i = 0; i < s.drones.size(); ++i) {
-    EXPECT_EQ(net.drones[i].id, s.drones[i].id);
+    // Drones 0, 1, 2 design; every later drone shares the design (the same object) of drone i % 3.
+    EXPECT_EQ(net.drones[i].id, s.drones[i % 3].id);
+    EXPECT_EQ(&net.drones[i], &net.drones[i % 3]);
+    EXPECT_EQ(net.drones.shared(i).get(), &net.drones[i]);
     expect_bit_identical(net.drones[i], design_drone(s, i), s.drones[i].id);
   }
+  // Iteration visits every drone's design in drone order.
+  std::size_t visited = 0;
+  for (const DroneDesign& d : net.drones) EXPECT_EQ(&d, &net.drones[visited++]);
+  EXPECT_EQ(visited, s.drones.size());
+  EXPECT_EQ(net.drones.end() - net.drones.begin(), static_cast<std::ptrdiff_t>(s.drones.size()));
+  // A copy of the network design copies the handles, not the designs.
+  const NetworkDesign copy = net;
+  EXPECT_EQ(&copy.drones[7], &net.drones[7]);
   // Different k_i* still give different gains.
   EXPECT_NE(net.drones[0].K, net.drones[1].K);
   EXPECT_NE(net.drones[0].L, net.drones[1].L);

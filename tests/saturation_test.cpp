@@ -212,7 +212,7 @@ TEST(Saturation, PaperLoopMatchesAnIndependentPiecewiseIntegration) {
   o.dt = 0.25;
   const PreparedSimulation prepared = prepare_simulation(scenario, o);
   const std::vector<double> limits(scenario.drones.size(), 50.0);
-  SaturatedLinearSystem sys = saturated_system(prepared.system, prepared.certificate.design, limits, AntiWindup::none);
+  SaturatedLinearSystem sys = saturated_system(prepared.system, prepared.certificate->design, limits, AntiWindup::none);
   std::size_t kinks = 0;
   sys.on_kink = [&](double, std::size_t, int) { ++kinks; };
   CvodeOptions c;
@@ -379,9 +379,9 @@ TEST(Saturation, SampledClipMatchesAHandPropagation) {
   o.sample_period = T;
   const PreparedSimulation prepared = prepare_simulation(scenario, o);
   const ClosedLoopSystem& system = prepared.system;
-  SampledLinearSystem sampled = sampled_system(scenario, prepared.certificate.design, system, T);
+  SampledLinearSystem sampled = sampled_system(scenario, prepared.certificate->design, system, T);
   const std::vector<double> limits(scenario.drones.size(), 5.0);
-  sampled.saturation = saturation_channels(system, prepared.certificate.design, limits, AntiWindup::none);
+  sampled.saturation = saturation_channels(system, prepared.certificate->design, limits, AntiWindup::none);
   // A state with a large z, so that the held input clips.
   VectorXd x0 = system.initial_state();
   x0.segment(system.layout().drones[1].z, 6).setConstant(100.0);

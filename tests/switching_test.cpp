@@ -307,7 +307,7 @@ TEST(Switching, RadiiMatchTheFullMonodromyMatrix) {
     // And none of them outside both (apart from the exosystem's and consensus' 1, to within
     // the sqrt(eps) spread of the exosystem's Jordan block).
     double abscissa = -INFINITY;
-    for (const DroneCertificate& d : prepared.certificate.drones) abscissa = std::max(abscissa, d.abscissa);
+    for (const DroneCertificate& d : prepared.certificate->drones) abscissa = std::max(abscissa, d.abscissa);
     const double drones = std::exp(P * abscissa);
     for (double m : moduli) {
       if (std::abs(m - 1.0) > 1e-6) {
@@ -403,8 +403,8 @@ TEST(Switching, SampledLawUsesTheGraphOfEverySample) {
   std::vector<Eigen::MatrixXd> Ad;
   for (std::size_t g = 0; g < 2; ++g) {
     const Scenario on = scenario_on_graph(s, g);
-    const ClosedLoopSystem sys(on, loop.graphs[g], prepared.certificate.design, Coordinates::physical);
-    Ad.push_back(sampled_transition(on, loop.graphs[g], prepared.certificate.design, sys, T));
+    const ClosedLoopSystem sys(on, loop.graphs[g], prepared.certificate->design, Coordinates::physical);
+    Ad.push_back(sampled_transition(on, loop.graphs[g], prepared.certificate->design, sys, T));
   }
   const std::vector<double> times = output_times(o.t_end, o.dt);
   std::vector<Eigen::VectorXd> ref{prepared.system.initial_state()};
@@ -416,7 +416,7 @@ TEST(Switching, SampledLawUsesTheGraphOfEverySample) {
   for (const bool exact : {true, false}) {
     CvodeOptions c;
     c.rtol = c.atol = 1e-10;
-    auto integ = make_switched_sampled_integrator(s, prepared.certificate.design, loop, T, intervals, exact, c);
+    auto integ = make_switched_sampled_integrator(s, prepared.certificate->design, loop, T, intervals, exact, c);
     double diff = 0.0, norm = 0.0;
     integ->integrate(ref[0], times, [&](std::size_t k, double, const auto& x) {
       diff = std::max(diff, (x - ref[k]).template lpNorm<Eigen::Infinity>());

@@ -399,7 +399,7 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
              noise_p: Optional[float] = None, noise_v: Optional[float] = None,
              noise_seed: Optional[int] = None, u_max: Optional[float] = None,
              anti_windup: Optional[str] = None, switch_seed: Optional[int] = None,
-             tau: Optional[float] = None) -> Run:
+             tau: Optional[float] = None, klu_ordering: str = "colamd") -> Run:
     """Simulates the networked closed loop x' = A x (``formpursuit simulate``, model.md
     section 5) from t = 0 to t_end with outputs at 0, dt, 2 dt, ..., t_end. Options left at
     None take the scenario's ``simulation`` block (60 s, 0.05 s, 1e-10, 1e-10 for the paper).
@@ -420,6 +420,12 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
         coords: ``"physical"`` or ``"error"`` (integrate the error system of section 6; the
             outputs are physical quantities either way).
         linear_solver: CVODE's Newton solver, ``"klu"`` or ``"gmres"``.
+        klu_ordering: KLU's fill-reducing ordering (the CLI's ``--klu-ordering``):
+            ``"colamd"`` (SUNDIALS' default, the same bits as before the option) or ``"amd"``,
+            whose analysis needs far less memory on large swarms (docs/performance.md
+            section 15) but pivots differently, so the trajectory differs in the last digits,
+            within the integrator's tolerance. ``"amd"`` with ``linear_solver="gmres"`` or
+            ``method="expm"`` is a UsageError (they factor nothing with KLU).
         verify: also propagate exactly and report the relative error in
             ``summary["verification"]``.
         drones_out: the drones in the arrays and the CSV: ids (e.g. ``[1, 3]``), ``"none"``
@@ -471,7 +477,7 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
                          None if export_system is None else _os.fspath(export_system), int(threads),
                          bool(force), loss, loss_policy, delay_samples, link_seed, noise_p, noise_v,
                          noise_seed, None if u_max is None else float(u_max), anti_windup,
-                         switch_seed, None if tau is None else float(tau))
+                         switch_seed, None if tau is None else float(tau), klu_ordering)
     return Run(raw)
 
 

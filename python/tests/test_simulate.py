@@ -81,6 +81,7 @@ def test_shapes_dtypes_views_and_pandas(paper):
       "--noise-p", 0.1, "--tau", 0.05]),
     (dict(u_max=50, anti_windup="observer", sample_period=0.01, t_end=3),
      ["--u-max", 50, "--anti-windup", "observer", "--sample-period", 0.01, "--t-end", 3]),
+    (dict(method="bdf", klu_ordering="amd", t_end=5), ["--method", "bdf", "--klu-ordering", "amd", "--t-end", 5]),
 ])
 def test_options_like_the_cli(cli, paper, tmp_path, options, args):
     csv = tmp_path / "cli.csv"
@@ -153,3 +154,17 @@ def test_inner_loop_lag(paper):
     assert fp.simulate(paper, t_end=2, tau=0).summary["lags"] == []
     with pytest.raises(fp.UsageError, match="--tau|tau"):
         fp.simulate(paper, t_end=1, tau=-1)
+
+
+def test_klu_ordering(paper):
+    """colamd is the option absent bit for bit; amd agrees to the integrator's tolerance."""
+    absent = fp.simulate(paper, method="bdf", t_end=5)
+    colamd = fp.simulate(paper, method="bdf", t_end=5, klu_ordering="colamd")
+    amd = fp.simulate(paper, method="bdf", t_end=5, klu_ordering="amd")
+    assert same(absent.values, colamd.values)
+    # rtol = atol = 1e-10 per step; other pivots change only the solves' rounding (values ~1e3).
+    assert np.max(np.abs(amd.values - absent.values)) <= 1e-6 * np.max(np.abs(absent.values))
+    with pytest.raises(fp.UsageError, match="klu_ordering='amd'"):
+        fp.simulate(paper, t_end=1, linear_solver="gmres", klu_ordering="amd")
+    with pytest.raises(fp.UsageError, match="klu_ordering"):
+        fp.simulate(paper, t_end=1, klu_ordering="metis")

@@ -31,6 +31,7 @@ struct SimulateArguments {
   double t_end{0.0}, dt{0.0}, rtol{0.0}, atol{0.0};
   std::string method{"auto"};
   std::string linear_solver{"klu"};
+  std::string klu_ordering{"colamd"};
   std::string controller{"robust"};
   double sample_period{0.0};
   std::string coords{"physical"};
@@ -93,6 +94,7 @@ SimulationOptions make_options(const SimulateArguments& a, const Scenario& scena
   if (a.atol_opt->count()) r.atol = a.atol;
   r.method = a.method;
   r.linear_solver = a.linear_solver;
+  r.klu_ordering = a.klu_ordering;
   r.coords = a.coords;
   r.controller = a.controller;
   r.verify = a.verify;
@@ -119,9 +121,12 @@ SimulationOptions make_options(const SimulateArguments& a, const Scenario& scena
 }
 
 int run_simulate(const SimulateArguments& args) {
-  const Scenario loaded = load_scenario_or_default(args.scenario);
-  const Scenario scenario =
-      args.switch_seed_opt->count() > 0 ? with_switch_seed(loaded, args.switch_seed) : loaded;
+  // Shared with the loop (prepare_simulation holds it, no copy: a generated drone's scenario
+  // data is about 1 kB, docs/performance.md section 15).
+  std::shared_ptr<const Scenario> shared = std::make_shared<const Scenario>(load_scenario_or_default(args.scenario));
+  if (args.switch_seed_opt->count() > 0)
+    shared = std::make_shared<const Scenario>(with_switch_seed(*shared, args.switch_seed));
+  const Scenario& scenario = *shared;
   SimulationOptions options = make_options(args, scenario);
   std::optional<std::filesystem::path> export_dir;
   if (args.export_opt->count() > 0) {
@@ -135,7 +140,7 @@ int run_simulate(const SimulateArguments& args) {
   // instead of dying with it on disk.
   const InterruptGuard guard;
   options.cancelled = [&guard] { return guard.cancelled(); };
-  const PreparedSimulation prepared = prepare_simulation(scenario, options);
+  const PreparedSimulation prepared = prepare_simulation(shared, options);
   const SimulationSummary summary = simulate(scenario, prepared, options);
   progress.finish();
   if (summary.interrupted) {
@@ -204,6 +209,14 @@ Action register_simulate(CLI::App& app) {
                   "auto take CVODE BDF at every size")
       ->type_name("SOLVER")
       ->check(CLI::IsMember(enum_names<LinearSolverKind>()))
+      ->capture_default_str();
+  cmd->add_option("--klu-ordering", a->klu_ordering,
+                  "KLU's fill-reducing ordering of I - gamma A: colamd (SUNDIALS' default) or amd,\n"
+                  "which needs far less memory in the analysis (about 4.5 kB less per generated\n"
+                  "drone) but pivots differently: the trajectory changes in the last digits, within\n"
+                  "the integrator's tolerance (docs/performance.md section 15)")
+      ->type_name("ORDERING")
+      ->check(CLI::IsMember(enum_names<KluOrdering>()))
       ->capture_default_str();
   cmd->add_option("--controller", a->controller,
                   "robust: the IMC protocol of the paper; feedforward: the non-robust baseline of\n"

@@ -187,8 +187,8 @@ NetworkDesign design_network(const Scenario& scenario) {
   NetworkDesign net;
   net.riccati = solve_target_riccati(scenario.target.order);
   net.drones.reserve(scenario.drones.size());
-  // One design per distinct input set (design_key): a cached design is copied and given the
-  // drone's id, the only drone-specific field. A failing design throws for the first drone
+  // One design per distinct input set (design_key), shared by the drones that have it (its id
+  // is the first such drone's). A failing design throws for the first drone
   // (by index) that needs it, exactly as designing every drone would.
   std::unordered_map<std::string, std::size_t> first_with_key;
   for (std::size_t i = 0; i < scenario.drones.size(); ++i) {
@@ -197,8 +197,7 @@ NetworkDesign design_network(const Scenario& scenario) {
       net.drones.push_back(design_drone(scenario, i));
       ++net.distinct_designs;
     } else {
-      net.drones.push_back(net.drones[it->second]);
-      net.drones.back().id = scenario.drones[i].id;
+      net.drones.push_shared(it->second);
     }
     const auto nz = net.drones.back().controller_dim();
     if (!scenario.z.per_drone.empty() && scenario.z.per_drone[i].size() != nz) {

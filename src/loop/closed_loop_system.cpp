@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include "formpursuit/certify/certification.hpp"
 #include "formpursuit/design/closed_loop.hpp"
@@ -263,32 +264,58 @@ ClosedLoopSystem::ClosedLoopSystem(const Scenario& scenario, const GraphAnalysis
 
 ClosedLoopSystem::ClosedLoopSystem(const Scenario& scenario, const GraphAnalysis& graph,
                                    const NetworkDesign& design, LoopAssembly assembly)
-    : scenario_(scenario),
-      graph_(graph),
-      design_(design),
+    : ClosedLoopSystem(std::make_shared<const Scenario>(scenario), std::make_shared<const GraphAnalysis>(graph),
+                       std::make_shared<const NetworkDesign>(design), std::move(assembly)) {}
+
+namespace {
+
+/// The stages of a loop, checked before anything is assembled from them.
+/// @throws std::invalid_argument for a null stage.
+template <class T>
+const T& closed_loop_stage(const std::shared_ptr<const T>& stage) {
+  if (!stage) throw std::invalid_argument("ClosedLoopSystem: a null scenario, graph or design");
+  return *stage;
+}
+
+}  // namespace
+
+ClosedLoopSystem::ClosedLoopSystem(std::shared_ptr<const Scenario> scenario, std::shared_ptr<const GraphAnalysis> graph,
+                                   std::shared_ptr<const NetworkDesign> design, Coordinates coords)
+    : ClosedLoopSystem(scenario, graph, design,
+                       robust_loop_assembly(closed_loop_stage(scenario), closed_loop_stage(graph),
+                                            closed_loop_stage(design), coords)) {}
+
+ClosedLoopSystem::ClosedLoopSystem(std::shared_ptr<const Scenario> scenario, std::shared_ptr<const GraphAnalysis> graph,
+                                   std::shared_ptr<const NetworkDesign> design, LoopAssembly assembly)
+    : scenario_(std::move(scenario)),
+      graph_(std::move(graph)),
+      design_(std::move(design)),
       layout_(std::move(assembly.layout)),
       physical_layout_(std::move(assembly.physical_layout)),
       A_(std::move(assembly.A)),
       outputs_(std::move(assembly.outputs)),
       x0_physical_(std::move(assembly.x0_physical)),
       controller_(assembly.controller) {
-  if (design.drones.size() != scenario.drones.size() || graph.n != static_cast<int>(scenario.drones.size()))
+  const Scenario& sc = closed_loop_stage(scenario_);
+  const GraphAnalysis& g = closed_loop_stage(graph_);
+  const NetworkDesign& d = closed_loop_stage(design_);
+  if (d.drones.size() != sc.drones.size() || g.n != static_cast<int>(sc.drones.size()))
     throw std::invalid_argument("ClosedLoopSystem: scenario, graph and design disagree on the number of drones");
-  bias_ = formpursuit::consensus_bias(graph, physical_layout_, x0_physical_);
+  bias_ = formpursuit::consensus_bias(g, physical_layout_, x0_physical_);
   // Built now, so a singular regulator equation is reported when the loop is made.
-  if (coordinates() == Coordinates::error) map_.emplace(scenario, graph, design, bias_);
+  if (coordinates() == Coordinates::error) map_.emplace(sc, g, d, bias_);
 }
 
 const SparseMatrixCSR& ClosedLoopSystem::physical_A() const {
   if (coordinates() == Coordinates::physical) return A_;
-  if (!physical_A_) physical_A_ = assemble_physical(scenario_, graph_, design_, physical_layout_);
+  if (!physical_A_) physical_A_ = assemble_physical(*scenario_, *graph_, *design_, physical_layout_);
   return *physical_A_;
 }
 
 const ErrorCoordinateMap& ClosedLoopSystem::error_map() const {
   if (controller_ == Controller::feedforward)
     throw UsageError("the feedforward baseline has no error coordinates (model.md section 6 is the IMC loop's)");
-  if (!map_) map_.emplace(scenario_, graph_, design_, bias_);
+  if (!map_) map_.emplace(*scenario_, *graph_, *design_, bias_);
   return *map_;
 }
 

@@ -320,9 +320,12 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
                       std::optional<double> noise_p, std::optional<double> noise_v,
                       std::optional<std::uint64_t> noise_seed, std::optional<double> u_max,
                       std::optional<std::string> anti_windup, std::optional<std::uint64_t> switch_seed,
-                      std::optional<double> tau) {
+                      std::optional<double> tau, const std::string& klu_ordering) {
   // switch_seed overrides switching.random.seed, as the CLI's --switch-seed (model/switch_seed.hpp).
-  const Scenario scenario = switch_seed ? with_switch_seed(*h.scenario, *switch_seed, "switch_seed") : *h.scenario;
+  // The loop shares the handle's scenario (no copy), as the CLI's.
+  const std::shared_ptr<const Scenario> shared =
+      switch_seed ? std::make_shared<const Scenario>(with_switch_seed(*h.scenario, *switch_seed, "switch_seed")) : h.scenario;
+  const Scenario& scenario = *shared;
   // The library's one options builder (run/simulate_request.hpp), as the CLI's make_options.
   SimulateRequest request;
   request.t_end = t_end;
@@ -331,6 +334,7 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
   request.atol = atol;
   request.method = method;
   request.linear_solver = linear_solver;
+  request.klu_ordering = klu_ordering;
   request.coords = coords;
   request.controller = controller;
   request.verify = verify;
@@ -361,7 +365,7 @@ py::dict run_simulate(const ScenarioHandle& h, std::optional<double> t_end, std:
     const py::gil_scoped_release release;
     std::optional<std::filesystem::path> dir;
     if (export_dir) dir = prepare_export_dir(*export_dir);
-    const PreparedSimulation prepared = prepare_simulation(scenario, o);
+    const PreparedSimulation prepared = prepare_simulation(shared, o);
     summary = simulate(scenario, prepared, o, sink);
     if (!summary.interrupted && dir) info = export_system(scenario, prepared.system, o, *dir);
   }
@@ -685,7 +689,7 @@ PYBIND11_MODULE(_core, m) {
         py::arg("coords"), py::arg("verify"), py::arg("drones_out"), py::arg("out"), py::arg("export_dir"),
         py::arg("threads"), py::arg("force"), py::arg("loss"), py::arg("loss_policy"), py::arg("delay_samples"),
         py::arg("link_seed"), py::arg("noise_p"), py::arg("noise_v"), py::arg("noise_seed"), py::arg("u_max"),
-        py::arg("anti_windup"), py::arg("switch_seed"), py::arg("tau"));
+        py::arg("anti_windup"), py::arg("switch_seed"), py::arg("tau"), py::arg("klu_ordering"));
 
   py::class_<RobustHandle>(m, "RobustHandle", "robust's analysis (wrapped by formpursuit.Robust).")
       .def("text",

@@ -71,6 +71,12 @@ SimulationOptions simulation_options(const Scenario& scenario, const SimulateReq
   if (o.linear_solver == LinearSolverKind::gmres && o.method == SimulationMethod::expm)
     throw UsageError(option_value("linear_solver", "gmres", spelling) + " is CVODE's; " +
                      option_value("method", "expm", spelling) + " has no linear solver (use bdf, adams or auto)");
+  o.klu_ordering = choice<KluOrdering>(r.klu_ordering, "klu_ordering", spelling);
+  if (o.klu_ordering == KluOrdering::amd && (o.linear_solver == LinearSolverKind::gmres || o.method == SimulationMethod::expm))
+    throw UsageError(option_value("klu_ordering", "amd", spelling) + " orders KLU's factorisation; " +
+                     (o.linear_solver == LinearSolverKind::gmres ? option_value("linear_solver", "gmres", spelling)
+                                                                 : option_value("method", "expm", spelling)) +
+                     " does not use KLU (use the default ordering there)");
   o.coords = choice<Coordinates>(r.coords, "coords", spelling);
   o.controller = choice<Controller>(r.controller, "controller", spelling);
   o.verify = r.verify;

@@ -168,6 +168,7 @@ CvodeOptions cvode_options(const ClosedLoopSystem& system, const GraphAnalysis& 
   c.atol = o.atol;
   c.throw_on_failure = throw_on_failure;
   c.linear_solver = o.linear_solver;
+  c.klu_ordering = o.klu_ordering == KluOrdering::amd ? 0 : 1;  // CvodeOptions: 0 AMD, 1 COLAMD
   if (o.linear_solver == LinearSolverKind::gmres) c.groups = state_groups(system.layout(), graph);
   return c;
 }
@@ -636,20 +637,42 @@ void validate_limits(const Scenario& scenario, const SimulationOptions& o) {
     throw UsageError("--anti-windup " + std::string(enum_name(aw)) + " acts on the robust law's z_i; it cannot be combined with --controller feedforward");
 }
 
-/// The checks of a run's options that need the assembled loop, and the loop itself.
-ClosedLoopSystem assemble_run_loop(const Scenario& scenario, const NetworkCertificate& cert,
-                                   const SimulationOptions& o) {
-  if (scenario.switching) {
-    ClosedLoopSystem system = assemble_loop(reference_scenario(scenario), cert.graph, cert.design, o.coords, o.controller);
+/// The checks of a run's options that need the assembled loop, and the loop itself, on the
+/// certificate's graph and design (shared, not copied) and the run's scenario.
+ClosedLoopSystem assemble_run_loop(const std::shared_ptr<const Scenario>& scenario,
+                                   const std::shared_ptr<const NetworkCertificate>& cert, const SimulationOptions& o) {
+  std::shared_ptr<const GraphAnalysis> graph(cert, &cert->graph);   // aliasing: owned by the certificate
+  std::shared_ptr<const NetworkDesign> design(cert, &cert->design);
+  if (scenario->switching) {
+    ClosedLoopSystem system = assemble_loop(std::make_shared<const Scenario>(reference_scenario(*scenario)),
+                                            std::move(graph), std::move(design), o.coords, o.controller);
     if (o.sample_period) validate_sampled(o, system.dim());
     return system;
   }
   if (o.sample_period && o.coords == Coordinates::error)
     throw UsageError("--sample-period runs in physical coordinates; use --coords physical");
-  validate_limits(scenario, o);
-  ClosedLoopSystem system = assemble_loop(scenario, cert.graph, cert.design, o.coords, o.controller);
+  validate_limits(*scenario, o);
+  ClosedLoopSystem system = assemble_loop(scenario, std::move(graph), std::move(design), o.coords, o.controller);
   if (o.sample_period) validate_sampled(o, system.dim());
   return system;
+}
+
+/// The scenario a run integrates, shared: the file's own without --tau, the lagged copy with it.
+/// @throws UsageError for a tau outside ranges::tau.
+std::shared_ptr<const Scenario> shared_run_scenario(const std::shared_ptr<const Scenario>& file_scenario,
+                                                    const SimulationOptions& o) {
+  if (!o.tau) return file_scenario;
+  std::optional<Scenario> lagged;
+  run_scenario(*file_scenario, o, lagged);
+  return std::make_shared<const Scenario>(std::move(*lagged));
+}
+
+/// The shared scenario of a run from a caller's reference: one copy (of the lagged scenario
+/// with --tau, of the file's without).
+std::shared_ptr<const Scenario> copied_run_scenario(const Scenario& file_scenario, const SimulationOptions& o) {
+  std::optional<Scenario> lagged;
+  const Scenario& scenario = run_scenario(file_scenario, o, lagged);
+  return lagged ? std::make_shared<const Scenario>(std::move(*lagged)) : std::make_shared<const Scenario>(scenario);
 }
 
 }  // namespace
@@ -657,39 +680,71 @@ ClosedLoopSystem assemble_run_loop(const Scenario& scenario, const NetworkCertif
 /// What simulate says when it refuses an uncertified design.
 constexpr const char* kRefusal = "simulate refuses to run it; --force runs it anyway, labelled UNCERTIFIED";
 
-PreparedSimulation prepare_simulation(const Scenario& file_scenario, NetworkCertificate certificate,
-                                      const SimulationOptions& o) {
-  const auto start = Clock::now();
-  std::optional<Scenario> lagged;
-  const Scenario& scenario = run_scenario(file_scenario, o, lagged);  // --tau: every drone's lag
-  // The lag changes the per-drone certificate (Abar_ci(w_i, tau_i)), not the graph or the design.
-  if (o.tau && drone_lags(scenario) != drone_lags(file_scenario))
-    certificate = certify_network(scenario, certificate.graph, certificate.design, o.threads);
-  validate(scenario, o);
-  if (scenario.switching) validate_switched(o);
-  if (!o.force) require_certified(certificate, kRefusal);
-  ClosedLoopSystem system = assemble_run_loop(scenario, certificate, o);
-  PreparedSimulation p{std::move(certificate), std::move(system), 0.0, nullptr};
-  if (scenario.switching) p.switched = std::make_shared<const SwitchedLoop>(assemble_switched_loop(scenario, p.certificate, p.system));
+namespace {
+
+/// The loop on the certificate, the switched loops, the preparation's time. The certificate's
+/// per-drone matrices are released first, the regulator solutions X_i, Z_i, Xa_i and the
+/// eigenvalue lists of Abar_ci(0) and Abar_ci(w_i): a run reads only the scalars computed from
+/// them (residuals, solvability, abscissas, placement error: the verdict and the summary), the
+/// error coordinates solve the regulator equations themselves (ErrorCoordinateMap), and they
+/// are ~2.5 kB per generated drone, alive through the integration otherwise
+/// (docs/performance.md section 15).
+PreparedSimulation finish_preparation(const std::shared_ptr<const Scenario>& scenario, NetworkCertificate certificate,
+                                      const SimulationOptions& o, Clock::time_point start) {
+  for (DroneCertificate& d : certificate.drones) {
+    Eigen::MatrixXd().swap(d.regulator.X);
+    Eigen::MatrixXd().swap(d.regulator.Z);
+    Eigen::MatrixXd().swap(d.regulator.Xa);
+    std::vector<std::complex<double>>().swap(d.eigenvalues_nominal);
+    std::vector<std::complex<double>>().swap(d.eigenvalues);
+  }
+  auto cert = std::make_shared<const NetworkCertificate>(std::move(certificate));
+  ClosedLoopSystem system = assemble_run_loop(scenario, cert, o);
+  PreparedSimulation p{std::move(cert), std::move(system), 0.0, nullptr};
+  if (scenario->switching)
+    p.switched = std::make_shared<const SwitchedLoop>(assemble_switched_loop(*scenario, *p.certificate, p.system));
   p.preparation_seconds = seconds_since(start);
   return p;
 }
 
-PreparedSimulation prepare_simulation(const Scenario& file_scenario, const SimulationOptions& o) {
-  const auto start = Clock::now();
-  std::optional<Scenario> lagged;
-  const Scenario& scenario = run_scenario(file_scenario, o, lagged);  // --tau: every drone's lag
+/// prepare_simulation of the run's (shared) scenario.
+PreparedSimulation prepare_run(const std::shared_ptr<const Scenario>& run, const SimulationOptions& o,
+                               Clock::time_point start) {
+  const Scenario& scenario = *run;
   validate(scenario, o);
   if (scenario.switching) validate_switched(o);
   // With switching the static stages run on the reference graph (model/switching.hpp).
   NetworkCertificate cert = scenario.switching ? certify_network(reference_scenario(scenario), o.threads)
                                                : certify_network(scenario, o.threads);
   if (!o.force) require_certified(cert, kRefusal);
-  ClosedLoopSystem system = assemble_run_loop(scenario, cert, o);
-  PreparedSimulation p{std::move(cert), std::move(system), 0.0, nullptr};
-  if (scenario.switching) p.switched = std::make_shared<const SwitchedLoop>(assemble_switched_loop(scenario, p.certificate, p.system));
-  p.preparation_seconds = seconds_since(start);
-  return p;
+  return finish_preparation(run, std::move(cert), o, start);
+}
+
+}  // namespace
+
+PreparedSimulation prepare_simulation(const Scenario& file_scenario, NetworkCertificate certificate,
+                                      const SimulationOptions& o) {
+  const auto start = Clock::now();
+  const std::shared_ptr<const Scenario> run = copied_run_scenario(file_scenario, o);  // --tau: every drone's lag
+  const Scenario& scenario = *run;
+  // The lag changes the per-drone certificate (Abar_ci(w_i, tau_i)), not the graph or the design.
+  if (o.tau && drone_lags(scenario) != drone_lags(file_scenario))
+    certificate = certify_network(scenario, certificate.graph, certificate.design, o.threads);
+  validate(scenario, o);
+  if (scenario.switching) validate_switched(o);
+  if (!o.force) require_certified(certificate, kRefusal);
+  return finish_preparation(run, std::move(certificate), o, start);
+}
+
+PreparedSimulation prepare_simulation(const Scenario& file_scenario, const SimulationOptions& o) {
+  const auto start = Clock::now();
+  return prepare_run(copied_run_scenario(file_scenario, o), o, start);  // --tau: every drone's lag
+}
+
+PreparedSimulation prepare_simulation(std::shared_ptr<const Scenario> file_scenario, const SimulationOptions& o) {
+  const auto start = Clock::now();
+  if (!file_scenario) throw std::invalid_argument("prepare_simulation: a null scenario");
+  return prepare_run(shared_run_scenario(file_scenario, o), o, start);  // --tau: every drone's lag
 }
 
 SimulationSummary simulate(const Scenario& file_scenario, const PreparedSimulation& prepared, const SimulationOptions& o,
@@ -697,7 +752,8 @@ SimulationSummary simulate(const Scenario& file_scenario, const PreparedSimulati
   const auto start = Clock::now();
   std::optional<Scenario> lagged;
   const Scenario& scenario = run_scenario(file_scenario, o, lagged);  // as prepare_simulation assembled it
-  const NetworkCertificate& cert = prepared.certificate;
+  if (!prepared.certificate) throw std::invalid_argument("simulate: the prepared simulation has no certificate");
+  const NetworkCertificate& cert = *prepared.certificate;
   const ClosedLoopSystem& system = prepared.system;
   if (system.coordinates() != o.coords || system.controller() != o.controller)
     throw std::invalid_argument("simulate: the prepared loop was assembled for other coordinates or another controller");

@@ -27,6 +27,7 @@
 
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
+#include <memory>
 #include <optional>
 #include <string_view>
 #include <vector>
@@ -93,6 +94,13 @@ LoopAssembly robust_loop_assembly(const Scenario& scenario, const GraphAnalysis&
 
 /// The networked closed loop x' = A x in one coordinate system, with its initial state and
 /// the maps to the physical quantities.
+///
+/// Ownership: the loop keeps the stages it was assembled from (scenario, graph, design: read
+/// again by the lazy physical_A() and error_map()) through shared pointers to const. The
+/// constructors taking shared pointers share the caller's objects (no copy: a generated
+/// drone's design and graph data are several kB, docs/performance.md section 15); those
+/// taking references make one shared copy of each. Either way the loop stays valid after the
+/// caller's objects are gone.
 class ClosedLoopSystem {
  public:
   /// The robust IMC loop (model.md section 5) in `coords`, assembled by robust_loop_assembly.
@@ -108,6 +116,19 @@ class ClosedLoopSystem {
   /// @throws NumericalError (error coordinates only) if a regulator equation is singular.
   ClosedLoopSystem(const Scenario& scenario, const GraphAnalysis& graph, const NetworkDesign& design,
                    LoopAssembly assembly);
+
+  /// The same loops on shared stages: the loop holds these objects, no copies.
+  /// @throws std::invalid_argument if a pointer is null or the stages disagree on the number of drones.
+  /// @throws NumericalError (error coordinates only) if a regulator equation is singular.
+  ClosedLoopSystem(std::shared_ptr<const Scenario> scenario, std::shared_ptr<const GraphAnalysis> graph,
+                   std::shared_ptr<const NetworkDesign> design, Coordinates coords);
+  ClosedLoopSystem(std::shared_ptr<const Scenario> scenario, std::shared_ptr<const GraphAnalysis> graph,
+                   std::shared_ptr<const NetworkDesign> design, LoopAssembly assembly);
+
+  /// The stages the loop was assembled from (shared; never null).
+  const std::shared_ptr<const Scenario>& scenario() const { return scenario_; }
+  const std::shared_ptr<const GraphAnalysis>& graph() const { return graph_; }
+  const std::shared_ptr<const NetworkDesign>& design() const { return design_; }
 
   Coordinates coordinates() const { return layout_.coords; }
   Controller controller() const { return controller_; }
@@ -135,10 +156,10 @@ class ClosedLoopSystem {
   const ErrorCoordinateMap& error_map() const;
 
  private:
-  // Copies (linear in drones + edges), so the system owns everything it refers to.
-  Scenario scenario_;
-  GraphAnalysis graph_;
-  NetworkDesign design_;
+  // Shared with the caller (or the loop's own copies): the system owns what it refers to.
+  std::shared_ptr<const Scenario> scenario_;
+  std::shared_ptr<const GraphAnalysis> graph_;
+  std::shared_ptr<const NetworkDesign> design_;
   StateLayout layout_, physical_layout_;
   SparseMatrixCSR A_;
   mutable std::optional<SparseMatrixCSR> physical_A_;

@@ -21,6 +21,7 @@ struct SimulateRequest {
   std::optional<double> t_end, dt, rtol, atol;  ///< overrides of the scenario's block
   std::string method{"auto"};
   std::string linear_solver{"klu"};
+  std::string klu_ordering{"colamd"};  ///< KLU's ordering (KluOrdering): colamd (today's bytes) or amd
   std::string controller{"robust"};
   std::optional<double> sample_period;  ///< s; the sampled-data law
   std::string coords{"physical"};
@@ -57,6 +58,8 @@ enum class OptionSpelling { command_line, python };
 /// @throws UsageError, in this order, for: a name that is not one of the choices (method,
 ///         linear_solver, then coords and controller: "method: expected one of ..., got 'x'");
 ///         linear_solver gmres with method expm (CVODE's linear solver, and expm has none);
+///         klu_ordering (not a choice; amd with linear_solver gmres or method expm, which
+///         factor nothing with KLU);
 ///         export_system with a sample_period (the export is the continuous loop); loss,
 ///         noise_p, noise_v or delay_samples outside the range table's bounds; u_max outside
 ///         ranges::u_max (> 0, inf allowed); anti_windup not one of the schemes; tau outside

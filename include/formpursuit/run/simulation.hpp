@@ -44,6 +44,18 @@ std::string_view to_string(SimulationMethod method);
 /// The inverse of to_string; nullopt for anything else.
 std::optional<SimulationMethod> parse_simulation_method(std::string_view name);
 
+/// `--klu-ordering`: the fill-reducing ordering of KLU's symbolic analysis of M = I - gamma A
+/// (CvodeOptions::klu_ordering). colamd is SUNDIALS' default and the runs' bytes before the
+/// option existed; amd needs far less memory in the analysis (nnz(M) + 1 integers instead of
+/// COLAMD's ~ 2.2 nnz(M) + 10 n words: 1.4 instead of 5.9 kB per generated drone) but pivots
+/// differently, so the trajectories differ in the last bits (to the integrator's tolerance).
+enum class KluOrdering { colamd, amd };
+
+/// "colamd", "amd".
+inline constexpr std::array<EnumName<KluOrdering>, 2> kKluOrderingNames{
+    {{KluOrdering::colamd, "colamd"}, {KluOrdering::amd, "amd"}}};
+constexpr const auto& enum_table(KluOrdering) { return kKluOrderingNames; }
+
 /// Everything one run needs besides the scenario. Defaults are the contract's.
 struct SimulationOptions {
   double t_end{60.0};  ///< s, >= 0
@@ -55,6 +67,9 @@ struct SimulationOptions {
   /// drone-block preconditioner (for networks with cycles, where KLU fills). gmres makes
   /// `auto` take CVODE (BDF) at every size.
   LinearSolverKind linear_solver{LinearSolverKind::klu};
+  /// KLU's ordering (`--klu-ordering`; every CVODE run with KLU: continuous, sampled,
+  /// saturated, switched). The default is today's bytes.
+  KluOrdering klu_ordering{KluOrdering::colamd};
   Coordinates coords{Coordinates::physical};
   /// The law in the loop (`--controller`); feedforward = the baseline of model.md section 8.
   Controller controller{Controller::robust};
@@ -197,9 +212,13 @@ struct SimulationSummary {
 
 /// The stages a run consumes, each computed once and handed on: the certificate (network
 /// facts, design, network abscissa, eta_c*) and the loop assembled from it in the run's
-/// coordinates and law.
+/// coordinates and law. The loop shares the certificate's graph and design (one design in the
+/// process, never null) and the run's scenario. The certificate is certify_network's less the
+/// per-drone matrices no run reads (drones[i].regulator.X, Z, Xa, eigenvalues_nominal and
+/// eigenvalues are empty; the residuals, solvability, abscissas and placement errors stay, so
+/// the verdict is the same): at scale they are ~2.5 kB per drone.
 struct PreparedSimulation {
-  NetworkCertificate certificate;
+  std::shared_ptr<const NetworkCertificate> certificate;
   /// The reference loop (model/switching.hpp reference_scenario: layout, outputs, x(0)); with
   /// switching also `switched`, the loop on every graph, which the run integrates.
   ClosedLoopSystem system;
@@ -213,6 +232,11 @@ struct PreparedSimulation {
 /// @throws ScenarioError / DesignError from the design (invalid poles, failed assumptions).
 /// @throws NumericalError (error coordinates) if a regulator equation is singular.
 PreparedSimulation prepare_simulation(const Scenario& scenario, const SimulationOptions& options);
+
+/// The same on a shared scenario: the loop holds `scenario` itself (or, with --tau, the lagged
+/// one), not a copy; run it with simulate(*scenario, prepared, options).
+/// @throws std::invalid_argument for a null scenario; otherwise as above.
+PreparedSimulation prepare_simulation(std::shared_ptr<const Scenario> scenario, const SimulationOptions& options);
 
 /// The same from an existing certificate of `scenario` (not certified again).
 /// @throws as the overload above, less the certification's.
