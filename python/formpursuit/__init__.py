@@ -422,9 +422,9 @@ def simulate(scenario: Optional[Scenario] = None, t_end: Optional[float] = None,
         linear_solver: CVODE's Newton solver, ``"klu"`` or ``"gmres"``.
         klu_ordering: KLU's fill-reducing ordering (the CLI's ``--klu-ordering``):
             ``"colamd"`` (SUNDIALS' default, the same bits as before the option) or ``"amd"``,
-            whose analysis needs far less memory on large swarms (docs/performance.md
-            section 15) but pivots differently, so the trajectory differs in the last digits,
-            within the integrator's tolerance. ``"amd"`` with ``linear_solver="gmres"`` or
+            whose analysis workspace is about 4x smaller (the run's peak may then be KLU's
+            factorisation: docs/performance.md section 15) but which pivots differently, so
+            the trajectory differs in the last digits, within the integrator's tolerance. ``"amd"`` with ``linear_solver="gmres"`` or
             ``method="expm"`` is a UsageError (they factor nothing with KLU).
         verify: also propagate exactly and report the relative error in
             ``summary["verification"]``.

@@ -212,9 +212,9 @@ Action register_simulate(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--klu-ordering", a->klu_ordering,
                   "KLU's fill-reducing ordering of I - gamma A: colamd (SUNDIALS' default) or amd,\n"
-                  "which needs far less memory in the analysis (about 4.5 kB less per generated\n"
-                  "drone) but pivots differently: the trajectory changes in the last digits, within\n"
-                  "the integrator's tolerance (docs/performance.md section 15)")
+                  "whose analysis workspace is about 4x smaller (the run's peak may then be the\n"
+                  "factorisation: docs/performance.md section 15) but which pivots differently: the\n"
+                  "trajectory changes in the last digits, within the integrator's tolerance")
       ->type_name("ORDERING")
       ->check(CLI::IsMember(enum_names<KluOrdering>()))
       ->capture_default_str();
