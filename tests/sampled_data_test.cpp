@@ -20,6 +20,7 @@
 #include "formpursuit/run/simulation.hpp"
 #include "formpursuit/ode/integrate.hpp"
 #include "formpursuit/loop/sampled_data.hpp"
+#include "loop/held_flow.hpp"
 #include "test_util.hpp"
 
 namespace formpursuit {
@@ -429,6 +430,39 @@ std::vector<VectorXd> rows_of(Integrator& integrator, const VectorXd& x0, const 
   return rows;
 }
 
+// The held flow by H's structure is the dense expm(H tau) x (Eigen's scaling and squaring on
+// the whole loop) to rounding: 1e-13 of the state (the structured propagator's bound against
+// the dense exponential, docs/performance.md section 11); the held states are the sample's bit
+// for bit (their rows of H are zero: exact sources, expm(0) = 1). One exponential per distinct
+// tau; a cache bounded to one tau recomputes on every change and stays exact.
+TEST(SampledData, HeldFlowIsTheDenseExponentialOfTheHoldGenerator) {
+  const Paper p;
+  const double T = 0.01;
+  const MatrixXd H = sampled_hold_generator(p.system);
+  const VectorXd x = p.Ad(T) * p.system.initial_state();
+  const std::vector<double> taus{0.0037, 0.0074, 0.0037, 0.0011, 0.0037 + 1e-16};
+  for (const double budget : {256e6, 1.0}) {
+    detail::HeldFlow flow(H, T, budget);
+    IntegratorStatistics stats;
+    VectorXd out(x.size());
+    for (double tau : taus) {
+      flow.apply(tau, x, out, stats);
+      const VectorXd want = (H * tau).exp() * x;
+      EXPECT_LT((out - want).lpNorm<Eigen::Infinity>(), 1e-13 * want.lpNorm<Eigen::Infinity>()) << tau;
+      for (Index r = 0; r < H.rows(); ++r)
+        if (H.row(r).isZero(0.0)) {
+          EXPECT_EQ(out(r), x(r)) << r;
+        }
+      EXPECT_LE(flow.cached_taus(), budget == 1.0 ? 1u : 3u);
+    }
+    // 3 distinct taus (the last is the first's within 1e-12 T); a one-tau cache holds only the
+    // previous tau, and every tau differs from its predecessor: 5 computations.
+    EXPECT_EQ(stats.expm_evaluations, budget == 1.0 ? 5L : 3L);
+    flow.clear();
+    EXPECT_EQ(flow.cached_taus(), 0u);
+  }
+}
+
 std::unique_ptr<Integrator> exact_sampled(const Paper& p, double T) {
   return make_sampled_integrator(p.Ad(T), sampled_hold_generator(p.system), T);
 }
@@ -483,12 +517,13 @@ TEST(SampledData, RowsBetweenSamplesAreTheHeldFlowOfTheContinuousPart) {
     for (Index q = 0; q < nc; ++q) M(r, q) = A(c[r], c[q]);
     for (Index q = 0; q < nd; ++q) M(r, nc + q) = A(c[r], d[q]);
   }
-  // Outputs every 0.0037 s to 0.5 s (neither a multiple of T): tau takes many values.
-  const std::vector<double> times = output_times(0.5, 0.0037);
-  ASSERT_NE(times.back(), times[times.size() - 2] + 0.0037);  // t_end = 0.5 appended off the grid
+  // Outputs every 0.0037 s to 0.2 s (neither a multiple of T): tau takes 54 distinct values
+  // (one dense reference exponential each: the horizon is kept short for the sanitized build).
+  const std::vector<double> times = output_times(0.2, 0.0037);
+  ASSERT_NE(times.back(), times[times.size() - 2] + 0.0037);  // t_end = 0.2 appended off the grid
   const VectorXd x0 = p.system.initial_state();
   const auto rows = rows_of(*exact_sampled(p, T), x0, times);
-  const auto samples = rows_of(*exact_sampled(p, T), x0, output_times(0.5, T));
+  const auto samples = rows_of(*exact_sampled(p, T), x0, output_times(0.2, T));
   double worst = 0.0, scale = 0.0;
   int between = 0;
   for (std::size_t k = 0; k < times.size(); ++k) {
@@ -508,9 +543,10 @@ TEST(SampledData, RowsBetweenSamplesAreTheHeldFlowOfTheContinuousPart) {
     scale = std::max(scale, want.lpNorm<Eigen::Infinity>());
     for (Index r = 0; r < nd; ++r) ASSERT_EQ(rows[k](d[r]), s(d[r])) << "held state moved at t = " << times[k];
   }
-  EXPECT_GT(between, 100);
-  // Two Pade-13 exponentials of the same matrix (norm * tau < 1, no squaring) applied to a
-  // state of norm `scale`: they differ by rounding, a few hundred ulp of the state at most.
+  EXPECT_GT(between, 50);
+  // Pade-13 exponentials of the same flow (the integrator's per block of H, the reference's of
+  // the whole continuous part; norm * tau < 1, no squaring) applied to a state of norm
+  // `scale`: they differ by rounding, a few hundred ulp of the state at most.
   EXPECT_LT(worst, 1e-12 * scale) << worst << " of " << scale;
   std::ostringstream m;
   m << worst / scale;
