@@ -657,22 +657,15 @@ ClosedLoopSystem assemble_run_loop(const std::shared_ptr<const Scenario>& scenar
   return system;
 }
 
-/// The scenario a run integrates, shared: the file's own without --tau, the lagged copy with it.
+/// The scenario a run integrates, shared: the lagged copy with --tau; without it the file's
+/// own, i.e. `owner` when the caller shares it (no copy) or else one copy of `file_scenario`.
 /// @throws UsageError for a tau outside ranges::tau.
-std::shared_ptr<const Scenario> shared_run_scenario(const std::shared_ptr<const Scenario>& file_scenario,
+std::shared_ptr<const Scenario> shared_run_scenario(const Scenario& file_scenario, std::shared_ptr<const Scenario> owner,
                                                     const SimulationOptions& o) {
-  if (!o.tau) return file_scenario;
-  std::optional<Scenario> lagged;
-  run_scenario(*file_scenario, o, lagged);
-  return std::make_shared<const Scenario>(std::move(*lagged));
-}
-
-/// The shared scenario of a run from a caller's reference: one copy (of the lagged scenario
-/// with --tau, of the file's without).
-std::shared_ptr<const Scenario> copied_run_scenario(const Scenario& file_scenario, const SimulationOptions& o) {
   std::optional<Scenario> lagged;
   const Scenario& scenario = run_scenario(file_scenario, o, lagged);
-  return lagged ? std::make_shared<const Scenario>(std::move(*lagged)) : std::make_shared<const Scenario>(scenario);
+  if (lagged) return std::make_shared<const Scenario>(std::move(*lagged));
+  return owner ? std::move(owner) : std::make_shared<const Scenario>(scenario);
 }
 
 }  // namespace
@@ -725,7 +718,7 @@ PreparedSimulation prepare_run(const std::shared_ptr<const Scenario>& run, const
 PreparedSimulation prepare_simulation(const Scenario& file_scenario, NetworkCertificate certificate,
                                       const SimulationOptions& o) {
   const auto start = Clock::now();
-  const std::shared_ptr<const Scenario> run = copied_run_scenario(file_scenario, o);  // --tau: every drone's lag
+  const std::shared_ptr<const Scenario> run = shared_run_scenario(file_scenario, nullptr, o);  // --tau: every drone's lag
   const Scenario& scenario = *run;
   // The lag changes the per-drone certificate (Abar_ci(w_i, tau_i)), not the graph or the design.
   if (o.tau && drone_lags(scenario) != drone_lags(file_scenario))
@@ -738,13 +731,13 @@ PreparedSimulation prepare_simulation(const Scenario& file_scenario, NetworkCert
 
 PreparedSimulation prepare_simulation(const Scenario& file_scenario, const SimulationOptions& o) {
   const auto start = Clock::now();
-  return prepare_run(copied_run_scenario(file_scenario, o), o, start);  // --tau: every drone's lag
+  return prepare_run(shared_run_scenario(file_scenario, nullptr, o), o, start);  // --tau: every drone's lag
 }
 
 PreparedSimulation prepare_simulation(std::shared_ptr<const Scenario> file_scenario, const SimulationOptions& o) {
   const auto start = Clock::now();
   if (!file_scenario) throw std::invalid_argument("prepare_simulation: a null scenario");
-  return prepare_run(shared_run_scenario(file_scenario, o), o, start);  // --tau: every drone's lag
+  return prepare_run(shared_run_scenario(*file_scenario, file_scenario, o), o, start);  // --tau: every drone's lag
 }
 
 SimulationSummary simulate(const Scenario& file_scenario, const PreparedSimulation& prepared, const SimulationOptions& o,
